@@ -149,6 +149,32 @@ using Interval = boost::numeric::interval<double, IntervalPolicies>;
 /// True when the interval is the whole line or has an infinite end.
 inline bool is_unbounded(const Interval& x) { return !std::isfinite(x.lower()) || !std::isfinite(x.upper()); }
 
+/// True when a divisor contains zero: the quotient is then unbounded (or, for
+/// a zero-width [0, 0] divisor, the whole line), which is_unbounded() reports.
+inline bool divisor_contains_zero(const Interval& y) { return y.lower() <= 0.0 && y.upper() >= 0.0; }
+
+/// Division guard: Boost returns the empty interval — both ends NaN under
+/// checking_base — for a zero-width divisor [0, 0] (or the double 0), and the
+/// NaN then spreads silently through every later bound. Here that case gives
+/// the whole line instead: an enclosure of the (empty) exact result, so every
+/// bound built on it stays sound and comes out as "unbounded", never as NaN.
+/// Every other case is Boost's division unchanged (x / [0, 2] = [x/2, +inf),
+/// x / [−1, 2] = whole line, NaN operands stay empty). Found by argument-
+/// dependent lookup (WidenedTranscendentals is a template argument of
+/// Interval) and preferred to Boost's templates as non-templates.
+inline Interval operator/(const Interval& x, const Interval& y) {
+  if (y.lower() == 0.0 && y.upper() == 0.0 && !boost::numeric::empty(x)) return Interval::whole();
+  return boost::numeric::operator/(x, y);
+}
+inline Interval operator/(double x, const Interval& y) {
+  if (y.lower() == 0.0 && y.upper() == 0.0 && !std::isnan(x)) return Interval::whole();
+  return boost::numeric::operator/(x, y);
+}
+inline Interval operator/(const Interval& x, double y) {
+  if (y == 0.0 && !boost::numeric::empty(x)) return Interval::whole();
+  return boost::numeric::operator/(x, y);
+}
+
 }  // namespace qcd::verify
 
 namespace qcd {

@@ -12,6 +12,13 @@ struct AttitudeCommand {
   T phi_d, theta_d;           ///< rad, after the tilt limit
   T uz;                       ///< total thrust (N)
   bool tilt_limited = false;  ///< the tilt limit clipped φd or θd
+  /// Guards of the singular configurations (SPEC §5), named so that callers
+  /// can report them: az + g fell below 0.1 g, so a_g (and uz) sit at the
+  /// floor instead of going to zero or negative;
+  bool thrust_floor = false;
+  /// cφ cθ fell below 0.3 (|θ| or |φ| near π/2), so uz uses 0.3 instead of
+  /// dividing by a cosine going to zero.
+  bool tilt_compensation_capped = false;
 };
 
 /// With a_g = max(az + g, 0.1 g): φd = asin(m(ax sψ − ay cψ)/T),
@@ -27,6 +34,7 @@ AttitudeCommand<T> position_loop(const T& ax, const T& ay, const T& az, const T&
   using std::sin;
   using std::sqrt;
   const T a_g = smax(T(az + g), T(0.1 * g));
+  const T tilt_cos = cos(phi) * cos(theta);
   const T cpsi = cos(psi), spsi = sin(psi);
   const T norm = sqrt(ax * ax + ay * ay + a_g * a_g);  // T / m
   T phi_d = asin((ax * spsi - ay * cpsi) / norm);
@@ -36,7 +44,9 @@ AttitudeCommand<T> position_loop(const T& ax, const T& ay, const T& az, const T&
   if (std::abs(value_of(phi_d)) > max_tilt || std::abs(value_of(theta_d)) > max_tilt) out.tilt_limited = true;
   out.phi_d = clamp(phi_d, T(-lim), lim);
   out.theta_d = clamp(theta_d, T(-lim), lim);
-  out.uz = mass * a_g / smax(T(cos(phi) * cos(theta)), T(0.3));
+  out.thrust_floor = value_of(az + g) < 0.1 * value_of(g);
+  out.tilt_compensation_capped = value_of(tilt_cos) < 0.3;
+  out.uz = mass * a_g / smax(tilt_cos, T(0.3));
   return out;
 }
 

@@ -8,3 +8,4 @@ qcd_add_test(test_fractional LABEL core SOURCES test_fractional.cpp LIBS qcd::co
 qcd_add_test(test_fractional_cli LABEL core SOURCES test_fractional_cli.cpp)
 target_compile_definitions(test_fractional_cli PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
 add_dependencies(test_fractional_cli qcd)
+qcd_add_test(test_guards LABEL core SOURCES test_guards.cpp LIBS qcd::core qcd::verify Ceres::ceres)
