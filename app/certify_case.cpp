@@ -64,7 +64,6 @@ CertifyCase load_certify_case(const std::string& path) {
   verify::CertifyOptions& o = cc.options;
   o.envelope = b.problem;
   o.bound = b.options;
-  o.bound.ipopt_starts = std::min(o.bound.ipopt_starts, 2);  // per box; incumbents carry the rest
 
   const YamlReader s = case_section(c, "certify");
   o.channels = s.has("channels") ? read_channels(s, "channels") : b.problem.channels;

@@ -161,18 +161,20 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                  p.holds, p.violated, p.undecided, p.seconds);
   };
   std::fprintf(stderr, "certify: paving %s\n", box_range_text(o.box, o.box).c_str());
-  const Certificate cert = certify(o);
+  DplusCache cache;  // d⁺ sub-results shared by the paving, the nominal point and the margins
+  const Certificate cert = certify(o, &cache);
   if (cert.boxes.empty()) {
     sigint.reset();
     std::fprintf(stderr, "qcd certify: %s\n", cert.message.c_str());
     return 1;
   }
   // Nominal point: the checks, d⁺ and ultimate bounds at p̂.
-  long calls = 0;
+  // The brackets are refined to the bound's relative gap (not just decided),
+  // for the side-by-side with the seed's Table 5.
   const ParamPoint nominal = o.nominal();
   const ParamBox nominal_box = scaled_box(nominal, {}, 0.0);
-  const CertBox at_nominal =
-      check_box(o, nominal_box, std::vector<std::array<bool, 2>>(o.channels.size(), {false, false}), {}, &calls);
+  const CertBox at_nominal = check_box(o, nominal_box, std::vector<std::array<bool, 2>>(o.channels.size(), {false, false}),
+                                       cache, DplusMode::tight);
 
   // Margins: for the selected inequalities together and, when both are
   // selected, for each form alone.
@@ -191,13 +193,13 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
       opt.progress = nullptr;
       MarginSet m;
       std::fprintf(stderr, "certify: margin (%s inequalities), all parameters together\n", name.c_str());
-      m.all = certify_margin(opt, cc.margin_parameters, cc.margin_max, cc.margin_tolerance);
+      m.all = certify_margin(opt, cc.margin_parameters, cc.margin_max, cc.margin_tolerance, &cache);
       if (cc.margin_parameters.size() > 1)
         for (int j : cc.margin_parameters) {
           if (g_interrupt.load()) break;
           std::fprintf(stderr, "certify: margin (%s inequalities), %s alone\n", name.c_str(),
                        std::string(kParamNames[j]).c_str());
-          m.per_parameter.push_back({j, certify_margin(opt, {j}, cc.margin_max, cc.margin_tolerance)});
+          m.per_parameter.push_back({j, certify_margin(opt, {j}, cc.margin_max, cc.margin_tolerance, &cache)});
         }
       else
         m.per_parameter.push_back({cc.margin_parameters[0], m.all});
@@ -292,28 +294,74 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
               {"margin", margin},
               {"volume", {{"holds", cert.volume[2][0]}, {"violated", cert.volume[2][1]}, {"undecided", cert.volume[2][2]},
                           {"unresolved", cert.volume_unresolved}}},
+              {"volume_by_form",
+               {{"seed", {{"holds", cert.volume[0][0]}, {"violated", cert.volume[0][1]}, {"undecided", cert.volume[0][2]}}},
+                {"energy",
+                 {{"holds", cert.volume[1][0]}, {"violated", cert.volume[1][1]}, {"undecided", cert.volume[1][2]}}}}},
               {"falsification", fals},
               {"partial", partial},
               {"inputs", {{"case", case_path}, {"box_lower", point_json(o.box.lower, o.box)},
                           {"box_upper", point_json(o.box.upper, o.box)}, {"width_limit", o.width_limit},
-                          {"max_boxes", o.max_boxes},
+                          {"max_boxes", o.max_boxes}, {"time_limit", o.time_limit},
+                          {"bound_relative_gap", o.bound.relative_gap}, {"bound_max_boxes", o.bound.max_boxes},
                           {"inequalities", json::array({o.seed_form ? "seed" : "", o.energy_form ? "energy" : ""})}}},
               {"stats", {{"boxes_examined", cert.boxes_examined}, {"leaves", cert.boxes.size()},
-                         {"bound_calls", cert.bound_calls}, {"seconds", cert.seconds}}},
-              {"versions", {{"qcd", version_text()}}}};
+                         {"bound_calls", cert.bound_calls}, {"bound_entries", cert.bound_entries},
+                         {"bound_boxes", cert.bound_boxes}, {"stopped_by", cert.message}}},
+              {"versions", {{"qcd", version_text()}}},
+              // The only field that differs between two runs of the same case
+              // (the paving is deterministic: width limit and box budgets).
+              {"wall_seconds", cert.seconds}};
 
   // Report
   fs::create_directories(out_dir);
   std::vector<std::string> notes;
   const std::vector<std::string> plots = paving_plots(cert, o.box, out_dir, &notes);
   reports::Document rep("Certificate — " + cc.name);
+  // The verdict in one sentence, with both sides of every inequality that
+  // fails at the nominal point (or at the paving's first witnesses).
+  auto pct = [](double v) { return format_number(100.0 * v, 3) + " %"; };
+  std::vector<std::string> reasons;
+  for (const ChannelCheck& c : at_nominal.channels) {
+    const CertGains& gn = o.gains[c.channel];
+    const double beta = channel_beta(c.channel, nominal);
+    const std::string ch(kChannelNames[c.channel]);
+    const bool unit_beta = beta == 1.0;
+    if (o.seed_form && c.lambda.label == Label::violated) {
+      const bool everywhere = gn.lambda <= (Interval(1.0) / (channel_beta(c.channel, o.box) * Interval(gn.kd))).lower();
+      reasons.push_back("λ_" + ch + " = " + g(gn.lambda) + " ≤ " + (unit_beta ? "1/kd_" : "1/(β kd)_") + ch + " = " +
+                        g(1.0 / (beta * gn.kd)) + (everywhere ? " (seed form, on all of P)" : " (seed form)"));
+    }
+    if (c.k.label == Label::violated)
+      reasons.push_back("k_" + ch + " = " + g(gn.k) + " < " + (unit_beta ? "d⁺_" + ch : "d⁺_" + ch + "/β_" + ch) +
+                        " = " + g(c.dplus_lower / beta));
+  }
+  std::string where = "at the nominal point (" + box_range_text(nominal_box, o.box) + ")";
+  if (reasons.empty() && cert.verdict == Label::violated) {
+    where = "at witnesses in P";
+    for (const CertBox& b : cert.boxes)
+      for (const Witness& w : b.witnesses)
+        if (reasons.size() < 3 && ((w.form == kFormSeed && o.seed_form) || (w.form == kFormEnergy && o.energy_form)))
+          reasons.push_back(w.inequality + "_" + std::string(kChannelNames[w.channel]) + ": " + g(w.lhs) + " ≤ " +
+                            g(w.rhs) + " at " + box_range_text(ParamBox{w.point, w.point}, o.box));
+  }
   std::ostringstream verdict;
-  verdict << "Verdict: " << label_name(cert.verdict) << " — SPEC §8's "
-          << (o.seed_form && o.energy_form ? "seed and energy forms" : o.seed_form ? "seed form" : "energy form")
-          << " over " << box_range_text(o.box, o.box) << " for the case's gains: seed form "
-          << label_name(cert.form_verdict[0]) << ", energy form " << label_name(cert.form_verdict[1]) << "; volume "
-          << g(cert.volume[2][0]) << " holds, " << g(cert.volume[2][1]) << " violated, " << g(cert.volume[2][2])
-          << " undecided" << (partial ? " (PARTIAL: stopped before the paving finished)" : "") << ".";
+  verdict << "Verdict: " << label_name(cert.verdict);
+  if (cert.verdict == Label::holds) {
+    verdict << " — every selected inequality is proved by interval arithmetic on all of P";
+  } else if (!reasons.empty()) {
+    verdict << " — " << where << " ";
+    for (std::size_t i = 0; i < reasons.size(); ++i)
+      verdict << (i == 0 ? "" : i + 1 == reasons.size() ? " and " : ", ") << reasons[i];
+  }
+  verdict << "; over P (" << box_range_text(o.box, o.box) << ") ";
+  if (o.seed_form)
+    verdict << "the seed form holds on " << pct(cert.volume[0][0]) << " of the volume, is violated on "
+            << pct(cert.volume[0][1]) << " and undecided on " << pct(cert.volume[0][2]) << (o.energy_form ? ", " : "");
+  if (o.energy_form)
+    verdict << "the energy form holds on " << pct(cert.volume[1][0]) << ", is violated on " << pct(cert.volume[1][1])
+            << " and undecided on " << pct(cert.volume[1][2]);
+  verdict << (partial ? " (PARTIAL: stopped before the paving finished)" : "") << ".";
   rep.paragraph(verdict.str());
   for (const auto& [name, m] : margins) {
     std::string s = "Margin (" + name + " inequalities): " +

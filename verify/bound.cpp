@@ -71,13 +71,6 @@ class TermObjective final : public BoxObjective {
   std::vector<int> active_;
 };
 
-std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign,
-                                                  const Coordinates<double>& base, std::vector<int> active) {
-  if (active.size() <= 4) return std::make_unique<TermObjective<4>>(model, ch, term, sign, base, std::move(active));
-  if (active.size() <= 8) return std::make_unique<TermObjective<8>>(model, ch, term, sign, base, std::move(active));
-  return std::make_unique<TermObjective<16>>(model, ch, term, sign, base, std::move(active));
-}
-
 /// Seeded Latin-hypercube points in the box of the active coordinates.
 std::vector<std::vector<double>> latin_hypercube(int count, const std::vector<double>& lo, const std::vector<double>& hi,
                                                  std::mt19937_64& rng) {
@@ -112,6 +105,14 @@ double relative_gap(double lower, double upper) {
 }
 
 }  // namespace
+
+std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign,
+                                                  const Coordinates<double>& base, std::vector<int> active) {
+  if (active.size() > std::size_t(kMaxActive)) throw std::logic_error("make_term_objective: too many active coordinates");
+  if (active.size() <= 4) return std::make_unique<TermObjective<4>>(model, ch, term, sign, base, std::move(active));
+  if (active.size() <= 8) return std::make_unique<TermObjective<8>>(model, ch, term, sign, base, std::move(active));
+  return std::make_unique<TermObjective<16>>(model, ch, term, sign, base, std::move(active));
+}
 
 // ---------------------------------------------------------------------------
 // Problem and options

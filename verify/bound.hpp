@@ -13,6 +13,7 @@
 #include <atomic>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@
 
 #include "core/params.hpp"
 #include "core/state.hpp"
+#include "verify/branch_and_bound.hpp"
 #include "verify/interval.hpp"
 #include "verify/lumped_disturbance.hpp"
 
@@ -141,6 +143,13 @@ BoundSummary worst_case_bound(const BoundProblem& problem, const BoundOptions& o
 /// The coordinates d_i of channel ch actually depends on among the box's
 /// non-fixed ones (structural zeros of the interval gradient over the box).
 std::vector<int> active_coordinates(const BoundProblem& problem, Channel ch);
+
+/// The objective sign·(one separable term of d_i) of the coordinates
+/// `active` (the others held at `base`) that worst_case_bound's
+/// branch-and-bound maximises, exposed so that a paving (verify/certify.cpp)
+/// can keep one resumable search per sub-problem. `model` must outlive it.
+std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign,
+                                                  const Coordinates<double>& base, std::vector<int> active);
 
 /// d_i at a point, in double.
 double lumped_value(const LumpedModel& model, Channel ch, const Coordinates<double>& z);

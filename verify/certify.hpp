@@ -18,13 +18,27 @@
 /// `undecided` otherwise; undecided boxes are bisected along their widest
 /// relative dimension until the width limit.
 ///
-/// Reuse across boxes: an inequality proved on a box holds on its children
-/// (β_i's minimum and d⁺_i are monotone in the box), so children skip it; the
-/// witnesses of the parent's bound seed the child's Ipopt starts and
-/// branch-and-bound incumbents.
+/// Reuse across boxes (DplusCache): d_i is the sum of three terms on disjoint
+/// coordinates and disjoint parameters (periodic: s_en, A_ae; noise: A_sn;
+/// plant: m, J, l, Jr, wind), and for fixed (t, x, u) each term is monotone
+/// in each parameter separately, so sup over a box of parameters is the
+/// largest of the sups at the box's vertices (proof at the top of
+/// certify.cpp). d⁺_i(B) is therefore assembled from one resumable interval
+/// branch-and-bound per (channel, term, sign, vertex of that term's
+/// parameters); a vertex is shared by the neighbouring boxes of a paving and
+/// its search resumes where it stopped, so no sub-result is computed twice.
+/// Ipopt is not used: the branch-and-bound's box centres are the witnesses,
+/// which keeps the paving deterministic and single-threaded. An inequality
+/// proved on a box holds on its children (β_i's minimum and d⁺_i are
+/// monotone in the box), so children skip it.
+///
+/// Stopping is deterministic: the paving stops at the width limit or at
+/// max_boxes boxes examined, each d⁺ sub-search at bound.max_boxes boxes.
+/// time_limit is only a safety net: reaching it marks the result partial.
 #include <array>
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -118,6 +132,22 @@ struct CertBox {
   int depth = 0;
 };
 
+/// Sub-results of d⁺ kept across the boxes of a paving and across the
+/// certifications of a margin bisection (one envelope per cache: using it
+/// with another envelope throws std::logic_error).
+class DplusCache {
+ public:
+  DplusCache();
+  ~DplusCache();
+  DplusCache(const DplusCache&) = delete;
+  DplusCache& operator=(const DplusCache&) = delete;
+  long entries() const;  ///< sub-searches (channel, term, sign, vertex) created
+  long boxes() const;    ///< branch-and-bound boxes evaluated over all of them
+  long checks() const;   ///< d⁺ brackets assembled (one per channel and box checked)
+  struct Impl;
+  std::unique_ptr<Impl> impl;
+};
+
 struct CertifyProgress {
   long boxes;
   double holds, violated, undecided;  ///< volume fractions decided so far (selected forms)
@@ -134,9 +164,12 @@ struct CertifyOptions {
   bool seed_form = true;     ///< check λ > 1/(βkd) and k > d⁺/β
   bool energy_form = true;   ///< check k > d⁺/β with λ > 0
   double width_limit = 1.0 / 64;  ///< relative (to P) width below which boxes are not split
-  long max_boxes = 2000;
-  BoundOptions bound;        ///< for each d⁺ (decide_at set per box)
-  double time_limit = 600.0; ///< seconds
+  long max_boxes = 2000;     ///< boxes examined (the deterministic budget of the paving)
+  /// For each d⁺: relative_gap (a bracket this tight is final) and max_boxes
+  /// (branch-and-bound boxes per sub-search); Ipopt, seed and time_limit are
+  /// not used by the certifier.
+  BoundOptions bound;
+  double time_limit = 600.0; ///< seconds: a safety net only (the result is then partial)
   const std::atomic<bool>* interrupt = nullptr;
   std::function<void(const CertifyProgress&)> progress;
 
@@ -155,21 +188,39 @@ struct Certificate {
   /// violated leaves not proved violated on their whole box (the boundary layer).
   double volume_unresolved = 0.0;
   long boxes_examined = 0;
-  long bound_calls = 0;
+  long bound_calls = 0;         ///< d⁺ brackets assembled (channel × box)
+  long bound_entries = 0;       ///< d⁺ sub-searches created (DplusCache::entries, this call)
+  long bound_boxes = 0;         ///< branch-and-bound boxes evaluated (this call)
   double seconds = 0.0;
-  bool partial = false;         ///< interrupted or out of time/budget with boxes left
+  bool partial = false;         ///< interrupted, out of time, or out of the box budget with boxes left
+  bool timed_out = false;       ///< the time_limit safety net fired
   std::string message;
   /// Nominal-point checks: per channel, at the box's nominal point.
   std::string BriefReport() const;
 };
 
-/// Paves options.box. Invalid options: message set, no boxes.
-Certificate certify(const CertifyOptions& options);
+/// Paves options.box. Invalid options: message set, no boxes. With a cache,
+/// its sub-results are reused and extended (else a fresh one is used).
+Certificate certify(const CertifyOptions& options, DplusCache* cache = nullptr);
+
+/// How far a d⁺ bracket is refined: until the k inequality is decided, or
+/// until its relative gap reaches options.bound.relative_gap (the nominal
+/// point's table).
+enum class DplusMode { decide, tight };
 
 /// The check of one box (no splitting); `proved` marks inequalities already
-/// proved on an ancestor (per channel: λ, k), `incumbents` seed the bounds.
+/// proved on an ancestor (per channel: λ, k).
 CertBox check_box(const CertifyOptions& options, const ParamBox& box, const std::vector<std::array<bool, 2>>& proved,
-                  const std::vector<std::array<double, kVarCount>>& incumbents, long* bound_calls);
+                  DplusCache& cache, DplusMode mode = DplusMode::decide);
+
+/// d⁺_i(B) as the largest of the vertex sups (the argument of certify.cpp),
+/// as a rigorous bracket: [lower, upper] with lower attained at `witness`.
+struct DplusBracket {
+  double lower = 0.0, upper = 0.0;
+  std::array<double, kVarCount> witness{};
+  ParamPoint point{};  ///< the witness's parameters (a point of the box)
+};
+DplusBracket dplus_on_box(const CertifyOptions& options, Channel ch, const ParamBox& box, DplusCache& cache);
 
 /// Largest δ in [0, delta_max] such that nominal·[1−δ, 1+δ] over `which`
 /// (the others at nominal) pave as `holds`, by bisection to `tolerance`.
@@ -181,7 +232,7 @@ struct MarginResult {
   ParamBox box;              ///< the certified box at delta
 };
 MarginResult certify_margin(const CertifyOptions& options, const std::vector<int>& which, double delta_max,
-                            double tolerance);
+                            double tolerance, DplusCache* cache = nullptr);
 
 /// The box nominal·[1−δ, 1+δ] over `which` (others at nominal).
 ParamBox scaled_box(const ParamPoint& nominal, const std::vector<int>& which, double delta);

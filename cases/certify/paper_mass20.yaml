@@ -51,11 +51,12 @@ bound:
     u_theta: [-2.0, 2.0]
     u_psi: [-0.2, 0.2]
   omega_bar: [-200.0, 200.0]
+  # qcd certify uses relative_gap (a d+ bracket this tight is final) and
+  # max_boxes (branch-and-bound boxes per sub-search, a deterministic budget);
+  # it runs no Ipopt and ignores the bound's time_limit.
   options:
     relative_gap: 1.0e-3
-    time_limit: 60
-    seed: 7
-    ipopt: {starts: 2, tol: 1.0e-9, max_iter: 200, print_level: 0}
+    max_boxes: 20000
 certify:
   channels: [phi, theta, psi, z, x, y]
   parameters:
@@ -63,8 +64,11 @@ certify:
     s_en: [0.1, 1.0]
     A_sn: [0.0, 1.0]
   inequalities: [seed, energy]
-  width_limit: 0.25
-  max_boxes: 64
-  time_limit: 60
+  # The paving stops at the width limit (1/32 of P per dimension: 5135 boxes
+  # examined) long before the box budget; time_limit is only a safety net
+  # that would mark the certificate partial.
+  width_limit: 0.03125
+  max_boxes: 20000
+  time_limit: 600
   margin: {tolerance: 0.05, max: 0.5, parameters: [m]}
   falsification: {points: 4, seed: 1}
