@@ -32,6 +32,8 @@ CertifyOptions attitude_options() {
   return o;
 }
 
+double relative_gap_of(double lower, double upper) { return (upper - lower) / std::abs(lower); }
+
 /// Every violated witness re-evaluated in double violates; it lies in its box.
 void expect_witnesses_violate(const CertifyOptions& o, const Certificate& c) {
   for (const CertBox& b : c.boxes) {
@@ -94,6 +96,129 @@ void expect_holds_sampled(const CertifyOptions& o, const Certificate& c, int n) 
     }
   }
   EXPECT_GT(sampled, 0);
+}
+
+/// The paper box's (t, x, u) envelope (cases/bound/paper_box.yaml) with wind,
+/// and a box of every parameter that enters d_i.
+CertifyOptions paper_box_options() {
+  CertifyOptions o;
+  o.envelope = BoundProblem::with_nominal(paper_params(), 15.0);
+  BoundProblem& e = o.envelope;
+  const double a = 35.0 * M_PI / 180.0;
+  for (int s : {kPhi, kTheta, kPsi}) e.set(BoundVar(state_var(s)), -a, a);
+  for (int s : {kPhiDot, kThetaDot, kPsiDot}) e.set(BoundVar(state_var(s)), -5.0, 5.0);
+  for (int s : {kZDot, kXDot, kYDot}) e.set(BoundVar(state_var(s)), -3.0, 3.0);
+  e.set(BoundVar(input_var(kUz)), 0.0, 21.952);
+  e.set(BoundVar(input_var(kUPhi)), -2.0, 2.0);
+  e.set(BoundVar(input_var(kUTheta)), -2.0, 2.0);
+  e.set(BoundVar(input_var(kUPsi)), -0.2, 0.2);
+  e.set(kVarOmegaBar, -200.0, 200.0);
+  e.set(kVarCw, 0.3, 0.3);
+  e.set(kVarCwm, 0.01, 0.01);
+  e.set(kVarNoise, 0.0, 1.0);
+  e.set(kVarWind, 0.0, 3.0);
+  const ParamPoint nom = o.nominal();
+  o.box = scaled_box(nom, {kPM, kPJxx, kPJyy, kPJzz}, 0.2);
+  const ParamBox lb = scaled_box(nom, {kPL}, 0.05);
+  o.box.lower[kPL] = lb.lower[kPL];
+  o.box.upper[kPL] = lb.upper[kPL];
+  o.box.lower[kPSEn] = 0.1;
+  o.box.upper[kPSEn] = 1.0;
+  o.box.lower[kPASn] = 0.0;  // A_sn ∈ [0, 1], gust peak ∈ [1, 3]
+  o.box.lower[kPWind] = 1.0;
+  o.bound.relative_gap = 1e-3;
+  return o;
+}
+
+// Premise (a) of the vertex argument (verify/certify.cpp): for fixed
+// (t, x, u), d_i is affine in each parameter q, or in 1/q where the proof
+// says so. Checked at 200 random points of the paper box for every channel
+// and parameter: the value at an interior point of the (transformed) segment
+// equals the linear interpolation of the end values.
+TEST(CertifyVertices, LumpedDisturbanceIsAffineInEachParameterOrItsReciprocal) {
+  const CertifyOptions o = paper_box_options();
+  const LumpedModel& model = o.envelope.model;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int params[] = {kPM, kPJxx, kPJyy, kPJzz, kPL, kPJr, kPSEn, kPAAe};
+  const int vars[] = {kVarM, kVarJxx, kVarJyy, kVarJzz, kVarL, kVarJr, kVarSEn, kVarAAe};
+  auto reciprocal = [](Channel ch, int q) {
+    return (q == kPM && (ch == kChZ || ch == kChX || ch == kChY)) || (q == kPJxx && ch == kChPhi) ||
+           (q == kPJyy && ch == kChTheta) || (q == kPJzz && ch == kChPsi);
+  };
+  double worst_wrong = 0.0;  // the same check with the transform the proof rules out
+  for (int n = 0; n < 200; ++n) {
+    Coordinates<double> z;
+    for (int v = 0; v < kVarCount; ++v) z[v] = o.envelope.lower[v] + u(rng) * (o.envelope.upper[v] - o.envelope.lower[v]);
+    for (int k = 0; k < 8; ++k) {
+      const double lo = params[k] == kPJr ? 0.5 * paper_params().Jr + 1e-9 : o.box.lower[params[k]];
+      const double hi = params[k] == kPJr ? 2.0 * paper_params().Jr + 2e-9 : o.box.upper[params[k]];
+      z[vars[k]] = lo + u(rng) * (hi - lo);
+    }
+    for (Channel ch : {kChPhi, kChTheta, kChPsi, kChZ, kChX, kChY}) {
+      for (int k = 0; k < 8; ++k) {
+        const double lo = params[k] == kPJr ? 0.5 * paper_params().Jr : o.box.lower[params[k]];
+        const double hi = params[k] == kPJr ? 2.0 * paper_params().Jr : o.box.upper[params[k]];
+        for (bool rec : {reciprocal(ch, params[k]), !reciprocal(ch, params[k])}) {
+          const double r0 = rec ? 1.0 / lo : lo, r1 = rec ? 1.0 / hi : hi, rm = 0.3 * r0 + 0.7 * r1;
+          auto at = [&](double r) {
+            Coordinates<double> y = z;
+            y[vars[k]] = rec ? 1.0 / r : r;
+            return lumped_value(model, ch, y);
+          };
+          const double d0 = at(r0), d1 = at(r1), dm = at(rm);
+          const double residual = std::abs(dm - (0.3 * d0 + 0.7 * d1)) / (1.0 + std::abs(d0) + std::abs(d1));
+          if (rec == reciprocal(ch, params[k])) {
+            ASSERT_LT(residual, 1e-12) << kChannelNames[ch] << " " << kParamNames[params[k]] << (rec ? " (1/q)" : " (q)");
+          } else {
+            worst_wrong = std::max(worst_wrong, residual);
+          }
+        }
+      }
+    }
+  }
+  // The check has teeth: φ is not affine in Jxx itself, nor z in m.
+  EXPECT_GT(worst_wrong, 1e-3);
+}
+
+// The vertex-assembled d⁺ (dplus_on_box) against worst_case_bound over the
+// whole box with the parameters as branch-and-bound coordinates: both are
+// rigorous brackets of the same supremum, so they overlap, and both are
+// within the 1e-3 gap. Every sampled point of (t, x, u, p) stays below.
+TEST(CertifyVertices, VertexBracketAgreesWithTheFullBoxBound) {
+  const CertifyOptions o = paper_box_options();
+  BoundProblem full = o.envelope;
+  for (auto [j, v] : {std::pair{kPM, kVarM}, {kPJxx, kVarJxx}, {kPJyy, kVarJyy}, {kPJzz, kVarJzz}, {kPL, kVarL},
+                      {kPSEn, kVarSEn}})
+    full.set(BoundVar(v), o.box.lower[j], o.box.upper[j]);
+  full.set(kVarNoise, 0.0, o.box.upper[kPASn]);
+  full.set(kVarWind, 0.0, o.box.upper[kPWind]);
+  BoundOptions bo;
+  bo.ipopt_starts = 2;
+  bo.relative_gap = 1e-3;
+  const BoundSummary s = worst_case_bound(full, bo);
+  ASSERT_EQ(s.channels.size(), 6u) << s.message;
+  DplusCache cache;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const ChannelBound& cb : s.channels) {
+    const DplusBracket vb = dplus_on_box(o, cb.channel, o.box, cache);
+    SCOPED_TRACE(std::string(kChannelNames[cb.channel]));
+    EXPECT_LE(vb.lower, vb.upper);
+    EXPECT_LE(vb.lower, cb.upper);
+    EXPECT_LE(cb.lower, vb.upper);
+    EXPECT_LE(relative_gap_of(vb.lower, vb.upper), 1e-3);
+    EXPECT_NEAR(vb.upper, cb.upper, 2e-3 * cb.upper);
+    // The witness lies in the box and attains the lower end.
+    EXPECT_TRUE(o.box.contains(vb.point));
+    EXPECT_GE(std::abs(lumped_value(o.envelope.model, cb.channel, vb.witness)), vb.lower * (1.0 - 1e-12));
+    for (int n = 0; n < 20000; ++n) {
+      Coordinates<double> z;
+      for (int v = 0; v < kVarCount; ++v) z[v] = full.lower[v] + u(rng) * (full.upper[v] - full.lower[v]);
+      ASSERT_LE(std::abs(lumped_value(o.envelope.model, cb.channel, z)), vb.upper);
+    }
+  }
+  EXPECT_GT(cache.entries(), 0);
 }
 
 TEST(Certify, SeedGainsHoldWithMarginOnAttitudeChannels) {

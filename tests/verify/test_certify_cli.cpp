@@ -4,10 +4,12 @@
 // and whose images exist (a headless Chromium screenshot when installed).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -15,6 +17,9 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "app/certify_case.hpp"
+#include "verify/certify.hpp"
 
 namespace {
 
@@ -192,6 +197,108 @@ TEST(CertifyCli, TooSmallGainIsViolatedWithWitnessesThatViolate) {
     EXPECT_GE(w["rhs"].get<double>(), w["lhs"].get<double>());
   }
   EXPECT_EQ(j["margin"]["all"].get<double>(), 0.0);
+}
+
+/// The file without its one line holding `"wall_seconds":` (the only field
+/// allowed to differ between runs); fails when that line is missing or repeated.
+std::string without_wall_seconds(const std::string& text) {
+  std::istringstream in(text);
+  std::string out, line;
+  int found = 0;
+  while (std::getline(in, line)) {
+    if (line.find("\"wall_seconds\":") != std::string::npos) {
+      ++found;
+      continue;
+    }
+    out += line + "\n";
+  }
+  EXPECT_EQ(found, 1) << "certificate.json must hold exactly one wall_seconds field";
+  return out;
+}
+
+// Determinism (issue 8): the paving stops at its width limit and box budgets,
+// never at a wall-clock limit, so two runs of the same case write the same
+// certificate.json byte for byte apart from the wall_seconds line. The case
+// has a boundary inside P (k_z = 20 against d⁺_z, which crosses 20 inside
+// s_en ∈ [0.1, 1]), so the paving refines and has all three kinds of leaves.
+TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
+  const fs::path dir = scratch("determinism"), file = dir / "d.yaml";
+  std::string text = small_case("{m: {relative: 0.2}, s_en: [0.1, 1.0], A_sn: [0.0, 1.0]}", kPsiGains, "[z, x]");
+  text.replace(text.find("width_limit: 0.25"), 17, "width_limit: 0.125");
+  write(file, text);
+  std::string certificates[2];
+  for (int k = 0; k < 2; ++k) {
+    const fs::path out = dir / ("out" + std::to_string(k));
+    const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    certificates[k] = read(out / "certificate.json");
+  }
+  const nlohmann::json j = nlohmann::json::parse(certificates[0]);
+  EXPECT_FALSE(j["partial"].get<bool>());
+  EXPECT_EQ(j["stats"]["stopped_by"], "ok");
+  EXPECT_GT(j["boxes"].size(), 8u);  // refined beyond the first split
+  EXPECT_GT(j["volume_by_form"]["energy"]["holds"].get<double>(), 0.0);
+  EXPECT_GT(j["volume_by_form"]["energy"]["violated"].get<double>(), 0.0);
+  EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
+}
+
+// The demo certification (scripts/demo) ends by its width limit, well inside
+// its box budget and time_limit; the seed's λ_z = 2 ≤ 1/kd_z = 1/0.11 fails on
+// all of P (β_z = 1), so the seed form is violated everywhere; the energy form
+// has its witnesses violate when re-evaluated and its holds boxes hold at
+// sampled points of (t, x, u, p).
+TEST(CertifyDemo, PavingEndsAtTheWidthLimitWithCheckedLabels) {
+  using namespace qcd;
+  using namespace qcd::verify;
+  const qcd::app::CertifyCase cc =
+      qcd::app::load_certify_case(std::string(QCD_SOURCE_DIR) + "/cases/certify/paper_mass20.yaml");
+  const CertifyOptions& o = cc.options;
+  const Certificate c = certify(o);
+  ASSERT_EQ(c.message, "ok");
+  EXPECT_FALSE(c.partial);
+  EXPECT_LT(c.boxes_examined, o.max_boxes / 2);
+  EXPECT_EQ(c.form_verdict[kFormSeed], Label::violated);
+  EXPECT_DOUBLE_EQ(c.volume[0][1], 1.0);
+  EXPECT_EQ(c.verdict, Label::violated);
+  // Every leaf is at most the width limit wide or resolved.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int witnesses = 0, samples = 0;
+  for (const CertBox& b : c.boxes) {
+    bool lambda_z = false;
+    for (const Witness& w : b.witnesses) {
+      if (w.inequality == "lambda") {
+        lambda_z = lambda_z || (w.channel == kChZ && w.lhs == 2.0 && std::abs(w.rhs - 1.0 / 0.11) < 1e-12);
+      } else if (w.inequality == "k") {
+        ++witnesses;
+        ASSERT_TRUE(b.box.contains(w.point));
+        const double d = std::abs(lumped_value(o.envelope.model, w.channel, w.coordinates));
+        EXPECT_GE(d, o.gains[w.channel].k * channel_beta(w.channel, w.point));
+        EXPECT_EQ(w.lhs, o.gains[w.channel].k * channel_beta(w.channel, w.point));
+      }
+    }
+    EXPECT_TRUE(lambda_z);
+    EXPECT_TRUE(b.form_wholly_violated[kFormSeed]);
+    if (b.form_label[kFormEnergy] != Label::holds) continue;
+    for (int n = 0; n < 20; ++n, ++samples) {
+      Coordinates<double> z;
+      for (int v = 0; v < kVarCount; ++v)
+        z[v] = o.envelope.lower[v] + u(rng) * (o.envelope.upper[v] - o.envelope.lower[v]);
+      z[kVarM] = b.box.lower[kPM] + u(rng) * (b.box.upper[kPM] - b.box.lower[kPM]);
+      z[kVarSEn] = b.box.lower[kPSEn] + u(rng) * (b.box.upper[kPSEn] - b.box.lower[kPSEn]);
+      z[kVarNoise] = u(rng) * b.box.upper[kPASn];
+      for (Channel ch : o.channels) {
+        ASSERT_LT(std::abs(lumped_value(o.envelope.model, ch, z)), o.gains[ch].k * channel_beta(ch, b.box.lower));
+      }
+    }
+  }
+  EXPECT_GT(witnesses, 0);
+  EXPECT_GT(samples, 1000);
+  // Energy form: a boundary inside P, resolved to the width limit (the
+  // boundary layer is at most a few width-limit slabs: 3 dimensions × 1/32).
+  EXPECT_GT(c.volume[1][0], 0.5);
+  EXPECT_GT(c.volume[1][1], 0.1);
+  EXPECT_LT(c.volume_unresolved, 3.0 * o.width_limit);
 }
 
 }  // namespace
