@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <optional>
 #include <cstdio>
 #include <filesystem>
@@ -95,7 +96,8 @@ std::string box_range_text(const ParamBox& b, const ParamBox& root) {
   std::string s;
   for (int k = 0; k < kParamCount; ++k) {
     if (!(root.upper[k] > root.lower[k]) && !(b.upper[k] > b.lower[k])) continue;
-    s += (s.empty() ? "" : ", ") + std::string(kParamNames[k]) + " ∈ [" + g(b.lower[k]) + ", " + g(b.upper[k]) + "]" +
+    s += (s.empty() ? "" : ", ") + std::string(kParamNames[k]) +
+         (b.lower[k] == b.upper[k] ? " = " + g(b.lower[k]) : " ∈ [" + g(b.lower[k]) + ", " + g(b.upper[k]) + "]") +
          (kParamUnits[k].empty() ? "" : " " + std::string(kParamUnits[k]));
   }
   return s.empty() ? "the nominal point" : s;
@@ -428,13 +430,17 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                     box_range_text(ParamBox{runs[worst].point, runs[worst].point}, o.box) + " (" + runs[worst].source + ").");
     rep.table({"source", "point", "status", "position RMSE (m)", "max |e| second half (m)", "max tilt (rad)"}, rows);
   }
-  rep.heading(2, "Seed Table 5 against ours at the nominal point");
+  rep.heading(2, "Seed Table 5 side by side with ours (nominal point)");
   {
     // cases/paper/table5_stability.csv (SPEC §9 item 6: its λ = 20, k do not match Table 2).
     const fs::path t5 = fs::path(cc.simulation.base_dir).parent_path() / "paper" / "table5_stability.csv";
-    std::vector<std::vector<std::string>> rows;
+    struct T5 {
+      double lambda, k, lambda_bound, dplus_over_b;
+    };
+    std::map<int, T5> seed;
     std::error_code ec;
-    if (fs::exists(t5, ec)) {
+    const bool have_t5 = fs::exists(t5, ec);
+    if (have_t5) {
       // A text column (channel) beside numbers: read the few lines directly.
       std::ifstream in(t5);
       std::string line;
@@ -453,29 +459,50 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
             if (header[k] == name) return std::strtod(cells[k].c_str(), nullptr);
           return std::nan("");
         };
-        const std::string ch = cells.empty() ? "" : cells[0];
-        int c = -1;
         for (int k = 0; k < kChannelCount; ++k)
-          if (ch == kChannelNames[k]) c = k;
-        const ChannelCheck* cur = nullptr;
-        for (const ChannelCheck& x : at_nominal.channels)
-          if (x.channel == c) cur = &x;
-        if (!cur) continue;
-        const double beta = channel_beta(Channel(c), nominal), l5 = col("lambda"), k5 = col("k");
-        const double lb = 1.0 / (beta * o.gains[c].kd);
-        rows.push_back({ch, g(l5), g(k5), g(col("lambda_bound_1_over_b_kd")), g(col("k_bound_dplus_over_b")), g(lb),
-                        g(cur->dplus_upper / beta),
-                        std::string(o.gains[c].lambda > lb && o.gains[c].k * beta > cur->dplus_upper ? "yes" : "no"),
-                        std::string(l5 > lb && k5 * beta > cur->dplus_upper ? "yes" : "no")});
+          if (!cells.empty() && cells[0] == kChannelNames[k])
+            seed[k] = {col("lambda"), col("k"), col("lambda_bound_1_over_b_kd"), col("k_bound_dplus_over_b")};
       }
-      rep.table({"channel", "T5 λ", "T5 k", "T5 1/(b kd)", "T5 d⁺/b", "ours 1/(β kd)", "ours d⁺/β (upper)",
-                 "Table 2 gains pass seed form", "Table 5 λ, k pass seed form"},
-                rows);
-      rep.paragraph("SPEC §9 item 6: Table 5 prints λ = 20 and k = 2.26 … while Table 2's gains are λ = 1–3, k = 19–20; "
-                    "both are checked above against our bounds.");
-    } else {
-      rep.paragraph("cases/paper/table5_stability.csv not found next to the case folder; Table 5 comparison skipped.");
     }
+    // The seed form with gains (λ, k) against our bounds at p̂.
+    auto seed_form = [&](const ChannelCheck& c, double lambda, double k) {
+      const double beta = channel_beta(c.channel, nominal), lb = 1.0 / (beta * o.gains[c.channel].kd);
+      if (lambda <= lb || k * beta <= c.dplus_lower) return std::string("violated");
+      return std::string(lambda > lb && k * beta > c.dplus_upper ? "holds" : "undecided");
+    };
+    std::vector<std::vector<std::string>> rows;
+    json t5_json = json::object();
+    const std::string dash = "—";
+    for (const ChannelCheck& c : at_nominal.channels) {
+      const CertGains& gn = o.gains[c.channel];
+      const double beta = channel_beta(c.channel, nominal), lb = 1.0 / (beta * gn.kd);
+      const auto it = seed.find(c.channel);
+      const bool has = it != seed.end();
+      const T5 t = has ? it->second : T5{std::nan(""), std::nan(""), std::nan(""), std::nan("")};
+      rows.push_back({std::string(kChannelNames[c.channel]), has ? g(t.lambda) : dash, g(gn.lambda),
+                      has ? g(t.lambda_bound) : dash, g(lb), has ? g(t.k) : dash, g(gn.k),
+                      has ? g(t.dplus_over_b) : dash,
+                      "[" + g(c.dplus_lower / beta) + ", " + g(c.dplus_upper / beta) + "]", seed_form(c, gn.lambda, gn.k),
+                      has ? seed_form(c, t.lambda, t.k) : dash});
+      if (has)
+        t5_json[std::string(kChannelNames[c.channel])] = {
+            {"seed", {{"lambda", t.lambda}, {"k", t.k}, {"lambda_bound", t.lambda_bound}, {"dplus_over_beta", t.dplus_over_b}}},
+            {"ours", {{"lambda", gn.lambda}, {"k", gn.k}, {"lambda_bound", lb},
+                      {"dplus_over_beta", {num(c.dplus_lower / beta), num(c.dplus_upper / beta)}}}},
+            {"seed_form_table2_gains", seed_form(c, gn.lambda, gn.k)},
+            {"seed_form_table5_values", seed_form(c, t.lambda, t.k)}};
+    }
+    if (have_t5) doc["seed_table5"] = t5_json;
+    rep.table({"channel", "λ: Table 5", "λ: ours (case gains)", "1/(β kd): Table 5", "1/(β kd): ours", "k: Table 5",
+               "k: ours (case gains)", "d⁺/β: Table 5", "d⁺/β: ours [lower, upper]", "seed form, case gains",
+               "seed form, Table 5's λ and k"},
+              rows);
+    rep.paragraph(have_t5 ? "Table 5 values as printed by the seed (cases/paper/table5_stability.csv; it has no x, y rows). "
+                            "SPEC §9 item 6: Table 5 prints λ = 20 and k = 2.26 … while Table 2's gains are λ = 1–3, "
+                            "k = 19–20; both pairs are checked against our bounds at the nominal point. Our d⁺ is "
+                            "the rigorous bracket of SPEC §8 over the case's (t, x, u) envelope."
+                          : "cases/paper/table5_stability.csv not found next to the case folder; the Table 5 columns "
+                            "are empty.");
   }
   rep.heading(2, "Reproduce");
   rep.code("qcd certify " + case_path + " --out " + out_dir);
