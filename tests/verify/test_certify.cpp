@@ -342,6 +342,36 @@ TEST(Certify, FalsificationPointsAreCornersThenLowDiscrepancyInsideTheBox) {
   EXPECT_EQ(falsification_points(b, 16, 3), pts);  // seeded: reproducible
 }
 
+// The deterministic budget stops the paving at exactly max_boxes boxes, the
+// same boxes every time; the wall-clock limit is only a safety net that marks
+// the result partial (here it fires before the first box).
+TEST(Certify, BoxBudgetIsDeterministicAndTheTimeLimitOnlyMarksPartial) {
+  CertifyOptions o = paper_box_options();
+  o.channels = {kChZ, kChX};
+  o.gains[kChZ] = {2.0, 20.0, 0.11};
+  o.gains[kChX] = {2.0, 20.0, 0.66};
+  o.width_limit = 1.0 / 16;
+  o.max_boxes = 40;
+  const Certificate a = certify(o), b = certify(o);
+  EXPECT_TRUE(a.partial);
+  EXPECT_FALSE(a.timed_out);
+  EXPECT_EQ(a.boxes_examined, 40);
+  EXPECT_EQ(a.message, "stopped at the box budget (max_boxes) with boxes left");
+  ASSERT_EQ(a.boxes.size(), b.boxes.size());
+  for (std::size_t i = 0; i < a.boxes.size(); ++i) {
+    EXPECT_EQ(a.boxes[i].box.lower, b.boxes[i].box.lower);
+    EXPECT_EQ(a.boxes[i].box.upper, b.boxes[i].box.upper);
+    EXPECT_EQ(a.boxes[i].label, b.boxes[i].label);
+  }
+  EXPECT_EQ(a.volume, b.volume);
+  o.time_limit = 1e-9;
+  const Certificate t = certify(o);
+  EXPECT_TRUE(t.partial);
+  EXPECT_TRUE(t.timed_out);
+  EXPECT_EQ(t.verdict, Label::undecided);
+  EXPECT_NE(t.message.find("time_limit"), std::string::npos) << t.message;
+}
+
 TEST(Certify, InvalidOptionsAreAMessageNotACrash) {
   CertifyOptions o = attitude_options();
   o.box.lower[kPM] = 2.0;
