@@ -104,8 +104,11 @@ std::string box_range_text(const ParamBox& b, const ParamBox& root) {
 }
 
 /// 2-D projections of the paving, boxes as rectangles coloured by label.
-std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& root, const std::string& dir,
-                                      std::vector<std::string>* notes) {
+/// `form`: kFormSeed or kFormEnergy colours by that form's labels, −1 by the
+/// selected forms together; `tag` names the files.
+std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& root, const std::string& dir, int form,
+                                      const std::string& tag, std::vector<std::string>* notes) {
+  auto label_of = [&](const CertBox& b) { return form < 0 ? b.label : b.form_label[std::size_t(form)]; };
   std::vector<int> free;
   for (int k = 0; k < kParamCount; ++k)
     if (root.upper[k] > root.lower[k]) free.push_back(k);
@@ -117,7 +120,8 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
   for (auto [px, py] : pairs) {
     reports::Plot plot;
     const std::string xn(kParamNames[px]), yn = py >= 0 ? std::string(kParamNames[py]) : std::string("(none)");
-    plot.title = "paving projected on (" + xn + ", " + yn + "): green holds, red violated, grey undecided";
+    plot.title = (form < 0 ? std::string("paving") : std::string(kFormNames[form]) + " form") + " projected on (" + xn +
+                 ", " + yn + "): green holds, red violated, grey undecided";
     plot.xlabel = xn;
     plot.ylabel = yn;
     std::ostringstream ex;
@@ -127,8 +131,9 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     // the worst label wherever boxes overlap last-drawn on top.
     for (Label order : {Label::holds, Label::undecided, Label::violated}) {
       for (const CertBox& b : cert.boxes) {
-        if (b.label != order) continue;
-        const char* color = b.label == Label::holds ? "#2ca02c" : b.label == Label::violated ? "#d62728" : "#999999";
+        const Label l = label_of(b);
+        if (l != order) continue;
+        const char* color = l == Label::holds ? "#2ca02c" : l == Label::violated ? "#d62728" : "#999999";
         const double y0 = py >= 0 ? b.box.lower[py] : 0.0, y1 = py >= 0 ? b.box.upper[py] : 1.0;
         ex << "set object " << id++ << " rectangle from " << b.box.lower[px] << "," << y0 << " to " << b.box.upper[px]
            << "," << y1 << " fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";
@@ -143,7 +148,8 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     frame.y = {ylo, ylo, yhi, yhi, ylo};
     frame.color = "#000000";
     plot.series.push_back(frame);
-    const std::string file = "paving_" + xn + "_" + (py >= 0 ? std::string(kParamNames[py]) : std::string("line")) + ".svg";
+    const std::string file =
+        "paving_" + tag + xn + "_" + (py >= 0 ? std::string(kParamNames[py]) : std::string("line")) + ".svg";
     std::string err;
     if (reports::render_svg(plot, (fs::path(dir) / file).string(), &err)) files.push_back(file);
     else notes->push_back(file + ": " + err);
@@ -318,7 +324,24 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   // Report
   fs::create_directories(out_dir);
   std::vector<std::string> notes;
-  const std::vector<std::string> plots = paving_plots(cert, o.box, out_dir, &notes);
+  // Projections per form when both are selected (a form with one label on
+  // every leaf gets a sentence instead of a plot).
+  std::vector<std::string> plots;
+  if (o.seed_form && o.energy_form) {
+    for (int f = 0; f < kFormCount; ++f) {
+      bool uniform = true;
+      for (const CertBox& b : cert.boxes) uniform = uniform && b.form_label[std::size_t(f)] == cert.boxes.front().form_label[std::size_t(f)];
+      if (uniform && !cert.boxes.empty()) {
+        notes.push_back(std::string(kFormNames[f]) + " form: every leaf is " +
+                        std::string(label_name(cert.boxes.front().form_label[std::size_t(f)])) + ", no projection drawn");
+        continue;
+      }
+      for (const auto& file : paving_plots(cert, o.box, out_dir, f, std::string(kFormNames[f]) + "_", &notes))
+        plots.push_back(file);
+    }
+  } else {
+    plots = paving_plots(cert, o.box, out_dir, -1, "", &notes);
+  }
   reports::Document rep("Certificate — " + cc.name);
   // The verdict in one sentence, with both sides of every inequality that
   // fails at the nominal point (or at the paving's first witnesses).
@@ -402,7 +425,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                 " boxes examined, " + std::to_string(cert.bound_calls) + " d⁺ computations, " + g(cert.seconds) +
                 " s; width limit " + g(o.width_limit) + " of P per dimension.");
   for (const auto& f : plots) rep.image(f, "2-D projection of the paving (" + f + ")");
-  for (const auto& n : notes) rep.paragraph("Plot skipped: " + n);
+  for (const auto& n : notes) rep.paragraph("Projection: " + n + ".");
   rep.heading(2, "Witnesses");
   {
     std::vector<std::vector<std::string>> rows;
