@@ -56,14 +56,16 @@ LogColumns read_columns(const YamlReader& d) {
   return c;
 }
 
-FreeParameter read_free(const YamlReader& f, IdentParam id, const QuadParams& vehicle) {
+FreeParameter read_free(const YamlReader& f, IdentParam id, const QuadParams& vehicle, const design::ModelTerms& terms) {
   FreeParameter p;
   p.id = id;
   if (f.has("initial")) p.initial = f.number("initial");
   p.lower = f.number("lower", p.lower);
   p.upper = f.number("upper", p.upper);
   if (!(p.lower < p.upper)) f.fail("upper", "a bound above lower = " + std::to_string(p.lower), std::to_string(p.upper));
-  const double x0 = std::isnan(p.initial) ? design::get_param(vehicle, id) : p.initial;
+  if (id == IdentParam::delay && !f.has("lower")) p.lower = 0.0;
+  if (id == IdentParam::delay && p.lower < 0.0) f.fail("lower", "a delay bound >= 0", std::to_string(p.lower));
+  const double x0 = std::isnan(p.initial) ? design::get_param(vehicle, terms, id) : p.initial;
   if (x0 < p.lower || x0 > p.upper)
     f.fail(f.has("initial") ? "initial" : "lower",
            "the start value within [lower, upper] = [" + std::to_string(p.lower) + ", " + std::to_string(p.upper) + "]",
@@ -78,7 +80,7 @@ FreeParameter read_free(const YamlReader& f, IdentParam id, const QuadParams& ve
   return p;
 }
 
-std::vector<FreeParameter> read_free_list(const YamlReader& s, const QuadParams& vehicle) {
+std::vector<FreeParameter> read_free_list(const YamlReader& s, const QuadParams& vehicle, const design::ModelTerms& terms) {
   std::vector<FreeParameter> out;
   if (!s.has("free")) s.fail("free", "a mapping of the parameters to estimate (" + design::param_names_list() + ")");
   auto parse_name = [&](const std::string& name) {
@@ -94,6 +96,7 @@ std::vector<FreeParameter> read_free_list(const YamlReader& s, const QuadParams&
       if (!n.IsScalar()) s.fail("free", "parameter names", "a non-scalar entry");
       FreeParameter f;
       f.id = parse_name(n.as<std::string>());
+      if (f.id == IdentParam::delay) f.lower = 0.0;
       out.push_back(f);
     }
   } else {
@@ -105,9 +108,10 @@ std::vector<FreeParameter> read_free_list(const YamlReader& s, const QuadParams&
         m.node(name);
         FreeParameter f;
         f.id = id;
+        if (f.id == IdentParam::delay) f.lower = 0.0;
         out.push_back(f);
       } else {
-        out.push_back(read_free(m.map(name), id, vehicle));
+        out.push_back(read_free(m.map(name), id, vehicle, terms));
       }
     }
     m.finish();
@@ -190,11 +194,36 @@ IdentifyCase load_identify_case(const std::string& path) {
   else if (solver == "sparse_normal_cholesky") o.linear_solver = design::LinearSolver::sparse_normal_cholesky;
   else s.fail("linear_solver", "sparse_schur or sparse_normal_cholesky", "'" + solver + "'");
   o.max_iterations = int(s.integer("max_iterations", o.max_iterations, 0, 100000));
+  // Ceres' convergence tests: relative cost change, relative step, max gradient.
+  o.function_tolerance = s.positive_number("function_tolerance", o.function_tolerance);
+  o.parameter_tolerance = s.positive_number("parameter_tolerance", o.parameter_tolerance);
+  o.gradient_tolerance = s.positive_number("gradient_tolerance", o.gradient_tolerance);
   o.num_threads = int(s.integer("threads", o.num_threads, 1, 256));
   o.equation_error_guess = s.boolean("equation_error_guess", o.equation_error_guess);
   o.rank_tolerance = s.positive_number("rank_tolerance", o.rank_tolerance);
   if (o.rank_tolerance >= 1.0) s.fail("rank_tolerance", "a number in (0, 1)", std::to_string(o.rank_tolerance));
-  o.free = read_free_list(s, o.vehicle);
+  if (s.has("model")) {
+    // Fixed values of the model terms beyond the vehicle (free ones start there).
+    const YamlReader mt = s.map("model");
+    if (mt.has("torque_bias")) {
+      const std::vector<double> b = mt.numbers("torque_bias", 3);
+      o.terms.torque_bias = Vec3<double>(b[0], b[1], b[2]);
+    }
+    o.terms.delay = mt.number("delay", 0.0);
+    if (!(o.terms.delay >= 0.0) || !std::isfinite(o.terms.delay))
+      mt.fail("delay", "a command delay >= 0 (s)", std::to_string(o.terms.delay));
+    mt.finish();
+  }
+  if (s.has("noise")) {
+    const YamlReader nz = s.map("noise");
+    const std::string method = nz.text("method", "sensor");
+    if (method == "sensor") o.noise_from_residuals = false;
+    else if (method == "residuals") o.noise_from_residuals = true;
+    else nz.fail("method", "sensor (second differences) or residuals (spread of a first fit's residuals)", "'" + method + "'");
+    o.first_stage_iterations = int(nz.integer("first_stage_iterations", o.first_stage_iterations, 1, 100000));
+    nz.finish();
+  }
+  o.free = read_free_list(s, o.vehicle, o.terms);
   c.reference_curves = read_reference_curves(s);
   s.finish();
   root.finish();

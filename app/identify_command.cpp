@@ -84,10 +84,13 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
                     {"mean", st.mean}, {"samples", st.samples}};
   j["signals"] = sig;
   j["hover_command"] = number_or_null(design::hover_command(s.fitted));
+  j["model_terms"] = {{"torque_bias", {s.fitted_terms.torque_bias(0), s.fitted_terms.torque_bias(1), s.fitted_terms.torque_bias(2)}},
+                      {"delay", s.fitted_terms.delay}};
+  j["noise_method"] = s.noise_method;
   return j;
 }
 
-std::string vehicle_yaml(const QuadParams& p, const std::string& source) {
+std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, const std::string& source) {
   std::ostringstream y;
   y.precision(17);
   y << "# Vehicle identified by `qcd identify`; load it with `vehicle:` in a case file.\n";
@@ -104,6 +107,10 @@ std::string vehicle_yaml(const QuadParams& p, const std::string& source) {
     y << "    - {position: [" << r.position(0) << ", " << r.position(1) << ", " << r.position(2) << "], spin: " << r.spin
       << "}\n";
   y << "  yaw_per_thrust: " << p.layout.yaw_per_thrust << "\n";
+  y << "# Identification-model terms that are not vehicle parameters (identification.json, model_terms):\n";
+  y << "#   torque_bias: [" << terms.torque_bias(0) << ", " << terms.torque_bias(1) << ", " << terms.torque_bias(2)
+    << "] N m (constant body torque)\n";
+  y << "#   delay: " << terms.delay << " s (logged command to motor lag)\n";
   return y.str();
 }
 
@@ -212,7 +219,7 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
     p.actuator.c2 = c2;
     cr.push_back({name, fmt(c0, "%.4g"), fmt(c1, "%.4g"), fmt(c2, "%.4g"), fmt(design::hover_command(p), "%.4f"),
                   fmt(c0 + 0.5 * c1 + 0.25 * c2, "%.4f"), fmt(c0 + c1 + c2, "%.4f"),
-                  fmt(design::thrust_curve_rms(log, s.segments, p, c.options.gap_factor), "%.4g")});
+                  fmt(design::thrust_curve_rms(log, s.segments, p, c.options.gap_factor, s.fitted_terms.delay), "%.4g")});
   };
   curve_row("this fit", s.fitted.actuator.c0, s.fitted.actuator.c1, s.fitted.actuator.c2);
   curve_row("case start", c.options.vehicle.actuator.c0, c.options.vehicle.actuator.c1, c.options.vehicle.actuator.c2);
@@ -220,6 +227,26 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   d.table({"curve", "c0", "c1", "c2", "hover u", "f(0.5) N", "f(1) N", "RMS sf (m/s^2)"}, cr);
   d.paragraph("Mean motor command while the log hovers (|a_z - g| < 1 m/s^2, |omega| < 0.5 rad/s), 5th to 95th "
               "percentile: [" + fmt(range.first, "%.4f") + ", " + fmt(range.second, "%.4f") + "].");
+
+  d.heading(2, "Rigid-body and motor parameters against the case's vehicle");
+  d.paragraph("The case's vehicle values (for the crazyflie2 preset: Foerster 2015 inertias, the Bitcraze firmware "
+              "thrustToTorque) next to the fit. Vehicle source: " + c.options.vehicle.source);
+  {
+    std::vector<std::vector<std::string>> vr;
+    for (const auto& e : s.parameters) {
+      const double ref = design::get_param(c.options.vehicle, c.options.terms, e.id);
+      vr.push_back({e.name, fmt(ref), fmt(e.value), ref != 0.0 ? fmt(e.value / ref, "%.3f") : "—",
+                    e.identifiable && std::isfinite(e.std) ? fmt(e.std, "%.3g") : "—"});
+    }
+    d.table({"parameter", "case vehicle", "fitted", "fitted / vehicle", "std"}, vr);
+    const double w = s.fitted.m * s.fitted.g;
+    d.paragraph("Model terms: constant body torque [" + fmt(s.fitted_terms.torque_bias(0), "%.3g") + ", " +
+                fmt(s.fitted_terms.torque_bias(1), "%.3g") + ", " + fmt(s.fitted_terms.torque_bias(2), "%.3g") +
+                "] N m (as a centre-of-mass offset at hover thrust: x = tau_by/(m g) = " +
+                fmt(1e3 * s.fitted_terms.torque_bias(1) / w, "%.3g") + " mm, y = -tau_bx/(m g) = " +
+                fmt(-1e3 * s.fitted_terms.torque_bias(0) / w, "%.3g") + " mm); command delay " +
+                fmt(1e3 * s.fitted_terms.delay, "%.4g") + " ms. Whitening levels: " + s.noise_method + ".");
+  }
 
   if (!plots.empty()) {
     d.heading(2, "Measured and predicted signals");
@@ -281,7 +308,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
                                 "specific_force_z", "specific_force_z_pred"},
                                rows));
   write_file_atomic(out_dir + "/vehicle.yaml",
-                    vehicle_yaml(s.fitted, "qcd identify " + case_path + " --data " + data_path));
+                    vehicle_yaml(s.fitted, s.fitted_terms, "qcd identify " + case_path + " --data " + data_path));
   write_file_atomic(out_dir + "/report.md", report.markdown());
   write_file_atomic(out_dir + "/index.html", report.html());
   write_file_atomic(out_dir + "/identification.json", identification_json(c, s, data_path).dump(2) + "\n");

@@ -21,7 +21,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr IdentParam kAllParams[] = {IdentParam::T_m, IdentParam::c0,  IdentParam::c1,  IdentParam::c2,
                                      IdentParam::K_tau, IdentParam::Jxx, IdentParam::Jyy, IdentParam::Jzz,
-                                     IdentParam::Jr,  IdentParam::m};
+                                     IdentParam::Jr,  IdentParam::m,   IdentParam::tau_bx, IdentParam::tau_by,
+                                     IdentParam::tau_bz, IdentParam::delay};
 constexpr const char* kSignalNames[4] = {"gyro_x", "gyro_y", "gyro_z", "specific_force_z"};
 constexpr const char* kSignalUnits[4] = {"rad/s", "rad/s", "rad/s", "m/s^2"};
 
@@ -43,6 +44,10 @@ std::string_view param_name(IdentParam p) {
     case IdentParam::Jzz: return "Jzz";
     case IdentParam::Jr: return "Jr";
     case IdentParam::m: return "m";
+    case IdentParam::tau_bx: return "tau_bx";
+    case IdentParam::tau_by: return "tau_by";
+    case IdentParam::tau_bz: return "tau_bz";
+    case IdentParam::delay: return "delay";
   }
   return "?";
 }
@@ -88,8 +93,9 @@ bool IdentificationOptions::IsValid(std::string* error) const {
     const FreeParameter& f = free[i];
     const std::string name(param_name(f.id));
     for (std::size_t j = 0; j < i; ++j) check(free[j].id != f.id, "parameter " + name + " is freed twice");
-    const double x0 = std::isnan(f.initial) ? get_param(vehicle, f.id) : f.initial;
+    const double x0 = std::isnan(f.initial) ? get_param(vehicle, terms, f.id) : f.initial;
     check(std::isfinite(x0), name + ": initial value must be finite");
+    if (f.id == IdentParam::delay) check(x0 >= 0.0, "delay: initial value must be >= 0");
     check(f.lower < f.upper, name + ": lower bound must be below the upper bound");
     check(x0 >= f.lower && x0 <= f.upper, name + ": initial value " + std::to_string(x0) + " outside its bounds");
     check(f.prior_std >= 0.0 && std::isfinite(f.prior_std), name + ": prior std must be finite and >= 0");
@@ -106,6 +112,9 @@ bool IdentificationOptions::IsValid(std::string* error) const {
   check(loss_scale > 0.0, "loss scale must be > 0");
   check(max_iterations >= 0, "max_iterations must be >= 0");
   check(num_threads >= 1, "num_threads must be >= 1");
+  check(terms.torque_bias.allFinite(), "the torque bias must be finite");
+  check(std::isfinite(terms.delay) && terms.delay >= 0.0, "the command delay must be finite and >= 0");
+  check(first_stage_iterations >= 1, "first_stage_iterations must be >= 1");
   check(rank_tolerance > 0.0 && rank_tolerance < 1.0, "rank_tolerance must lie in (0, 1)");
   for (int i = 0; i < 4; ++i)
     check(std::isnan(noise_sigma(i)) || noise_sigma(i) > 0.0, "a given noise sigma must be > 0");
@@ -181,54 +190,66 @@ double estimate_noise_sigma(const std::vector<std::vector<double>>& pieces) {
 
 namespace {
 
-/// The rotational dynamics of SPEC §2's rigid-body model with the actuator
-/// lag, for body rates and actuator states, the command held.
-template <class T>
-struct RateModel {
-  const QuadParamsTpl<T>& p;
-  Mat4<T> mix;  // wrench_matrix(layout): [uz, τx, τy, τz] = mix·f
-
-  explicit RateModel(const QuadParamsTpl<T>& params) : p(params), mix(wrench_matrix(params.layout)) {}
-
-  RateState<T> derivative(const RateState<T>& x, const Vec4<T>& command) const {
-    const Vec3<T> omega = x.template head<3>();
-    const Vec4<T> a = x.template tail<4>();
-    const Vec4<T> f = rotor_thrusts(p.actuator, a);
-    const Vec4<T> wrench = mix.lazyProduct(f);
-    const T omega_bar = net_rotor_speed(p.layout, rotor_speeds(p.actuator, a));
-    RateState<T> dx;
-    dx.template head<3>() = body_rate_derivative(p, omega, Vec3<T>(wrench(1), wrench(2), wrench(3)), omega_bar,
-                                                 Vec3<T>(Vec3<T>::Zero()));
-    dx.template tail<4>() = actuator_rate(p.actuator, a, command);
-    return dx;
-  }
-
-  /// Accelerometer z (SPEC §2 specific_force, level attitude, no external force).
-  T specific_force_z(const RateState<T>& x) const {
-    RotorOutput<T> rotors;
-    rotors.thrusts = rotor_thrusts(p.actuator, Vec4<T>(x.template tail<4>()));
-    rotors.inputs = Vec4<T>(rotors.thrusts.sum(), T(0), T(0), T(0));
-    rotors.speeds = Vec4<T>::Zero();
-    rotors.omega_bar = T(0);
-    RigidVec<T> s = RigidVec<T>::Zero();
-    s(kRbQuat) = T(1);
-    return specific_force(p, s, rotors, Vec3<T>(Vec3<T>::Zero()))(2);
-  }
-};
-
-/// Integrates one segment with RK4 over the logged steps, the logged command
-/// held from each sample to the next; calls visit(k, state at t_k).
+/// Integrates one segment of the rotational part of SPEC §2's rigid-body
+/// model, J ω̇ = τ + τ_b − ω × Jω + Jr·ω × (0, 0, Ω̄), with the `command`
+/// actuator over the logged steps, the (delayed) logged command held from
+/// each sample to the next. The first-order lag is linear, so the actuator
+/// states are advanced exactly (a ← u + (a − u)·e^{−h/T_m}, also at the half
+/// step); the body rates by RK4 with those exact actuator states at the
+/// stage times. Calls visit(k, state at t_k, accelerometer z at t_k), the
+/// accelerometer z being SPEC §2's specific_force at level attitude without
+/// external force, Σ f_i / m.
 template <class T, class Visit>
-void simulate_segment(const QuadParamsTpl<T>& p, const FlightLog& log, const Segment& seg, const RateState<T>& x0,
-                      Visit&& visit) {
-  const RateModel<T> model(p);
-  RateState<T> x = x0;
+void simulate_segment(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& terms, bool delayed, const FlightLog& log,
+                      const Segment& seg, const RateState<T>& x0, Visit&& visit) {
+  const Mat4<T> mix = wrench_matrix(p.layout);  // [uz, τx, τy, τz] = mix·f
+  const Vec3<T> j(p.Jxx, p.Jyy, p.Jzz);
+  const Vec3<T> j_inv(T(1) / p.Jxx, T(1) / p.Jyy, T(1) / p.Jzz);
+  const T inv_tm = T(1) / p.actuator.time_constant;
+  const T inv_m = T(1) / p.m;
+  struct Forces {
+    Vec3<T> torque;
+    T omega_bar, thrust;
+  };
+  const auto forces = [&](const Vec4<T>& a) {
+    const Vec4<T> f = rotor_thrusts(p.actuator, a);
+    Forces out;
+    for (int r = 0; r < 3; ++r)
+      out.torque(r) = mix(r + 1, 0) * f(0) + mix(r + 1, 1) * f(1) + mix(r + 1, 2) * f(2) + mix(r + 1, 3) * f(3) +
+                      terms.torque_bias(r);
+    out.omega_bar = net_rotor_speed(p.layout, rotor_speeds(p.actuator, a));
+    out.thrust = f(0) + f(1) + f(2) + f(3);
+    return out;
+  };
+  const auto rate_dot = [&](const Vec3<T>& w, const Forces& F) {
+    const Vec3<T> jw = j.cwiseProduct(w);
+    const Vec3<T> total = F.torque - w.cross(jw) + p.Jr * Vec3<T>(w(1) * F.omega_bar, -w(0) * F.omega_bar, T(0));
+    return Vec3<T>(total.cwiseProduct(j_inv));
+  };
+  Vec3<T> w = x0.template head<3>();
+  Vec4<T> a = x0.template tail<4>();
+  Forces f0 = forces(a);
+  RateState<T> x;
   for (std::size_t k = seg.begin; k < seg.end; ++k) {
-    visit(k, x, model);
+    x << w, a;
+    visit(k, x, T(f0.thrust * inv_m));
     if (k + 1 == seg.end) break;
-    const Vec4<T> u = log.command[k].template cast<T>();
+    const Vec4<T> u = delayed ? delayed_command(log, k, terms.delay) : Vec4<T>(log.command[k].template cast<T>());
     const double h = log.t[k + 1] - log.t[k];
-    x = rk4_step([&](double, const RateState<T>& s) { return model.derivative(s, u); }, log.t[k], x, h);
+    using std::exp;
+    const T e_half = exp(T(-0.5 * h) * inv_tm);
+    const Vec4<T> du = a - u;
+    const Forces fm = forces(Vec4<T>(u + du * e_half));
+    const Vec4<T> a_end = u + du * (e_half * e_half);
+    const Forces f1 = forces(a_end);
+    const T hh(0.5 * h), hf(h);
+    const Vec3<T> k1 = rate_dot(w, f0);
+    const Vec3<T> k2 = rate_dot(Vec3<T>(w + hh * k1), fm);
+    const Vec3<T> k3 = rate_dot(Vec3<T>(w + hh * k2), fm);
+    const Vec3<T> k4 = rate_dot(Vec3<T>(w + hf * k3), f1);
+    w += T(h / 6.0) * (k1 + T(2) * k2 + T(2) * k3 + k4);
+    a = a_end;
+    f0 = f1;
   }
 }
 
@@ -260,6 +281,8 @@ T robustify(const T& r, RobustLoss kind, double c) {
 struct ModelContext {
   const FlightLog* log = nullptr;
   QuadParams base;                  ///< fixed parameter values
+  ModelTerms base_terms;            ///< fixed model-term values
+  bool delayed = false;             ///< the delay is free or nonzero
   std::vector<IdentParam> free;     ///< free parameters, in block order
   std::vector<double> scale;        ///< parameter = θ·scale
   Vec4<double> sigma;               ///< whitening noise levels
@@ -284,18 +307,20 @@ class SegmentCost final : public ceres::CostFunction {
     const std::size_t n = ctx_->free.size();
     if (n <= 4) return evaluate<ceres::Jet<double, 11>, 11>(parameters, residuals, jacobians);
     if (n <= 8) return evaluate<ceres::Jet<double, 15>, 15>(parameters, residuals, jacobians);
-    if (n <= std::size_t(kMaxFreeParameters)) return evaluate<ceres::Jet<double, 17>, 17>(parameters, residuals, jacobians);
+    if (n <= 11) return evaluate<ceres::Jet<double, 18>, 18>(parameters, residuals, jacobians);
+    if (n <= std::size_t(kMaxFreeParameters)) return evaluate<ceres::Jet<double, 21>, 21>(parameters, residuals, jacobians);
     return false;
   }
 
   /// Predicted gyro and specific force at every sample (double), for statistics and plots.
   void predict(const double* state, const std::vector<double>& theta, std::vector<Vec4<double>>* out) const {
     QuadParams p = ctx_->base;
-    for (std::size_t i = 0; i < ctx_->free.size(); ++i) set_param(&p, ctx_->free[i], theta[i] * ctx_->scale[i]);
+    ModelTerms terms = ctx_->base_terms;
+    for (std::size_t i = 0; i < ctx_->free.size(); ++i) set_param(&p, &terms, ctx_->free[i], theta[i] * ctx_->scale[i]);
     RateState<double> x0;
     for (int i = 0; i < 7; ++i) x0(i) = state[i];
-    simulate_segment(p, *ctx_->log, seg_, x0, [&](std::size_t, const RateState<double>& x, const RateModel<double>& m) {
-      out->emplace_back(x(0), x(1), x(2), m.specific_force_z(x));
+    simulate_segment(p, terms, ctx_->delayed, *ctx_->log, seg_, x0, [&](std::size_t, const RateState<double>& x, double sf) {
+      out->emplace_back(x(0), x(1), x(2), sf);
     });
   }
 
@@ -304,10 +329,11 @@ class SegmentCost final : public ceres::CostFunction {
   bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
     const std::size_t nfree = ctx_->free.size();
     QuadParamsTpl<T> p = ctx_->base.template cast<T>();
+    ModelTermsTpl<T> terms = ctx_->base_terms.template cast<T>();
     for (std::size_t i = 0; i < nfree; ++i) {
       T v(parameters[1 + i][0] * ctx_->scale[i]);
       if constexpr (N > 0) v.v[7 + i] = ctx_->scale[i];
-      set_param(&p, ctx_->free[i], v);
+      set_param(&p, &terms, ctx_->free[i], v);
     }
     RateState<T> x0;
     for (int i = 0; i < 7; ++i) {
@@ -316,11 +342,11 @@ class SegmentCost final : public ceres::CostFunction {
     }
     const FlightLog& log = *ctx_->log;
     bool finite = true;
-    simulate_segment(p, log, seg_, x0, [&](std::size_t k, const RateState<T>& x, const RateModel<T>& m) {
+    simulate_segment(p, terms, ctx_->delayed, log, seg_, x0, [&](std::size_t k, const RateState<T>& x, const T& sf) {
       const int row0 = int(4 * (k - seg_.begin));
       T r[4];
       for (int a = 0; a < 3; ++a) r[a] = (x(a) - T(log.gyro[k](a))) / T(ctx_->sigma(a));
-      r[3] = (m.specific_force_z(x) - T(log.specific_force_z[k])) / T(ctx_->sigma(3));
+      r[3] = (sf - T(log.specific_force_z[k])) / T(ctx_->sigma(3));
       for (int j = 0; j < 4; ++j) {
         const T rr = robustify(r[j], ctx_->loss, ctx_->loss_scale);
         const int row = row0 + j;
@@ -380,27 +406,50 @@ class ProgressCallback final : public ceres::IterationCallback {
   bool* partial_;
 };
 
-/// The vehicle with the free parameters at their start values.
+/// The vehicle and model terms with the free parameters at their start values.
 QuadParams start_vehicle(const IdentificationOptions& opt) {
   QuadParams p = opt.vehicle;
+  ModelTerms m = opt.terms;
   for (const auto& f : opt.free)
-    if (!std::isnan(f.initial)) set_param(&p, f.id, f.initial);
+    if (!std::isnan(f.initial)) set_param(&p, &m, f.id, f.initial);
   return p;
+}
+ModelTerms start_terms(const IdentificationOptions& opt) {
+  QuadParams p = opt.vehicle;
+  ModelTerms m = opt.terms;
+  for (const auto& f : opt.free)
+    if (!std::isnan(f.initial)) set_param(&p, &m, f.id, f.initial);
+  return m;
 }
 
 /// Lagged commands over the whole log (exact zero-order-hold lag), restarted
 /// at the command after every gap and every all-motors-off sample.
-std::vector<Vec4<double>> lagged_commands(const FlightLog& log, double time_constant, double gap) {
-  std::vector<Vec4<double>> a(log.size());
-  for (std::size_t k = 0; k < log.size(); ++k) {
-    if (k == 0 || log.t[k] - log.t[k - 1] > gap || log.command[k - 1].maxCoeff() <= 0.0) {
-      a[k] = log.command[k];
+/// The delayed held command of every log step (delayed_command).
+/// Only samples [lo, hi) are computed (the others hold the logged command).
+std::vector<Vec4<double>> delayed_commands(const FlightLog& log, double delay, std::size_t lo = 0,
+                                           std::size_t hi = std::numeric_limits<std::size_t>::max()) {
+  std::vector<Vec4<double>> u = log.command;
+  for (std::size_t k = lo; k < std::min(hi, log.size()); ++k) u[k] = delayed_command(log, k, delay);
+  return u;
+}
+/// The same with the delayed commands `u` given; samples [lo, hi) only, the
+/// lag started at lo (the caller leaves enough samples before its data).
+std::vector<Vec4<double>> lagged_commands(const FlightLog& log, const std::vector<Vec4<double>>& u, double time_constant,
+                                          double gap, std::size_t lo = 0,
+                                          std::size_t hi = std::numeric_limits<std::size_t>::max()) {
+  std::vector<Vec4<double>> a(log.size(), Vec4<double>::Zero());
+  for (std::size_t k = lo; k < std::min(hi, log.size()); ++k) {
+    if (k == lo || log.t[k] - log.t[k - 1] > gap || log.command[k - 1].maxCoeff() <= 0.0) {
+      a[k] = u[k];
       continue;
     }
     const double alpha = std::exp(-(log.t[k] - log.t[k - 1]) / time_constant);
-    a[k] = log.command[k - 1] + alpha * (a[k - 1] - log.command[k - 1]);
+    a[k] = u[k - 1] + alpha * (a[k - 1] - u[k - 1]);
   }
   return a;
+}
+std::vector<Vec4<double>> lagged_commands(const FlightLog& log, double time_constant, double gap, double delay = 0.0) {
+  return lagged_commands(log, delayed_commands(log, delay), time_constant, gap);
 }
 
 double scale_for(const FreeParameter& f, double x0, const QuadParams& p) {
@@ -408,6 +457,10 @@ double scale_for(const FreeParameter& f, double x0, const QuadParams& p) {
   if (f.prior_std > 0.0) return f.prior_std;
   if (std::isfinite(f.lower) && std::isfinite(f.upper)) return 0.5 * (f.upper - f.lower);
   if (f.id == IdentParam::c0) return std::max(0.01 * (std::abs(p.actuator.c1) + std::abs(p.actuator.c2)), 1e-6);
+  // A torque bias of 1 % of hover thrust on the arm; a delay of 10 ms.
+  if (f.id == IdentParam::tau_bx || f.id == IdentParam::tau_by || f.id == IdentParam::tau_bz)
+    return std::max(0.01 * p.m * p.g * p.l, 1e-9);
+  if (f.id == IdentParam::delay) return 0.01;
   return 1.0;
 }
 
@@ -434,19 +487,45 @@ double clamp_to(const IdentificationOptions& opt, IdentParam id, double v) {
 // ---------------------------------------------------------------- equation error
 
 QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segment>& segments,
-                                   const IdentificationOptions& opt) {
+                                   const IdentificationOptions& opt, ModelTerms* terms_out) {
   QuadParams p = start_vehicle(opt);
+  ModelTerms terms = start_terms(opt);
+  if (terms_out) *terms_out = terms;
   if (segments.empty()) return p;
   const double gap = opt.gap_factor * median_step(log);
   const bool tm_free = is_free(opt, IdentParam::T_m);
+  const bool delay_free = is_free(opt, IdentParam::delay);
   const IdentParam cs[3] = {IdentParam::c0, IdentParam::c1, IdentParam::c2};
   std::vector<int> c_free;
   for (int j = 0; j < 3; ++j)
     if (is_free(opt, cs[j])) c_free.push_back(j);
 
-  // 1. Thrust: m·a_z = Σ_i (c0 + c1 a_i + c2 a_i²), a the lagged command.
-  auto fit_thrust = [&](double tm, Vec3<double>* c_out) {
-    const auto a = lagged_commands(log, tm, gap);
+  // 1. Thrust: m·a_z = Σ_i (c0 + c1 a_i + c2 a_i²), a the delayed, lagged command.
+  // The delayed commands of the last delay asked for (the searches below
+  // refit T_m many times per delay).
+  // Only the samples of the segments and a warm-up of 10 T_m before them
+  // (e^-10 of the lag's start value left) are computed.
+  std::size_t data_hi = 0;
+  for (const auto& s : segments) data_hi = std::max(data_hi, s.end);
+  const double t_first = log.t[segments.front().begin];
+  auto index_before = [&](double t) {
+    return std::size_t(std::lower_bound(log.t.begin(), log.t.end(), t) - log.t.begin());
+  };
+  const std::size_t u_lo = index_before(t_first - 5.2);
+  double cached_delay = terms.delay;
+  std::vector<Vec4<double>> cached_u = delayed_commands(log, cached_delay, u_lo, data_hi);
+  auto commands_for = [&](double delay) -> const std::vector<Vec4<double>>& {
+    if (delay != cached_delay) {
+      cached_delay = delay;
+      cached_u = delayed_commands(log, delay, u_lo, data_hi);
+    }
+    return cached_u;
+  };
+  auto lag_for = [&](double tm, double delay) {
+    return lagged_commands(log, commands_for(delay), tm, gap, index_before(t_first - 10.0 * tm - 0.1), data_hi);
+  };
+  auto fit_thrust = [&](double tm, double delay, Vec3<double>* c_out) {
+    const auto a = lag_for(tm, delay);
     Vec3<double> c(p.actuator.c0, p.actuator.c1, p.actuator.c2);
     std::vector<std::array<double, 4>> rows;  // basis 4, Σa, Σa², target
     for (const auto& s : segments)
@@ -489,141 +568,218 @@ QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segme
     *c_out = c;
     return sse;
   };
-
-  double tm = p.actuator.time_constant;
-  Vec3<double> c;
-  if (tm_free) {
+  // T_m by a log grid and a golden-section refinement of the thrust fit.
+  auto search_tm = [&](double delay, int n_grid, int n_golden) {
+    double tm = p.actuator.time_constant;
+    Vec3<double> c;
+    if (!tm_free) return tm;
     const FreeParameter* f = find_free(opt, IdentParam::T_m);
     const double lo = std::max(f->lower, 1e-3), hi = std::min(f->upper, 0.5);
-    if (lo < hi) {
-      const int n = 24;
-      double best = std::numeric_limits<double>::infinity();
-      int best_i = 0;
-      std::vector<double> grid(n);
-      for (int i = 0; i < n; ++i) {
-        grid[i] = lo * std::pow(hi / lo, double(i) / (n - 1));
-        const double e = fit_thrust(grid[i], &c);
-        if (e < best) { best = e; best_i = i; }
+    if (!(lo < hi)) return tm;
+    double best = std::numeric_limits<double>::infinity();
+    int best_i = 0;
+    std::vector<double> grid(static_cast<std::size_t>(n_grid));
+    for (int i = 0; i < n_grid; ++i) {
+      grid[std::size_t(i)] = lo * std::pow(hi / lo, double(i) / (n_grid - 1));
+      const double e = fit_thrust(grid[std::size_t(i)], delay, &c);
+      if (e < best) { best = e; best_i = i; }
+    }
+    double a = std::log(grid[std::size_t(std::max(best_i - 1, 0))]);
+    double b = std::log(grid[std::size_t(std::min(best_i + 1, n_grid - 1))]);
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = fit_thrust(std::exp(x1), delay, &c), f2 = fit_thrust(std::exp(x2), delay, &c);
+    for (int it = 0; it < n_golden; ++it) {
+      if (f1 < f2) { b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = fit_thrust(std::exp(x1), delay, &c); }
+      else { a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = fit_thrust(std::exp(x2), delay, &c); }
+    }
+    tm = std::exp(0.5 * (a + b));
+    if (fit_thrust(tm, delay, &c) > best) tm = grid[std::size_t(best_i)];
+    return tm;
+  };
+  auto set_thrust = [&](QuadParams* q, double tm, const Vec3<double>& c) {
+    if (tm_free) q->actuator.time_constant = clamp_to(opt, IdentParam::T_m, tm);
+    for (int j : c_free) {
+      const double v = clamp_to(opt, cs[j], c(j));
+      if (j == 0) q->actuator.c0 = v;
+      if (j == 1) q->actuator.c1 = v;
+      if (j == 2) q->actuator.c2 = v;
+    }
+  };
+
+  // 2. Torques: J ω̇ + ω × Jω − Jr ω × (0, 0, Ω̄) − τ_b = τ, linear in
+  // q = (Jxx, Jyy, Jzz, K_τ, Jr, τ_bx, τ_by, τ_bz).
+  constexpr int kQ = 8;
+  using QVec = Eigen::Matrix<double, kQ, 1>;
+  const IdentParam qs[kQ] = {IdentParam::Jxx,    IdentParam::Jyy,    IdentParam::Jzz,    IdentParam::K_tau,
+                             IdentParam::Jr,     IdentParam::tau_bx, IdentParam::tau_by, IdentParam::tau_bz};
+  std::vector<int> q_free;
+  for (int j = 0; j < kQ; ++j)
+    if (is_free(opt, qs[j])) q_free.push_back(j);
+  // The smoothed rates and their local-regression derivatives (independent of the parameters).
+  struct RateSample { std::size_t k; Vec3<double> w, wd; };
+  std::vector<RateSample> rates;
+  if (!q_free.empty()) {
+    const int half = 8;  // local-regression half-width (samples)
+    for (const auto& s : segments) {
+      for (std::size_t k = s.begin; k < s.end; ++k) {
+        const std::size_t lo = k >= s.begin + half ? k - half : s.begin;
+        const std::size_t hi = std::min(k + half + 1, s.end);
+        if (hi - lo < 5) continue;
+        double tm_mean = 0.0;
+        Vec3<double> w_mean = Vec3<double>::Zero();
+        for (std::size_t j = lo; j < hi; ++j) { tm_mean += log.t[j]; w_mean += log.gyro[j]; }
+        tm_mean /= double(hi - lo);
+        w_mean /= double(hi - lo);
+        double stt = 0.0;
+        Vec3<double> stw = Vec3<double>::Zero();
+        for (std::size_t j = lo; j < hi; ++j) {
+          stt += (log.t[j] - tm_mean) * (log.t[j] - tm_mean);
+          stw += (log.t[j] - tm_mean) * (log.gyro[j] - w_mean);
+        }
+        const Vec3<double> wd = stw / stt;
+        rates.push_back({k, w_mean + wd * (log.t[k] - tm_mean), wd});
       }
-      // Golden-section refinement in log T_m between the neighbours of the best grid point.
-      double a = std::log(grid[std::max(best_i - 1, 0)]), b = std::log(grid[std::min(best_i + 1, n - 1)]);
-      const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-      double x1 = b - g * (b - a), x2 = a + g * (b - a);
-      double f1 = fit_thrust(std::exp(x1), &c), f2 = fit_thrust(std::exp(x2), &c);
-      for (int it = 0; it < 30; ++it) {
-        if (f1 < f2) { b = x2; x2 = x1; f2 = f1; x1 = b - g * (b - a); f1 = fit_thrust(std::exp(x1), &c); }
-        else { a = x1; x1 = x2; f1 = f2; x2 = a + g * (b - a); f2 = fit_thrust(std::exp(x2), &c); }
-      }
-      tm = std::exp(0.5 * (a + b));
-      if (fit_thrust(tm, &c) > best) { tm = grid[best_i]; }
     }
   }
-  fit_thrust(tm, &c);
-  if (tm_free) p.actuator.time_constant = clamp_to(opt, IdentParam::T_m, tm);
-  for (int j : c_free) {
-    const double v = clamp_to(opt, cs[j], c(j));
-    if (j == 0) p.actuator.c0 = v;
-    if (j == 1) p.actuator.c1 = v;
-    if (j == 2) p.actuator.c2 = v;
+  const QVec q0 = [&] {
+    QVec v;
+    v << p.Jxx, p.Jyy, p.Jzz, p.layout.yaw_per_thrust, p.Jr, terms.torque_bias(0), terms.torque_bias(1),
+        terms.torque_bias(2);
+    return v;
+  }();
+  QVec qscale;
+  for (int j = 0; j < kQ; ++j) {
+    const FreeParameter* f = find_free(opt, qs[j]);
+    qscale(j) = std::abs(q0(j)) > 0 ? std::abs(q0(j)) : (f ? scale_for(*f, 0.0, p) : 1e-8);
   }
-
-  // 2. Torques: J ω̇ + ω × Jω − Jr ω × (0, 0, Ω̄) = τ, linear in q = (Jxx, Jyy, Jzz, K_τ, Jr).
-  const IdentParam qs[5] = {IdentParam::Jxx, IdentParam::Jyy, IdentParam::Jzz, IdentParam::K_tau, IdentParam::Jr};
-  std::vector<int> q_free;
-  for (int j = 0; j < 5; ++j)
-    if (is_free(opt, qs[j])) q_free.push_back(j);
-  if (q_free.empty()) return p;
-  const auto a = lagged_commands(log, p.actuator.time_constant, gap);
-  const Eigen::Matrix<double, 5, 1> q0(p.Jxx, p.Jyy, p.Jzz, p.layout.yaw_per_thrust, p.Jr);
-  QuadParams p_unit_yaw = p;
-  p_unit_yaw.layout.yaw_per_thrust = 1.0;
-  const Mat4<double> mix = wrench_matrix(p_unit_yaw.layout);
-  struct Row { Eigen::Matrix<double, 5, 1> coef; double rhs; int axis; };
-  std::vector<Row> rows;
-  const int half = 8;  // local-regression half-width (samples)
-  for (const auto& s : segments) {
-    for (std::size_t k = s.begin; k < s.end; ++k) {
-      const std::size_t lo = k >= s.begin + half ? k - half : s.begin;
-      const std::size_t hi = std::min(k + half + 1, s.end);
-      if (hi - lo < 5) continue;
-      double tm_mean = 0.0;
-      Vec3<double> w_mean = Vec3<double>::Zero();
-      for (std::size_t j = lo; j < hi; ++j) { tm_mean += log.t[j]; w_mean += log.gyro[j]; }
-      tm_mean /= double(hi - lo);
-      w_mean /= double(hi - lo);
-      double stt = 0.0;
-      Vec3<double> stw = Vec3<double>::Zero();
-      for (std::size_t j = lo; j < hi; ++j) {
-        stt += (log.t[j] - tm_mean) * (log.t[j] - tm_mean);
-        stw += (log.t[j] - tm_mean) * (log.gyro[j] - w_mean);
-      }
-      const Vec3<double> wd = stw / stt;
-      const Vec3<double> w = w_mean + wd * (log.t[k] - tm_mean);  // smoothed rate at t_k
-      const Vec4<double> f = rotor_thrusts(p.actuator, a[k]);
+  // Returns the (robust) weighted sum of squares and sets *q_out.
+  auto fit_torque = [&](const QuadParams& pt, double delay, QVec* q_out) {
+    *q_out = q0;
+    if (rates.empty()) return 0.0;
+    const auto a = lag_for(pt.actuator.time_constant, delay);
+    QuadParams p_unit_yaw = pt;
+    p_unit_yaw.layout.yaw_per_thrust = 1.0;
+    const Mat4<double> mix = wrench_matrix(p_unit_yaw.layout);
+    struct Row { QVec coef; double rhs; int axis; };
+    std::vector<Row> rows;
+    rows.reserve(3 * rates.size());
+    for (const auto& rs : rates) {
+      const Vec3<double>& w = rs.w;
+      const Vec3<double>& wd = rs.wd;
+      const Vec4<double> f = rotor_thrusts(pt.actuator, a[rs.k]);
       const Vec4<double> wrench = mix * f;  // τz per unit K_τ
-      const double ob = net_rotor_speed(p.layout, rotor_speeds(p.actuator, a[k]));
-      Row rx{{wd(0), -w(1) * w(2), w(1) * w(2), 0.0, -w(1) * ob}, wrench(1), 0};
-      Row ry{{w(2) * w(0), wd(1), -w(2) * w(0), 0.0, w(0) * ob}, wrench(2), 1};
-      Row rz{{-w(0) * w(1), w(0) * w(1), wd(2), -wrench(3), 0.0}, 0.0, 2};
+      const double ob = net_rotor_speed(pt.layout, rotor_speeds(pt.actuator, a[rs.k]));
+      Row rx, ry, rz;
+      rx.coef << wd(0), -w(1) * w(2), w(1) * w(2), 0.0, -w(1) * ob, -1.0, 0.0, 0.0;
+      ry.coef << w(2) * w(0), wd(1), -w(2) * w(0), 0.0, w(0) * ob, 0.0, -1.0, 0.0;
+      rz.coef << -w(0) * w(1), w(0) * w(1), wd(2), -wrench(3), 0.0, 0.0, 0.0, -1.0;
+      rx.rhs = wrench(1);
+      ry.rhs = wrench(2);
+      rz.rhs = 0.0;
+      rx.axis = 0;
+      ry.axis = 1;
+      rz.axis = 2;
       rows.push_back(rx);
       rows.push_back(ry);
       rows.push_back(rz);
     }
-  }
-  if (rows.empty()) return p;
-  // Axis weights: 1 / RMS torque of that axis at the start values.
-  Vec3<double> ms = Vec3<double>::Zero(), cnt = Vec3<double>::Zero();
-  for (const auto& r : rows) {
-    const double tq = r.axis == 2 ? r.coef(3) * q0(3) : r.rhs;
-    ms(r.axis) += tq * tq;
-    cnt(r.axis) += 1.0;
-  }
-  Vec3<double> wgt;
-  for (int i = 0; i < 3; ++i) wgt(i) = 1.0 / std::sqrt(std::max(ms(i) / std::max(cnt(i), 1.0), 1e-300));
-  // Solve for δ = (q − q0)/|q0| (minimum norm in directions the data do not fix).
-  const long nq = long(q_free.size());
-  Eigen::Matrix<double, 5, 1> qscale;
-  for (int j = 0; j < 5; ++j) qscale(j) = std::abs(q0(j)) > 0 ? std::abs(q0(j)) : 1e-8;
-  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(nq, nq);
-  Eigen::VectorXd atb = Eigen::VectorXd::Zero(nq);
-  std::vector<double> wr(rows.size(), 1.0);
-  Eigen::Matrix<double, 5, 1> q = q0;
-  for (int pass = 0; pass < 2; ++pass) {
-    ata.setZero();
-    atb.setZero();
-    std::vector<double> res(rows.size());
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      const double wa = wgt(rows[r].axis);
-      const double y = wa * (rows[r].rhs - rows[r].coef.dot(q0));
-      Eigen::VectorXd x(nq);
-      for (long u = 0; u < nq; ++u) x(u) = wa * rows[r].coef(q_free[u]) * qscale(q_free[u]);
-      ata += wr[r] * x * x.transpose();
-      atb += wr[r] * x * y;
+    // Axis weights: 1 / RMS torque of that axis at the start values.
+    Vec3<double> ms = Vec3<double>::Zero(), cnt = Vec3<double>::Zero();
+    for (const auto& r : rows) {
+      const double tq = r.axis == 2 ? r.coef(3) * q0(3) : r.rhs;
+      ms(r.axis) += tq * tq;
+      cnt(r.axis) += 1.0;
     }
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(ata);
-    const double lmax = eig.eigenvalues().maxCoeff();
-    Eigen::VectorXd delta = Eigen::VectorXd::Zero(nq);
-    for (long i = 0; i < nq; ++i) {
-      const double l = eig.eigenvalues()(i);
-      if (l > 1e-10 * lmax) delta += eig.eigenvectors().col(i) * (eig.eigenvectors().col(i).dot(atb) / l);
+    Vec3<double> wgt;
+    for (int i = 0; i < 3; ++i) wgt(i) = 1.0 / std::sqrt(std::max(ms(i) / std::max(cnt(i), 1.0), 1e-300));
+    // Solve for δ = (q − q0)/scale (minimum norm in directions the data do not fix).
+    const long nq = long(q_free.size());
+    Eigen::MatrixXd ata(nq, nq);
+    Eigen::VectorXd atb(nq);
+    std::vector<double> wr(rows.size(), 1.0);
+    QVec q = q0;
+    double sse = 0.0;
+    for (int pass = 0; pass < 3; ++pass) {
+      if (pass < 2) {
+        ata.setZero();
+        atb.setZero();
+        Eigen::VectorXd x(nq);
+        for (std::size_t r = 0; r < rows.size(); ++r) {
+          const double wa = wgt(rows[r].axis);
+          const double y = wa * (rows[r].rhs - rows[r].coef.dot(q0));
+          for (long u = 0; u < nq; ++u) x(u) = wa * rows[r].coef(q_free[std::size_t(u)]) * qscale(q_free[std::size_t(u)]);
+          ata.selfadjointView<Eigen::Lower>().rankUpdate(x, wr[r]);
+          atb += wr[r] * x * y;
+        }
+        ata = ata.selfadjointView<Eigen::Lower>();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(ata);
+        const double lmax = eig.eigenvalues().maxCoeff();
+        Eigen::VectorXd delta = Eigen::VectorXd::Zero(nq);
+        for (long i = 0; i < nq; ++i) {
+          const double l = eig.eigenvalues()(i);
+          if (l > 1e-10 * lmax) delta += eig.eigenvectors().col(i) * (eig.eigenvectors().col(i).dot(atb) / l);
+        }
+        q = q0;
+        for (long u = 0; u < nq; ++u) q(q_free[std::size_t(u)]) += delta(u) * qscale(q_free[std::size_t(u)]);
+      }
+      std::vector<double> res(rows.size()), absr(rows.size());
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        res[r] = wgt(rows[r].axis) * (rows[r].rhs - rows[r].coef.dot(q));
+        absr[r] = std::abs(res[r]);
+      }
+      std::nth_element(absr.begin(), absr.begin() + long(absr.size() / 2), absr.end());
+      const double cut = 3.0 * 1.4826 * std::max(absr[absr.size() / 2], 1e-300);
+      sse = 0.0;
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        const double e = std::abs(res[r]);
+        wr[r] = e <= cut ? 1.0 : cut / e;
+        sse += e <= cut ? e * e : 2.0 * cut * e - cut * cut;
+      }
     }
-    q = q0;
-    for (long u = 0; u < nq; ++u) q(q_free[u]) += delta(u) * qscale(q_free[u]);
-    std::vector<double> absr(rows.size());
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      res[r] = wgt(rows[r].axis) * (rows[r].rhs - rows[r].coef.dot(q));
-      absr[r] = std::abs(res[r]);
+    *q_out = q;
+    return sse;
+  };
+
+  double delay = terms.delay;
+  Vec3<double> c;
+  double tm = search_tm(delay, 24, 30);
+  if (delay_free) {
+    // The delay by a grid on the torque fit (the thrust fit when no torque
+    // parameter is free), T_m and the thrust curve refitted at each point.
+    const FreeParameter* f = find_free(opt, IdentParam::delay);
+    const double lo = std::max(f->lower, 0.0);
+    const double hi = std::isfinite(f->upper) ? f->upper : lo + 0.1;
+    const double step = std::max(median_step(log), (hi - lo) / 20.0);
+    double best = std::numeric_limits<double>::infinity();
+    for (double d = lo; d <= hi + 1e-12; d += step) {
+      const double tmd = search_tm(d, 12, 16);
+      const double e_thrust = fit_thrust(tmd, d, &c);
+      double e = e_thrust;
+      if (!rates.empty()) {
+        QuadParams pd = p;
+        set_thrust(&pd, tmd, c);
+        QVec qd;
+        e = fit_torque(pd, d, &qd);
+      }
+      if (e < best) { best = e; delay = d; tm = tmd; }
     }
-    std::nth_element(absr.begin(), absr.begin() + absr.size() / 2, absr.end());
-    const double cut = 3.0 * 1.4826 * std::max(absr[absr.size() / 2], 1e-300);
-    for (std::size_t r = 0; r < rows.size(); ++r) wr[r] = std::abs(res[r]) <= cut ? 1.0 : cut / std::abs(res[r]);
+    terms.delay = clamp_to(opt, IdentParam::delay, delay);
   }
-  for (int j : q_free) {
-    double v = q(j);
-    if (!(v > 0.0) && j != 4) v = q0(j);  // an inertia or K_τ must stay positive
-    if (j == 4 && v < 0.0) v = 0.0;
-    set_param(&p, qs[j], clamp_to(opt, qs[j], v));
+  fit_thrust(tm, delay, &c);
+  set_thrust(&p, tm, c);
+  if (!q_free.empty()) {
+    QVec q;
+    fit_torque(p, delay, &q);
+    for (int j : q_free) {
+      double v = q(j);
+      if (j < 4 && !(v > 0.0)) v = q0(j);  // an inertia or K_τ must stay positive
+      if (j == 4 && v < 0.0) v = 0.0;
+      if (j < 5) set_param(&p, &terms, qs[j], clamp_to(opt, qs[j], v));
+      else set_param(&p, &terms, qs[j], clamp_to(opt, qs[j], v));
+    }
   }
+  if (terms_out) *terms_out = terms;
   return p;
 }
 
@@ -643,8 +799,8 @@ double hover_command(const QuadParams& p) {
 }
 
 double thrust_curve_rms(const FlightLog& log, const std::vector<Segment>& segments, const QuadParams& p,
-                        double gap_factor) {
-  const auto a = lagged_commands(log, std::max(p.actuator.time_constant, 1e-6), gap_factor * median_step(log));
+                        double gap_factor, double delay) {
+  const auto a = lagged_commands(log, std::max(p.actuator.time_constant, 1e-6), gap_factor * median_step(log), delay);
   double s2 = 0.0;
   long n = 0;
   for (const auto& seg : segments)
@@ -674,7 +830,10 @@ void segment_residuals(const FlightLog& log, const Segment& segment, const Ident
   ModelContext ctx;
   ctx.log = &log;
   ctx.base = options.vehicle;
+  ctx.base_terms = options.terms;
+  ctx.delayed = options.terms.delay > 0.0;
   for (const auto& f : options.free) {
+    if (f.id == IdentParam::delay) ctx.delayed = true;
     ctx.free.push_back(f.id);
     ctx.scale.push_back(1.0);
   }
@@ -774,17 +933,22 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
 
   // Start values: the case's, then the equation-error estimate.
   const QuadParams p_start = start_vehicle(opt);
-  const QuadParams p_init = opt.equation_error_guess ? equation_error_estimate(log, sum.segments, opt) : p_start;
+  const ModelTerms terms_start = start_terms(opt);
+  ModelTerms terms_init = terms_start;
+  const QuadParams p_init =
+      opt.equation_error_guess ? equation_error_estimate(log, sum.segments, opt, &terms_init) : p_start;
   ctx.base = p_init;
+  ctx.base_terms = terms_init;
+  ctx.delayed = terms_init.delay > 0.0 || is_free(opt, IdentParam::delay);
   std::vector<double> theta(nfree);
   for (std::size_t i = 0; i < nfree; ++i) {
     ctx.free.push_back(opt.free[i].id);
-    ctx.scale.push_back(scale_for(opt.free[i], get_param(p_start, opt.free[i].id), p_start));
-    theta[i] = get_param(p_init, opt.free[i].id) / ctx.scale[i];
+    ctx.scale.push_back(scale_for(opt.free[i], get_param(p_start, terms_start, opt.free[i].id), p_start));
+    theta[i] = get_param(p_init, terms_init, opt.free[i].id) / ctx.scale[i];
   }
 
   // Segment states: measured rates and the lagged command at each segment's start.
-  const auto a0 = lagged_commands(log, p_init.actuator.time_constant, opt.gap_factor * sum.median_step);
+  const auto a0 = lagged_commands(log, p_init.actuator.time_constant, opt.gap_factor * sum.median_step, terms_init.delay);
   std::vector<std::array<double, 7>> states(sum.segments.size());
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
     const std::size_t k = sum.segments[s].begin;
@@ -812,7 +976,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   }
   for (std::size_t i = 0; i < nfree; ++i) {
     const FreeParameter& f = opt.free[i];
-    if (std::isfinite(f.lower)) problem.SetParameterLowerBound(&theta[i], 0, f.lower / ctx.scale[i]);
+    const double lower = f.id == IdentParam::delay ? std::max(f.lower, 0.0) : f.lower;
+    if (std::isfinite(lower)) problem.SetParameterLowerBound(&theta[i], 0, lower / ctx.scale[i]);
     if (std::isfinite(f.upper)) problem.SetParameterUpperBound(&theta[i], 0, f.upper / ctx.scale[i]);
     if (f.prior_std > 0.0) problem.AddResidualBlock(new PriorCost(ctx.scale[i], f.prior_mean, f.prior_std), nullptr, &theta[i]);
   }
@@ -839,6 +1004,43 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   ProgressCallback progress(opt.progress, opt.interrupt, &sum.partial);
   sopt.callbacks.push_back(&progress);
   ceres::Solver::Summary cs;
+  double first_stage_initial_cost = -1.0;
+  sum.noise_method = "robust second differences of each signal (sensor noise)";
+  for (int sig = 0; sig < 4; ++sig)
+    if (!std::isnan(opt.noise_sigma(sig))) sum.noise_method = "given in the options";
+  if (opt.noise_from_residuals && opt.max_iterations > 0) {
+    // First solve with the sensor-noise levels, then whiten by the spread of
+    // the residuals of that fit (1.4826·MAD per signal) and solve again.
+    ceres::Solver::Options first = sopt;
+    first.max_num_iterations = std::min(opt.first_stage_iterations, opt.max_iterations);
+    ceres::Solver::Summary cs1;
+    ceres::Solve(first, &problem, &cs1);
+    sum.first_stage_iterations = int(cs1.iterations.size()) - 1;
+    first_stage_initial_cost = cs1.initial_cost;
+    std::vector<std::vector<double>> res(4);
+    for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+      std::vector<Vec4<double>> pred;
+      evaluators[s]->predict(states[s].data(), theta, &pred);
+      for (std::size_t k = sum.segments[s].begin; k < sum.segments[s].end; ++k) {
+        const Vec4<double>& y = pred[k - sum.segments[s].begin];
+        for (int a = 0; a < 3; ++a) res[std::size_t(a)].push_back(y(a) - log.gyro[k](a));
+        res[3].push_back(y(3) - log.specific_force_z[k]);
+      }
+    }
+    for (int sig = 0; sig < 4; ++sig) {
+      auto& r = res[std::size_t(sig)];
+      if (!std::isnan(opt.noise_sigma(sig)) || r.empty()) continue;
+      std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
+      const double med = r[r.size() / 2];
+      for (double& v : r) v = std::abs(v - med);
+      std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
+      ctx.sigma(sig) = std::max(1.4826 * r[r.size() / 2], ctx.sigma(sig));
+    }
+    sum.noise_method = "1.4826 MAD of the residuals after a first solve of " +
+                       std::to_string(sum.first_stage_iterations) + " iterations (model error included)";
+    sopt.max_num_iterations = std::max(opt.max_iterations - sum.first_stage_iterations, 0);
+    if (sum.partial) sopt.max_num_iterations = 0;
+  }
   ceres::Solve(sopt, &problem, &cs);
 
   sum.ok = cs.termination_type != ceres::FAILURE || cs.num_successful_steps > 0;
@@ -847,8 +1049,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   sum.message = cs.message;
   sum.linear_solver = std::string(ceres::LinearSolverTypeToString(cs.linear_solver_type_used)) + " (" +
                       ceres::SparseLinearAlgebraLibraryTypeToString(cs.sparse_linear_algebra_library_type) + ")";
-  sum.iterations = int(cs.iterations.size()) - 1;
-  sum.initial_cost = cs.initial_cost;
+  sum.iterations = int(cs.iterations.size()) - 1 + sum.first_stage_iterations;
+  sum.initial_cost = first_stage_initial_cost >= 0.0 ? first_stage_initial_cost : cs.initial_cost;
   sum.solver_seconds = cs.total_time_in_seconds;
   sum.jacobian_seconds = cs.jacobian_evaluation_time_in_seconds + cs.residual_evaluation_time_in_seconds;
   sum.linear_solver_seconds = cs.linear_solver_time_in_seconds;
@@ -859,8 +1061,10 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   sum.rms_residual = std::sqrt(2.0 * cs.final_cost / double(std::max(sum.residuals, 1L)));
 
   QuadParams fitted = p_init;
-  for (std::size_t i = 0; i < nfree; ++i) set_param(&fitted, opt.free[i].id, theta[i] * ctx.scale[i]);
+  ModelTerms fitted_terms = terms_init;
+  for (std::size_t i = 0; i < nfree; ++i) set_param(&fitted, &fitted_terms, opt.free[i].id, theta[i] * ctx.scale[i]);
   sum.fitted = fitted;
+  sum.fitted_terms = fitted_terms;
 
   // Per-sample predictions and residual statistics per signal.
   std::vector<Vec4<double>> pred_start;
@@ -898,8 +1102,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     ParameterEstimate e;
     e.id = opt.free[i].id;
     e.name = std::string(param_name(e.id));
-    e.initial = get_param(p_start, e.id);
-    e.equation_error = get_param(p_init, e.id);
+    e.initial = get_param(p_start, terms_start, e.id);
+    e.equation_error = get_param(p_init, terms_init, e.id);
     e.value = theta[i] * ctx.scale[i];
     const double tol = 1e-6 * ctx.scale[i];
     e.at_bound = (std::isfinite(opt.free[i].lower) && e.value - opt.free[i].lower < tol) ||

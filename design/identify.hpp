@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 
 #include "core/params.hpp"
+#include "core/scalar.hpp"
 #include "core/state.hpp"
 
 namespace qcd::design {
@@ -35,18 +36,38 @@ struct FlightLog {
 };
 
 /// The parameters `identify` can free (names as in case files and identification.json).
-enum class IdentParam { T_m, c0, c1, c2, K_tau, Jxx, Jyy, Jzz, Jr, m };
-inline constexpr int kMaxFreeParameters = 10;
+/// tau_bx, tau_by, tau_bz (N·m) and delay (s) are terms of the identification
+/// model beyond the vehicle (ModelTerms): a constant body torque (a centre of
+/// mass off the rotor centre, mismatched motors or propellers) and a transport
+/// delay of the logged commands before they reach the motor lag.
+enum class IdentParam { T_m, c0, c1, c2, K_tau, Jxx, Jyy, Jzz, Jr, m, tau_bx, tau_by, tau_bz, delay };
+inline constexpr int kMaxFreeParameters = 14;
 
 std::string_view param_name(IdentParam p);
-/// Parses T_m, c0, c1, c2, K_tau, Jxx, Jyy, Jzz, Jr, m; false otherwise.
+/// Parses the names of IdentParam; false otherwise.
 bool parse_param(std::string_view text, IdentParam* out);
 /// The comma-separated list of accepted names (for error messages).
 std::string param_names_list();
 
-/// The value of one parameter in a vehicle.
+/// The terms of the identification model that are not vehicle parameters.
+/// Zero (the default) is the plain SPEC §2 model the simulator flies.
 template <class T>
-T get_param(const QuadParamsTpl<T>& p, IdentParam id) {
+struct ModelTermsTpl {
+  Vec3<T> torque_bias = Vec3<T>::Zero();  ///< constant body torque added to the rotors' (N·m)
+  T delay = T(0);                         ///< the command reaching the lag at t is the one logged at t − delay (s)
+  template <class U>
+  ModelTermsTpl<U> cast() const {
+    ModelTermsTpl<U> m;
+    m.torque_bias = torque_bias.template cast<U>();
+    m.delay = U(delay);
+    return m;
+  }
+};
+using ModelTerms = ModelTermsTpl<double>;
+
+/// The value of one parameter in a vehicle and model terms.
+template <class T>
+T get_param(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& m, IdentParam id) {
   switch (id) {
     case IdentParam::T_m: return p.actuator.time_constant;
     case IdentParam::c0: return p.actuator.c0;
@@ -58,11 +79,20 @@ T get_param(const QuadParamsTpl<T>& p, IdentParam id) {
     case IdentParam::Jzz: return p.Jzz;
     case IdentParam::Jr: return p.Jr;
     case IdentParam::m: return p.m;
+    case IdentParam::tau_bx: return m.torque_bias(0);
+    case IdentParam::tau_by: return m.torque_bias(1);
+    case IdentParam::tau_bz: return m.torque_bias(2);
+    case IdentParam::delay: return m.delay;
   }
   return T(0);
 }
+/// The same for a vehicle alone (the model terms at zero).
 template <class T>
-void set_param(QuadParamsTpl<T>* p, IdentParam id, const T& v) {
+T get_param(const QuadParamsTpl<T>& p, IdentParam id) {
+  return get_param(p, ModelTermsTpl<T>(), id);
+}
+template <class T>
+void set_param(QuadParamsTpl<T>* p, ModelTermsTpl<T>* m, IdentParam id, const T& v) {
   switch (id) {
     case IdentParam::T_m: p->actuator.time_constant = v; break;
     case IdentParam::c0: p->actuator.c0 = v; break;
@@ -74,7 +104,15 @@ void set_param(QuadParamsTpl<T>* p, IdentParam id, const T& v) {
     case IdentParam::Jzz: p->Jzz = v; break;
     case IdentParam::Jr: p->Jr = v; break;
     case IdentParam::m: p->m = v; break;
+    case IdentParam::tau_bx: m->torque_bias(0) = v; break;
+    case IdentParam::tau_by: m->torque_bias(1) = v; break;
+    case IdentParam::tau_bz: m->torque_bias(2) = v; break;
+    case IdentParam::delay: m->delay = v; break;
   }
+}
+/// True for the parameters that live in ModelTerms rather than in the vehicle.
+inline bool is_model_term(IdentParam id) {
+  return id == IdentParam::tau_bx || id == IdentParam::tau_by || id == IdentParam::tau_bz || id == IdentParam::delay;
 }
 
 /// A parameter to estimate, with optional bounds and Gaussian prior.
@@ -93,6 +131,7 @@ std::string_view to_string(LinearSolver s);
 
 struct IdentificationOptions {
   QuadParams vehicle;                 ///< structure and the values of the fixed parameters
+  ModelTerms terms;                   ///< values of the fixed model terms (torque bias, delay)
   std::vector<FreeParameter> free;    ///< at most kMaxFreeParameters, each at most once
   std::vector<std::pair<double, double>> windows;  ///< [t0, t1] (s) of the log to use; empty: all
   double segment_length = 0.2;        ///< s; shooting segments are cut to about this length
@@ -114,6 +153,14 @@ struct IdentificationOptions {
   /// exceeds this (its standard error is larger than its value) is reported
   /// as not informed by the data.
   double max_relative_std = 1.0;
+  /// Whitening levels re-estimated from the fit: after a first solve, each
+  /// signal's σ becomes the robust spread (1.4826·MAD) of its residuals and
+  /// the problem is solved again. For logs whose model error exceeds the
+  /// sensor noise (filtered gyros): the second-difference estimate then
+  /// measures only the sensor noise, weights the signals by it and puts every
+  /// residual into the linear part of the robust loss.
+  bool noise_from_residuals = false;
+  int first_stage_iterations = 15;    ///< iteration limit of the first solve when noise_from_residuals
   /// Fixed noise levels (gyro x, y, z in rad/s, specific force in m/s²); NaN: estimated from the data.
   Vec4<double> noise_sigma = Vec4<double>::Constant(std::numeric_limits<double>::quiet_NaN());
   bool progress = false;                         ///< one line per iteration on stderr
@@ -187,6 +234,9 @@ struct IdentificationSummary {
   std::vector<Segment> segments;
   double median_step = 0.0;
   QuadParams fitted;        ///< the vehicle with the estimates in place
+  ModelTerms fitted_terms;  ///< the model terms with the estimates in place
+  std::string noise_method; ///< how the whitening levels were obtained
+  int first_stage_iterations = 0;  ///< iterations of the first solve (noise_from_residuals), included in `iterations`
 
   // Per used sample, for plots (final parameters).
   std::vector<double> t;
@@ -214,10 +264,34 @@ std::vector<Segment> cut_segments(const FlightLog& log, const IdentificationOpti
 double estimate_noise_sigma(const std::vector<std::vector<double>>& pieces);
 /// The equation-error estimate: thrust polynomial (and T_m by a 1-D search)
 /// from m·a_z = Σ f_i, then inertias/K_τ from J ω̇ + ω × Jω − Jr ω × Ω̄ = τ
-/// with ω̇ a local-regression derivative of the gyro. Returns the vehicle
-/// with the free parameters replaced (clamped into their bounds).
+/// with ω̇ a local-regression derivative of the gyro (with the constant
+/// torque bias and the command delay when they are free: the delay by a
+/// 1-D search on the torque fit). Returns the vehicle and model terms with
+/// the free parameters replaced (clamped into their bounds).
 QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segment>& segments,
-                                   const IdentificationOptions& options);
+                                   const IdentificationOptions& options, ModelTerms* terms = nullptr);
+
+/// The command held over [t_k, t_{k+1}) after the transport delay d ≥ 0:
+/// the mean of the logged zero-order-hold command over [t_k − d, t_{k+1} − d]
+/// (exactly command[k] for d = 0; continuous and piecewise linear in d).
+template <class T>
+Vec4<T> delayed_command(const FlightLog& log, std::size_t k, const T& d) {
+  if (!(value_of(d) > 0.0) || k + 1 >= log.size()) return log.command[k].template cast<T>();
+  const T s0 = T(log.t[k]) - d, s1 = T(log.t[k + 1]) - d;
+  std::size_t j = k;
+  while (j > 0 && log.t[j] > value_of(s0)) --j;  // last sample at or before s0 (or the first one)
+  Vec4<T> acc = Vec4<T>::Zero();
+  T pos = s0;
+  for (;;) {
+    const bool last = j + 1 >= log.size() || value_of(s1) <= log.t[j + 1];
+    const T end = last ? s1 : T(log.t[j + 1]);
+    acc += log.command[j].template cast<T>() * (end - pos);
+    if (last) break;
+    pos = end;
+    ++j;
+  }
+  return acc / T(log.t[k + 1] - log.t[k]);
+}
 
 /// The command u ∈ [0, 1] at which four rotors carry the weight:
 /// 4 (c0 + c1 u + c2 u²) = m g; NaN when no u in [0, 1] does.
@@ -226,7 +300,7 @@ double hover_command(const QuadParams& p);
 /// a the commands passed through the lag T_m of p (the static thrust curve
 /// of p evaluated on the log; used to compare curves).
 double thrust_curve_rms(const FlightLog& log, const std::vector<Segment>& segments, const QuadParams& p,
-                        double gap_factor = 3.0);
+                        double gap_factor = 3.0, double delay = 0.0);
 /// The 5th and 95th percentiles of the mean motor command over the samples
 /// of the segments where the vehicle hovers: |a_z − g| < accel_tol (m/s²)
 /// and |ω| < rate_tol (rad/s). NaNs when there are fewer than 100 such samples.

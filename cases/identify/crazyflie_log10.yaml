@@ -28,8 +28,15 @@ identification:
   segment_length: 0.2
   gap_factor: 3
   loss: {kind: huber, scale: 3.0}
+  # The sensor noise of the (firmware-filtered) gyro is far below the model
+  # error: whiten by the spread of a first fit's residuals instead.
+  noise: {method: residuals, first_stage_iterations: 10}
   linear_solver: sparse_schur
-  max_iterations: 50
+  max_iterations: 60
+  # Ceres' default convergence test (relative cost change below 1e-6): on the
+  # real log the cost then changes in the 7th digit per step along flat
+  # directions whose parameter change is far below the standard errors.
+  function_tolerance: 1.0e-6
   threads: 2
   free:
     T_m: {initial: 0.03, lower: 0.002, upper: 0.5}
@@ -39,6 +46,13 @@ identification:
     Jxx: {lower: 1.0e-6, upper: 1.0e-4}
     Jyy: {lower: 1.0e-6, upper: 1.0e-4}
     K_tau: {lower: 1.0e-4, upper: 0.05}
+    # Constant body torque (centre of mass off the rotor centre, mismatched
+    # motors): the log hovers with a steady pitch and yaw command difference.
+    tau_bx: {initial: 0.0, lower: -1.0e-3, upper: 1.0e-3}
+    tau_by: {initial: 0.0, lower: -1.0e-3, upper: 1.0e-3}
+    tau_bz: {initial: 0.0, lower: -1.0e-3, upper: 1.0e-3}
+    # Transport delay of the logged commands before the motor lag.
+    delay: {initial: 0.0, lower: 0.0, upper: 0.08}
   # Thrust curves quoted by the source notebook (N per rotor against the
   # normalised command; data/crazyflie/README.md).
   reference_curves:

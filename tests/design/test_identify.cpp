@@ -145,6 +145,77 @@ TEST(Identify, YawOnlyDataDetermineOnlyKtauOverJzz) {
   EXPECT_TRUE(found_jxx) << "Jxx must be reported as not informed";
 }
 
+/// The synthetic options with the torque bias and the command delay free as well.
+IdentificationOptions options_with_terms(const QuadParams& truth) {
+  IdentificationOptions o = synthetic_options(truth);
+  for (IdentParam id : {IdentParam::tau_bx, IdentParam::tau_by, IdentParam::tau_bz}) {
+    FreeParameter f;
+    f.id = id;
+    f.initial = 0.0;
+    f.lower = -1e-3;
+    f.upper = 1e-3;
+    o.free.push_back(f);
+  }
+  FreeParameter d;
+  d.id = IdentParam::delay;
+  d.initial = 0.0;
+  d.lower = 0.0;
+  d.upper = 0.05;
+  o.free.push_back(d);
+  return o;
+}
+
+TEST(Identify, TorqueBiasAndDelayRecoveredWhenTheModelMatches) {
+  // The plant gets, over each log step, the mean of the command held
+  // `delay` earlier (the identification model's input), plus a constant
+  // body torque: noise-free recovery of all twelve parameters.
+  const QuadParams truth = synthetic_truth();
+  SyntheticOptions so;
+  so.duration = 3.0;
+  so.substeps = 4;
+  so.torque_bias = Vec3<double>(3.0e-5, -6.0e-5, 2.0e-5);
+  so.delay = 0.0125;
+  so.delay_as_step_mean = true;
+  const FlightLog log = synthetic_log(truth, so);
+  IdentificationOptions o = options_with_terms(truth);
+  o.loss = RobustLoss::none;
+  o.noise_sigma = Vec4<double>(1e-3, 1e-3, 1e-3, 1e-2);
+  o.function_tolerance = 1e-14;
+  o.parameter_tolerance = 1e-14;
+  const IdentificationSummary s = identify(log, o);
+  std::printf("%s\n", s.BriefReport().c_str());
+  ASSERT_TRUE(s.ok) << s.message;
+  ModelTerms terms;
+  terms.torque_bias = so.torque_bias;
+  terms.delay = so.delay;
+  for (const auto& e : s.parameters) {
+    const double truth_v = get_param(truth, terms, e.id);
+    EXPECT_NEAR(e.value, truth_v, 1e-6 * std::abs(truth_v)) << e.name;
+  }
+}
+
+TEST(Identify, DelayOfASwitchingInputWithinOneLogStep) {
+  // The plant's input switches `delay` after each logged command, inside a
+  // log step (resolved to 1/16 of a step); the model's step mean differs
+  // from it by less than a step's worth of timing.
+  const QuadParams truth = synthetic_truth();
+  SyntheticOptions so;
+  so.duration = 3.0;
+  so.substeps = 16;
+  so.torque_bias = Vec3<double>(3.0e-5, -6.0e-5, 2.0e-5);
+  so.delay = 0.0125;
+  const FlightLog log = synthetic_log(truth, so);
+  IdentificationOptions o = options_with_terms(truth);
+  o.loss = RobustLoss::none;
+  o.noise_sigma = Vec4<double>(1e-3, 1e-3, 1e-3, 1e-2);
+  const IdentificationSummary s = identify(log, o);
+  std::printf("%s\n", s.BriefReport().c_str());
+  ASSERT_TRUE(s.ok) << s.message;
+  const double d = s.fitted_terms.delay;
+  std::printf("delay: fitted %.6f s, truth %.6f s, median log step %.6f s\n", d, so.delay, s.median_step);
+  EXPECT_LT(std::abs(d - so.delay), s.median_step);
+}
+
 TEST(Identify, SegmentsNeverSpanGapsOrMotorCutoffs) {
   SyntheticOptions so;
   so.gaps = {0.5, 1.1};

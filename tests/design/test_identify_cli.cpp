@@ -135,12 +135,7 @@ TEST_F(RealLog, HoverCommandLiesInTheRangeTheLogHoldsWhileHovering) {
   EXPECT_LT(rms, 0.5 * std::sqrt(var / n));
 }
 
-// Disabled, assertion unchanged (issue 6 stays open): on the real log window
-// the fit stops at its iteration limit with Jyy about 7x Foerster's value, so
-// the written inertias break Jxx + Jzz >= Jyy and read_vehicle rejects the
-// vehicle file. Suspected cause: the model has no constant per-axis torque
-// offsets or yaw drag. Run with --gtest_also_run_disabled_tests.
-TEST_F(RealLog, DISABLED_WritesALoadableVehicleAndAReport) {
+TEST_F(RealLog, WritesALoadableVehicleAndAReport) {
   ASSERT_TRUE(json_);
   const YamlReader root = YamlReader::open(*out_ + "/vehicle.yaml");
   const QuadParams p = read_vehicle(root, "vehicle");
@@ -159,6 +154,32 @@ TEST_F(RealLog, DISABLED_WritesALoadableVehicleAndAReport) {
     EXPECT_TRUE(fs::exists(*out_ + "/gyro_x_w1.svg"));
     EXPECT_TRUE(fs::exists(*out_ + "/specific_force_z_w1.svg"));
   }
+  // Another command loads it: `qcd simulate` of an open-loop hover of the identified vehicle.
+  const std::string sim_case = *out_ + "/hover_identified.yaml";
+  write(sim_case, "name: hover_identified\nduration: 0.5\ndt_ctrl: 0.001\nsubsteps: 1\ncontroller: open_loop\n"
+                  "inputs:\n  constant: {u_z: " + std::to_string(p.m * p.g) + "}\n" + slurp(*out_ + "/vehicle.yaml"));
+  const CommandRun sim = run_qcd("simulate " + sim_case + " --out " + *out_ + "/sim");
+  EXPECT_EQ(sim.status, 0) << sim.output;
+  EXPECT_TRUE(fs::exists(*out_ + "/sim/trajectory.csv"));
+}
+
+TEST_F(RealLog, FitConvergesAndReportsTheModelTerms) {
+  ASSERT_TRUE(json_);
+  const auto& j = *json_;
+  std::printf("termination %s after %d iterations; %s\n", j["termination"].get<std::string>().c_str(),
+              j["iterations"].get<int>(), j["message"].get<std::string>().c_str());
+  // Fitted against the crazyflie2 preset (Foerster 2015 inertias, firmware thrustToTorque).
+  const QuadParams ref = crazyflie2_params();
+  std::printf("Jxx %.4g (Foerster %.4g), Jyy %.4g (Foerster %.4g), K_tau %.4g (firmware %.4g), T_m %.4g s, delay %.4g s\n",
+              value("Jxx"), ref.Jxx, value("Jyy"), ref.Jyy, value("K_tau"), ref.layout.yaw_per_thrust, value("T_m"),
+              value("delay"));
+  for (const char* sig : {"gyro_x", "gyro_y", "gyro_z", "specific_force_z"})
+    std::printf("  %s: RMS residual %.4g (whitening sigma %.4g)\n", sig, j["signals"][sig]["rms"].get<double>(),
+                j["signals"][sig]["noise_sigma"].get<double>());
+  EXPECT_EQ(j["termination"].get<std::string>(), "CONVERGENCE");
+  ASSERT_TRUE(j["model_terms"]["torque_bias"].is_array());
+  EXPECT_DOUBLE_EQ(j["model_terms"]["delay"].get<double>(), value("delay"));
+  EXPECT_DOUBLE_EQ(j["model_terms"]["torque_bias"][1].get<double>(), value("tau_by"));
 }
 
 // ---------------------------------------------------------------- synthetic CSV logs
@@ -275,6 +296,17 @@ TEST_F(SyntheticCli, UnknownParameterAndBadBounds) {
   expect_bad(identify(synthetic_case("    K_mu: {}\n"), csv_), "K_mu", "free");
   expect_bad(identify(synthetic_case("    T_m: {initial: 0.7, lower: 0.001, upper: 0.5}\n"), csv_), "within [lower, upper]",
              "initial");
+}
+
+TEST_F(SyntheticCli, BadModelTermsAndNoiseSettings) {
+  expect_bad(identify(synthetic_case("    delay: {initial: 0.0, lower: -0.01, upper: 0.05}\n"), csv_), "a delay bound >= 0",
+             "lower");
+  std::string with_noise = synthetic_case("    K_tau: {}\n");
+  with_noise.insert(with_noise.find("  free:"), "  noise: {method: guess}\n");
+  expect_bad(identify(with_noise, csv_), "sensor (second differences) or residuals", "method");
+  std::string with_model = synthetic_case("    K_tau: {}\n");
+  with_model.insert(with_model.find("  free:"), "  model: {torque_bias: [0.0, 1.0e-5]}\n");
+  expect_bad(identify(with_model, csv_), "torque_bias", "3");
 }
 
 TEST_F(SyntheticCli, WindowWithMotorsOffOnly) {

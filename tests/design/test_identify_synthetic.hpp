@@ -26,6 +26,13 @@ struct SyntheticOptions {
   int substeps = 1;              ///< RK4 steps per log interval
   std::vector<double> gaps = {0.9};           ///< times of 6-step gaps
   std::vector<double> cutoffs = {1.7};        ///< times of 40 ms all-motors-off periods
+  Vec3<double> torque_bias = Vec3<double>::Zero();  ///< constant body torque on the vehicle (N·m)
+  double delay = 0.0;            ///< the rotors get the command logged `delay` seconds earlier
+  /// true: over each log step the rotors get the mean of the delayed held
+  /// command (design::delayed_command, the identification model's input);
+  /// false: the delayed held command itself, switching inside the step
+  /// (resolved to the RK4 substep: use many substeps).
+  bool delay_as_step_mean = false;
 };
 
 /// The true vehicle of the synthetic tests (Crazyflie-like, c0 ≠ 0).
@@ -57,6 +64,7 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
   const Vec3<double> j(p.Jxx, p.Jyy, p.Jzz);
   double t = 0.0;
   std::size_t gap_i = 0;
+  design::FlightLog history;  // the commands so far, for the delayed plant input
   while (t < o.duration) {
     if (t >= next_ref) {
       ref = Vec3<double>(o.roll_pitch_rate * uni(rng), o.roll_pitch_rate * uni(rng), o.yaw_rate * uni(rng));
@@ -79,19 +87,38 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
     // Step to the next sample with the command held.
     double h = o.dt * (1.0 + o.jitter * uni(rng));
     if (gap_i < o.gaps.size() && t >= o.gaps[gap_i]) { h = 6.0 * o.dt; ++gap_i; }
+    // The plant input over the step: the command logged `delay` earlier.
+    auto input_at = [&](double tau) -> Vec4<double> {
+      if (o.delay <= 0.0) return u;
+      std::size_t j = log.t.size() - 1;
+      while (j > 0 && log.t[j] > tau - o.delay) --j;
+      return log.command[j];
+    };
+    Vec4<double> u_mean = u;
+    if (o.delay > 0.0 && o.delay_as_step_mean) {
+      history.t = log.t;
+      history.t.push_back(t + h);
+      history.command = log.command;
+      history.command.push_back(u);
+      u_mean = design::delayed_command(history, log.t.size() - 1, o.delay);
+    }
     using Full = Eigen::Matrix<double, 17, 1>;
     Full x;
     x << s, a;
+    Vec4<double> u_plant = u;
     const auto f = [&](double, const Full& y) {
       RigidVec<double> ys = y.head<13>();
       const Vec4<double> ya = y.tail<4>();
       Full d;
-      d.head<13>() = rigid_body_derivative(p, ys, rotor_output(p, ya), Vec3<double>(Vec3<double>::Zero()),
-                                           Vec3<double>(Vec3<double>::Zero()));
-      d.tail<4>() = actuator_rate(p.actuator, ya, u);
+      d.head<13>() = rigid_body_derivative(p, ys, rotor_output(p, ya), Vec3<double>(Vec3<double>::Zero()), o.torque_bias);
+      d.tail<4>() = actuator_rate(p.actuator, ya, u_plant);
       return d;
     };
-    for (int i = 0; i < o.substeps; ++i) x = rk4_step(f, t + i * h / o.substeps, x, h / o.substeps);
+    for (int i = 0; i < o.substeps; ++i) {
+      const double ts = t + i * h / o.substeps;
+      u_plant = o.delay_as_step_mean ? u_mean : input_at(ts + 0.5 * h / o.substeps);
+      x = rk4_step(f, ts, x, h / o.substeps);
+    }
     s = x.head<13>();
     s.segment<4>(kRbQuat).normalize();
     a = x.tail<4>();
