@@ -325,7 +325,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   fs::create_directories(out_dir);
   std::vector<std::string> notes;
   // Projections per form when both are selected (a form with one label on
-  // every leaf gets a sentence instead of a plot).
+  // every leaf gets a sentence instead of a plot); the combined labels when
+  // nothing else was drawn.
   std::vector<std::string> plots;
   if (o.seed_form && o.energy_form) {
     for (int f = 0; f < kFormCount; ++f) {
@@ -339,9 +340,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
       for (const auto& file : paving_plots(cert, o.box, out_dir, f, std::string(kFormNames[f]) + "_", &notes))
         plots.push_back(file);
     }
-  } else {
-    plots = paving_plots(cert, o.box, out_dir, -1, "", &notes);
   }
+  if (plots.empty()) plots = paving_plots(cert, o.box, out_dir, -1, "", &notes);
   reports::Document rep("Certificate — " + cc.name);
   // The verdict in one sentence, with both sides of every inequality that
   // fails at the nominal point (or at the paving's first witnesses).
