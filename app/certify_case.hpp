@@ -10,10 +10,15 @@
 ///       m: {relative: 0.2}        # any of m, Jxx, Jyy, Jzz, l, Jr, kf, s_en, A_ae, A_sn, wind
 ///     inequalities: [seed, energy]
 ///     width_limit: 0.0625         # relative to P's width, per dimension
-///     max_boxes: 500
-///     time_limit: 300             # s
+///     max_boxes: 500              # boxes examined: the deterministic budget
+///     time_limit: 300             # s: a safety net only (marks the result partial)
 ///     margin: {tolerance: 0.005, max: 0.5, parameters: [m]}   # default: P's uncertain ones
 ///     falsification: {points: 8, seed: 1}                      # points: 0 turns it off
+///
+/// Of the `bound` section's options the certifier uses relative_gap (a d⁺
+/// bracket this tight is final) and max_boxes (branch-and-bound boxes per
+/// d⁺ sub-search); it runs no Ipopt and ignores the bound's time_limit, so a
+/// certificate does not depend on the machine's speed.
 ///
 /// Errors are InputError naming file, line and key.
 #include <string>

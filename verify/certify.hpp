@@ -10,8 +10,9 @@
 ///  - seed λ form:  λ_i > 1/(β_i(p)·kd_i) for every p in the box;
 ///  - seed k form:  k_i > d⁺_i(B)/β_i(p), i.e. k_i·min_B β_i > d⁺_i(B);
 ///  - energy form:  the same k inequality with any λ_i > 0 (V = ½kdβλs² + ½ṡ²).
-/// d⁺_i(B) is bracketed by worst_case_bound (verify/bound.hpp) on the box B
-/// with the case's (t, x, u) envelope. A box is `holds` when every selected
+/// d⁺_i(B), the sup of |d_i| over the case's (t, x, u) envelope and p ∈ B, is
+/// bracketed rigorously by the interval branch-and-bound of verify/bound.hpp
+/// (see DplusCache below for how it is assembled). A box is `holds` when every selected
 /// inequality is proved on all of B by interval evaluation (outward
 /// rounding), `violated` when a witness point p ∈ B fails one (checked in
 /// double: for k, a point z of the (t, x, u, p) box with |d_i(z)| ≥ k_i·β_i(p)),
