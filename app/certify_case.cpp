@@ -154,6 +154,7 @@ CertifyCase load_certify_case(const std::string& path) {
     const YamlReader f = s.map("falsification");
     cc.falsification_points = int(f.integer("points", cc.falsification_points, 0, 100000));
     cc.falsification_seed = static_cast<unsigned long>(f.integer("seed", 1, 0, 1L << 62));
+    cc.falsification_threads = int(f.integer("threads", cc.falsification_threads, 1, 64));
     f.finish();
   }
   s.finish();

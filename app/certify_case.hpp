@@ -13,7 +13,7 @@
 ///     max_boxes: 500              # boxes examined: the deterministic budget
 ///     time_limit: 300             # s: a safety net only (marks the result partial)
 ///     margin: {tolerance: 0.005, max: 0.5, parameters: [m]}   # default: P's uncertain ones
-///     falsification: {points: 8, seed: 1}                      # points: 0 turns it off
+///     falsification: {points: 8, seed: 1, threads: 2}          # points: 0 turns it off
 ///
 /// Of the `bound` section's options the certifier uses relative_gap (a d⁺
 /// bracket this tight is final) and max_boxes (branch-and-bound boxes per
@@ -38,6 +38,7 @@ struct CertifyCase {
   bool margins = true;
   int falsification_points = 8;
   unsigned long falsification_seed = 1;
+  int falsification_threads = 2;      ///< worker threads of the simulations (results do not depend on it)
 };
 
 CertifyCase load_certify_case(const std::string& path);

@@ -7,11 +7,13 @@
 #include <atomic>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -127,16 +129,24 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     std::ostringstream ex;
     ex.precision(17);
     int id = 1;
-    // Draw undecided first, then violated, then holds, so the projection shows
-    // the worst label wherever boxes overlap last-drawn on top.
+    // Leaves with the same projected rectangle are drawn once, with the worst
+    // label among them (violated, then undecided, then holds); rectangles are
+    // drawn holds first, then undecided, then violated, so the projection
+    // shows the worst label wherever rectangles overlap.
+    auto rank = [](Label l) { return l == Label::violated ? 2 : l == Label::undecided ? 1 : 0; };
+    std::map<std::array<double, 4>, Label> rects;
+    for (const CertBox& b : cert.boxes) {
+      const std::array<double, 4> r = {b.box.lower[px], b.box.upper[px], py >= 0 ? b.box.lower[py] : 0.0,
+                                       py >= 0 ? b.box.upper[py] : 1.0};
+      const auto [it, inserted] = rects.emplace(r, label_of(b));
+      if (!inserted && rank(label_of(b)) > rank(it->second)) it->second = label_of(b);
+    }
     for (Label order : {Label::holds, Label::undecided, Label::violated}) {
-      for (const CertBox& b : cert.boxes) {
-        const Label l = label_of(b);
+      for (const auto& [r, l] : rects) {
         if (l != order) continue;
         const char* color = l == Label::holds ? "#2ca02c" : l == Label::violated ? "#d62728" : "#999999";
-        const double y0 = py >= 0 ? b.box.lower[py] : 0.0, y1 = py >= 0 ? b.box.upper[py] : 1.0;
-        ex << "set object " << id++ << " rectangle from " << b.box.lower[px] << "," << y0 << " to " << b.box.upper[px]
-           << "," << y1 << " fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";
+        ex << "set object " << id++ << " rectangle from " << r[0] << "," << r[2] << " to " << r[1] << "," << r[3]
+           << " fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";
       }
     }
     const double ylo = py >= 0 ? root.lower[py] : 0.0, yhi = py >= 0 ? root.upper[py] : 1.0;
@@ -231,10 +241,31 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
           pts.push_back({"witness (" + std::string(kChannelNames[w.channel]) + " " + w.inequality + ")", w.point});
           ++witnesses;
         }
-    for (std::size_t i = 0; i < pts.size() && !g_interrupt.load(); ++i) {
-      std::fprintf(stderr, "certify: falsification run %zu/%zu (%s)\n", i + 1, pts.size(), pts[i].first.c_str());
-      runs.push_back(simulate_point(cc, pts[i].second, pts[i].first));
-    }
+    // Worker threads take the points in order; each run lands at its own
+    // index, so the runs (and the certificate) do not depend on the thread
+    // count. No Ipopt here: the closed loop is thread-safe (qcd reproduce).
+    std::vector<std::optional<FalsificationRun>> slots(pts.size());
+    std::atomic<std::size_t> next{0};
+    std::mutex io;
+    std::size_t finished = 0;
+    auto worker = [&] {
+      for (;;) {
+        const std::size_t i = next++;
+        if (i >= pts.size() || g_interrupt.load()) return;
+        FalsificationRun r = simulate_point(cc, pts[i].second, pts[i].first);
+        std::lock_guard<std::mutex> lock(io);
+        slots[i] = std::move(r);
+        std::fprintf(stderr, "certify: falsification run %zu/%zu done (%s)\n", ++finished, pts.size(),
+                     pts[i].first.c_str());
+      }
+    };
+    const int threads = std::max(1, std::min<int>(cc.falsification_threads, int(pts.size())));
+    std::vector<std::thread> pool;
+    for (int k = 1; k < threads; ++k) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    for (auto& r : slots)
+      if (r) runs.push_back(std::move(*r));
   }
   sigint.reset();
   const bool partial = cert.partial || g_interrupt.load();

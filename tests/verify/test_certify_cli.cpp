@@ -218,16 +218,21 @@ std::string without_wall_seconds(const std::string& text) {
 
 // Determinism (issue 8): the paving stops at its width limit and box budgets,
 // never at a wall-clock limit, so two runs of the same case write the same
-// certificate.json byte for byte apart from the wall_seconds line. The case
-// has a boundary inside P (k_z = 20 against d⁺_z, which crosses 20 inside
-// s_en ∈ [0.1, 1]), so the paving refines and has all three kinds of leaves.
+// certificate.json byte for byte apart from the wall_seconds line — here the
+// first with one falsification thread, the second with two (the runs land at
+// their own index). The case has a boundary inside P (k_x = 20 against d⁺_x,
+// which crosses 20 inside s_en ∈ [0.1, 1]), so the paving refines and has
+// holds and violated leaves.
 TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   const fs::path dir = scratch("determinism"), file = dir / "d.yaml";
   std::string text = small_case("{m: {relative: 0.2}, s_en: [0.1, 1.0], A_sn: [0.0, 1.0]}", kPsiGains, "[z, x]");
   text.replace(text.find("width_limit: 0.25"), 17, "width_limit: 0.125");
-  write(file, text);
+  const std::size_t fals = text.find("falsification: {points: 1, seed: 1}");
   std::string certificates[2];
   for (int k = 0; k < 2; ++k) {
+    std::string t = text;
+    t.replace(fals, 36, "falsification: {points: 3, seed: 1, threads: " + std::to_string(k + 1) + "}");
+    write(file, t);
     const fs::path out = dir / ("out" + std::to_string(k));
     const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
     ASSERT_EQ(r.status, 0) << r.output;
@@ -239,6 +244,7 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   EXPECT_GT(j["boxes"].size(), 8u);  // refined beyond the first split
   EXPECT_GT(j["volume_by_form"]["energy"]["holds"].get<double>(), 0.0);
   EXPECT_GT(j["volume_by_form"]["energy"]["violated"].get<double>(), 0.0);
+  EXPECT_GE(j["falsification"].size(), 8u + 3u);  // 2³ corners, 3 Halton points, witnesses
   EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
 }
 
