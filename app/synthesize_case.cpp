@@ -15,12 +15,6 @@ using design::Gain;
 using design::kGainCount;
 using design::kGainNames;
 
-int channel_index(const std::string& name) {
-  for (int c = 0; c < kChannelCount; ++c)
-    if (kChannelNames[std::size_t(c)] == name) return c;
-  return -1;
-}
-
 int state_index(const std::string& name) {
   for (int i = 0; i < kStateSize; ++i)
     if (kStateNames[std::size_t(i)] == name) return i;

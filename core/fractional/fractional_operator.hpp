@@ -8,6 +8,7 @@
 /// the operator's value at t_n. T is double or ceres::Jet (the order itself
 /// may be a Jet: every weight is a smooth closed form in α).
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -172,9 +173,20 @@ class FractionalOperator {
 
 /// An operator's value and the time derivative of that value:
 /// rate = d/dt (operator of order α) f = operator of order α+1 applied to the
-/// same samples (exact for GL, whose order-(α+1) weights are the backward
-/// difference of the order-α ones; each realisation otherwise to its own
-/// accuracy, never by differencing an approximate output).
+/// same samples.
+///
+/// GL (full or short memory) and SOE: the rate is the backward difference of
+/// the value, (y_n − y_(n−1))/h with y_(−1) = 0. For GL this is exact: the
+/// order-(α+1) weights are the backward difference of the order-α ones,
+/// w^(α+1)_j = w^α_j − w^α_(j−1). For SOE it is the same Laplace quadrature
+/// applied to the order-(α+1) integrand, since
+/// w^α_j − w^α_(j−1) = (sin πα/π) ∫ e^(−sj) (e^s − 1)^(α+1) ds: the local
+/// window stays exact GL and the history weights become c_k e^(−s_k j)(1 − e^(s_k)),
+/// smooth in j, so the difference does not amplify the quadrature error
+/// (tests/core/test_fractional.cpp measures it against full GL of order α+1).
+/// One memory instead of two halves the cost of every PFOID channel.
+/// Oustaloup: a differenced filter output is not the order-(α+1) filter, so a
+/// second filter of order α+1 is run on the same samples.
 template <class T>
 struct ValueAndRate {
   T value, rate;
@@ -184,16 +196,32 @@ template <class T>
 class FractionalOperatorWithRate {
  public:
   FractionalOperatorWithRate(const T& order, double step, const FractionalOptions& options)
-      : value_(order, step, options), rate_(T(order + T(1.0)), step, options) {}
-  ValueAndRate<T> step(const T& sample) { return {value_.step(sample), rate_.step(sample)}; }
+      : value_(order, step, options), inverse_step_(1.0 / step) {
+    if (options.method == FractionalMethod::oustaloup || options.method == FractionalMethod::oustaloup_refined)
+      rate_.emplace(T(order + T(1.0)), step, options);
+  }
+  ValueAndRate<T> step(const T& sample) {
+    const T value = value_.step(sample);
+    if (rate_) return {value, rate_->step(sample)};
+    const T rate = (value - previous_) * inverse_step_;
+    previous_ = value;
+    return {value, rate};
+  }
   void reset() {
     value_.reset();
-    rate_.reset();
+    if (rate_) rate_->reset();
+    previous_ = T(0.0);
   }
-  int terms() const { return value_.terms() + rate_.terms(); }
+  int terms() const { return value_.terms() + (rate_ ? rate_->terms() : 0); }
+  /// Whether the rate comes from a second operator of order α+1 (Oustaloup)
+  /// rather than the backward difference of the value.
+  bool separate_rate_operator() const { return rate_.has_value(); }
 
  private:
-  FractionalOperator<T> value_, rate_;
+  FractionalOperator<T> value_;
+  std::optional<FractionalOperator<T>> rate_;
+  double inverse_step_;
+  T previous_ = T(0.0);
 };
 
 /// I^a e and D^(1−a) e = d/dt I^a e (SPEC §5), fed with e: order −a and 1−a.

@@ -93,13 +93,28 @@ TEST(PaperCases, EveryCaseLoadsAndRuns) {
 }
 
 // Issue 4 asks that trajectory 1 without wind settles in x, y, z for all
-// three controllers. With the seed's Table 2 gains and sign switching it does
-// not (measured 2026-12-14): at s_en = 1 the printed dx = 18 m/s^2 exceeds
-// what a 35 degree tilt can oppose (g tan 35 deg = 6.9 m/s^2) and x runs away;
-// at s_en = 0.1 all three controllers fall into a +-1 rad roll/pitch limit
-// cycle driven by the x/y switching gain k = 20 through the attitude loop.
-// The assertion is kept as written and disabled until that is resolved (the
-// issue stays open); run it with --gtest_also_run_disabled_tests.
+// three controllers. With the seed's Table 2 gains it does not (measured
+// 2026-12-14, session 2, `qcd simulate` on variants of the s_en = 0.1 cases):
+// - at s_en = 1 the printed dx = 18 m/s^2 exceeds what a 35 degree tilt can
+//   oppose (g tan 35 deg = 6.9 m/s^2): x runs away, whatever the law;
+// - at s_en = 0.1 none settles; x overshoot PFOID 65 %, PID-SMC 105 %,
+//   SMC-BS 281 %, roll/pitch peaks 1.0-1.4 rad (the tilt command is <= 0.61);
+//   PFOID's z stalls 0.21 m short (the Coulomb sticking of SPEC section 8);
+// - the same with tanh layers (0.5): 9 %, 92 %, 579 %; without the external
+//   disturbance (s_en = 0): 28 %, 79 %, 23 %; command filter at 10 or 20 rad/s
+//   instead of 50: no case settles; rotor lag T_m = 0: worse (Omega-bar jumps,
+//   SPEC section 2); T_m = 2 ms: PID-SMC x, y settle (14.1 s), z does not;
+// - every switching gain set to 0 (PID-SMC, a linear loop): phi still peaks at
+//   1.18 rad at t = 0.087 s against a reference <= 0.52. The cause is the inner
+//   loop, not the x/y law (whose signs check: x accelerates and brakes toward
+//   the target): Table 2's attitude gains give a sliding variable that decays
+//   at kd*beta*lambda = 0.33*19.3*1 = 6.4 1/s, too slow to absorb the 20 ms
+//   rotor lag under the command filter's feed-forward (up to 1500 rad/s^2 for
+//   a 35 degree step), so the attitude overshoots and the position loop,
+//   whose switching k = 20 m/s^2 saturates the tilt, never sits still.
+// The assertion is kept as written and disabled: the seed's gains do not meet
+// it on this plant (gains designed for it are issue 5's job); the issue stays open.
+// Run it with --gtest_also_run_disabled_tests.
 TEST(PaperCases, DISABLED_Trajectory1SettlesWithoutWind) {
   for (const auto& f : paper_cases()) {
     const Case c = load_case(f);

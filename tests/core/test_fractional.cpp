@@ -362,6 +362,59 @@ TEST(FractionalRate, IntegralAndCaputoRatesMatchClosedForms) {
   }
 }
 
+// SOE's rate is the backward difference of its value (fractional_operator.hpp).
+// Measured against the direct full-GL sum of order α+1, with the promise an SOE
+// operator of order α+1 itself makes: |err| ≤ tol · h^(−α−1) Σ_(j≥n0) |w^(α+1)_j f_(n−j)|.
+// Rounding: differencing two values of size |y| divides their rounding by h,
+// hence the 1e-13·(|y_n| + |y_(n−1)|)/h floor.
+TEST(FractionalRate, SoeBackwardDifferenceMeetsTheOrderPlusOnePromise) {
+  const long steps = 50000;  // one 50-s helix at dt_ctrl = 1e-3
+  const double h = 1e-3, tol = 1e-6;
+  double (*signals[])(double) = {smooth_signal, step_signal, sign_signal};
+  const char* names[] = {"smooth", "step", "sign"};
+  std::vector<long> sample;
+  for (long n = 0; n < 64; ++n) sample.push_back(n);
+  for (double x = 64; x < steps; x *= 1.08) sample.push_back(long(x));
+  sample.push_back(steps - 1);
+  // −0.8 and −0.35 are PFOID-SMC-BS's orders (I^0.8 on e, I^0.35 on ė); the others span the classes.
+  for (double alpha : {-0.8, -0.35, -0.1, 0.35, 0.65}) {
+    const std::vector<long double> w = exact_gl_weights(alpha + 1.0, steps);
+    const double scale = std::pow(h, -(alpha + 1.0));
+    for (int s = 0; s < 3; ++s) {
+      std::vector<double> f(static_cast<std::size_t>(steps)), rate(f.size()), value(f.size());
+      for (long n = 0; n < steps; ++n) f[std::size_t(n)] = signals[s](n * h);
+      FractionalOptions o;
+      o.tolerance = tol;
+      o.horizon = steps;
+      FractionalOperatorWithRate<double> op(alpha, h, o);
+      ASSERT_FALSE(op.separate_rate_operator());
+      for (long n = 0; n < steps; ++n) {
+        const ValueAndRate<double> r = op.step(f[std::size_t(n)]);
+        value[std::size_t(n)] = r.value;
+        rate[std::size_t(n)] = r.rate;
+      }
+      const int n0 = 16;  // SoeDesign::local
+      double worst = 0.0, worst_abs = 0.0;
+      for (long n : sample) {
+        long double gl = 0.0L, bound = 0.0L;
+        for (long j = 0; j <= n; ++j) {
+          gl += w[std::size_t(j)] * f[std::size_t(n - j)];
+          if (j >= n0) bound += std::fabs(w[std::size_t(j)] * f[std::size_t(n - j)]);
+        }
+        const double err = std::fabs(rate[std::size_t(n)] - double(scale * gl));
+        const double promise = tol * double(scale * bound);
+        const double previous = n > 0 ? std::fabs(value[std::size_t(n - 1)]) : 0.0;
+        const double rounding = 1e-13 * (std::fabs(value[std::size_t(n)]) + previous) / h;
+        worst_abs = std::max(worst_abs, err);
+        if (promise > 0.0) worst = std::max(worst, err / promise);
+        EXPECT_LE(err, promise + rounding + 1e-300) << names[s] << " alpha " << alpha << " n " << n;
+      }
+      std::printf("rate of order %+5.2f from alpha %+5.2f %-6s: max |diff soe - gl| %.2e, max error / promise %.3f\n",
+                  alpha + 1.0, alpha, names[s], worst_abs, worst);
+    }
+  }
+}
+
 TEST(FractionalOptionsTest, NamesAndValidation) {
   for (auto m : {FractionalMethod::gl, FractionalMethod::gl_short, FractionalMethod::oustaloup,
                  FractionalMethod::oustaloup_refined, FractionalMethod::soe}) {
