@@ -194,6 +194,7 @@ IdentifyCase load_identify_case(const std::string& path) {
   else if (solver == "sparse_normal_cholesky") o.linear_solver = design::LinearSolver::sparse_normal_cholesky;
   else s.fail("linear_solver", "sparse_schur or sparse_normal_cholesky", "'" + solver + "'");
   o.max_iterations = int(s.integer("max_iterations", o.max_iterations, 0, 100000));
+  o.nonmonotonic_steps = s.boolean("nonmonotonic_steps", o.nonmonotonic_steps);
   // Ceres' convergence tests: relative cost change, relative step, max gradient.
   o.function_tolerance = s.positive_number("function_tolerance", o.function_tolerance);
   o.parameter_tolerance = s.positive_number("parameter_tolerance", o.parameter_tolerance);

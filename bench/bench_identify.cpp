@@ -2,7 +2,7 @@
 // and linear solver for 5, 15, 30 s of the 1 kHz log, and the longest span
 // the repository's window holds (31.5-66 s, 34.5 s: the 60 s point of the
 // issue is not available in the kept window; the full log has 37.7 s of flight).
-//   build-*/bench/bench_identify --benchmark_min_time=1x
+//   build-*/bench/bench_identify   (one identification per length; CPU = whole process, both Ceres threads)
 #include <benchmark/benchmark.h>
 
 #include "app/identify_case.hpp"
@@ -37,12 +37,14 @@ void BM_Identify(benchmark::State& state, double t0, double t1) {
   state.counters["jacobian_s"] = s.jacobian_seconds;
   state.counters["covariance_s"] = s.covariance_seconds;
   state.counters["converged"] = s.converged;
+  state.counters["first_stage_it"] = s.first_stage_iterations;
+  state.counters["free"] = double(o.free.size());
   state.SetLabel(s.linear_solver);
 }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Identify, log_5s, 35.0, 40.0)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Identify, log_15s, 35.0, 50.0)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Identify, log_30s, 35.0, 65.0)->Unit(benchmark::kSecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Identify, log_34_5s_all_kept, 31.5, 66.0)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Identify, log_5s, 35.0, 40.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK_CAPTURE(BM_Identify, log_15s, 35.0, 50.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK_CAPTURE(BM_Identify, log_30s, 35.0, 65.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK_CAPTURE(BM_Identify, log_34_5s_all_kept, 31.5, 66.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();

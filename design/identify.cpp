@@ -202,7 +202,14 @@ namespace {
 template <class T, class Visit>
 void simulate_segment(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& terms, bool delayed, const FlightLog& log,
                       const Segment& seg, const RateState<T>& x0, Visit&& visit) {
-  const Mat4<T> mix = wrench_matrix(p.layout);  // [uz, τx, τy, τz] = mix·f
+  // wrench_matrix(layout) rows τx = Σ y_i f_i, τy = −Σ x_i f_i, τz = K_τ Σ spin_i f_i, with the
+  // (fixed) rotor positions and spins as doubles; Ω̄ = omega_max Σ spin_i a_i (rotor_speeds, net_rotor_speed).
+  Vec4<double> arm_y, arm_x, spin;
+  for (int i = 0; i < 4; ++i) {
+    arm_y(i) = value_of(p.layout.rotors[i].position(1));
+    arm_x(i) = -value_of(p.layout.rotors[i].position(0));
+    spin(i) = double(p.layout.rotors[i].spin);
+  }
   const Vec3<T> j(p.Jxx, p.Jyy, p.Jzz);
   const Vec3<T> j_inv(T(1) / p.Jxx, T(1) / p.Jyy, T(1) / p.Jzz);
   const T inv_tm = T(1) / p.actuator.time_constant;
@@ -214,10 +221,11 @@ void simulate_segment(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& terms, 
   const auto forces = [&](const Vec4<T>& a) {
     const Vec4<T> f = rotor_thrusts(p.actuator, a);
     Forces out;
-    for (int r = 0; r < 3; ++r)
-      out.torque(r) = mix(r + 1, 0) * f(0) + mix(r + 1, 1) * f(1) + mix(r + 1, 2) * f(2) + mix(r + 1, 3) * f(3) +
-                      terms.torque_bias(r);
-    out.omega_bar = net_rotor_speed(p.layout, rotor_speeds(p.actuator, a));
+    out.torque(0) = arm_y(0) * f(0) + arm_y(1) * f(1) + arm_y(2) * f(2) + arm_y(3) * f(3) + terms.torque_bias(0);
+    out.torque(1) = arm_x(0) * f(0) + arm_x(1) * f(1) + arm_x(2) * f(2) + arm_x(3) * f(3) + terms.torque_bias(1);
+    out.torque(2) = p.layout.yaw_per_thrust * (spin(0) * f(0) + spin(1) * f(1) + spin(2) * f(2) + spin(3) * f(3)) +
+                    terms.torque_bias(2);
+    out.omega_bar = p.actuator.omega_max * (spin(0) * a(0) + spin(1) * a(1) + spin(2) * a(2) + spin(3) * a(3));
     out.thrust = f(0) + f(1) + f(2) + f(3);
     return out;
   };
@@ -995,6 +1003,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     sopt.linear_solver_ordering = ordering;
   }
   sopt.max_num_iterations = opt.max_iterations;
+  sopt.use_nonmonotonic_steps = opt.nonmonotonic_steps;
   sopt.function_tolerance = opt.function_tolerance;
   sopt.parameter_tolerance = opt.parameter_tolerance;
   sopt.gradient_tolerance = opt.gradient_tolerance;

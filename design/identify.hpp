@@ -142,6 +142,7 @@ struct IdentificationOptions {
   bool equation_error_guess = true;   ///< start from the equation-error estimate
   LinearSolver linear_solver = LinearSolver::sparse_schur;
   int max_iterations = 100;
+  bool nonmonotonic_steps = false;    ///< Ceres use_nonmonotonic_steps (accept steps that raise the cost a little)
   double function_tolerance = 1e-9;   ///< Ceres: relative cost change
   double parameter_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
