@@ -379,12 +379,12 @@ KDecision refine_k(const CertifyOptions& o, Channel ch, const ParamBox& box, Dpl
       if (mode == DplusMode::decide && up[s] < threshold) continue;
       double widest = -1.0;
       for (const auto& term : t.groups[std::size_t(s)]) {
-        const Entry* lead = nullptr;
-        for (const Entry* e : term)
+        Entry* lead = nullptr;
+        for (Entry* e : term)
           if (!lead || e->upper() > lead->upper()) lead = e;
         if (lead && refinable(lead) && lead->upper() - lead->lower() > widest) {
           widest = lead->upper() - lead->lower();
-          next = const_cast<Entry*>(lead);
+          next = lead;
         }
       }
       if (!next)  // the leaders are final: any other vertex that can still move
