@@ -6,7 +6,14 @@ namespace qcd::app {
 
 namespace {
 std::atomic<bool> g_interrupted{false};
-extern "C" void set_interrupt_flag(int) { g_interrupted.store(true); }
+// A second Ctrl-C while the first is being honoured ends the process the
+// default way (signal and raise are async-signal-safe).
+extern "C" void set_interrupt_flag(int sig) {
+  if (g_interrupted.exchange(true)) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+}
 }  // namespace
 
 std::atomic<bool>& interrupt_flag() { return g_interrupted; }

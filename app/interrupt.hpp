@@ -3,7 +3,8 @@
 /// while a SigintScope is alive, SIGINT sets interrupt_flag() instead of
 /// killing the process; the libraries poll the flag (their Options take a
 /// pointer to it) and return the best result so far, which the command
-/// writes marked as partial.
+/// writes marked as partial. A second SIGINT before the command has finished
+/// ends the process as SIGINT does by default.
 #include <atomic>
 
 namespace qcd::app {

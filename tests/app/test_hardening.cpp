@@ -1,0 +1,485 @@
+// Hardening (issue 9), through the real binary and the real loaders:
+//  - every input libFuzzer found or was seeded with (tests/fuzz/regressions,
+//    tests/fuzz/seeds) either loads or is rejected with InputError;
+//  - Ctrl-C (SIGINT, sent with kill(2) to a fork/exec'd `qcd`) during
+//    synthesize and identify: exit status 0, whole output files under their
+//    final names, the result marked partial;
+//  - singular configurations end as named results without NaN in any output
+//    file: |θ| reaching π/2 in `qcd simulate` (at the closed-form time), and a
+//    rank-deficient identification;
+//  - determinism: simulate, bound, synthesize and identify run twice give
+//    byte-identical data files; synthesize and identify on 1 and 2 threads
+//    agree to 1e-12.
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/case_file.hpp"
+#include "app/csv.hpp"
+#include "app/errors.hpp"
+#include "app/gains_file.hpp"
+#include "app/yaml_reader.hpp"
+#include "core/params.hpp"
+#include "tests/design/test_identify_synthetic.hpp"
+#include "tests/support/run_qcd.hpp"
+
+namespace qcd::app {
+namespace {
+
+namespace fs = std::filesystem;
+using qcd::testing::CommandRun;
+using qcd::testing::run_qcd;
+
+const std::string kSource = QCD_SOURCE_DIR;
+
+fs::path scratch(const std::string& name) {
+  const auto dir = fs::path(QCD_BINARY_DIR) / "test_scratch" / ("hardening_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+std::vector<fs::path> files_in(const fs::path& dir) {
+  std::vector<fs::path> out;
+  if (!fs::is_directory(dir)) return out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file()) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// "nan" or "inf" as a token (not inside a word such as "info" or "infeasible").
+bool has_nonfinite_token(const std::string& text) {
+  std::string low(text);
+  std::transform(low.begin(), low.end(), low.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  for (const std::string w : {"nan", "inf"}) {
+    for (std::size_t at = low.find(w); at != std::string::npos; at = low.find(w, at + 1)) {
+      const bool left = at == 0 || !std::isalpha(static_cast<unsigned char>(low[at - 1]));
+      const std::size_t end = at + 3;
+      const bool right = end >= low.size() || !std::isalpha(static_cast<unsigned char>(low[end])) ||
+                         low.compare(end, 5, "inity") == 0;
+      if (left && right) return true;
+    }
+  }
+  return false;
+}
+
+// ---------------------------------------------------------------- fuzz regressions
+
+/// Loads `path` with the real loader of `target`; InputError is an accepted outcome.
+void load_with(const std::string& target, const fs::path& path) {
+  try {
+    if (target == "fuzz_gains") {
+      (void)read_gains_file(path.string());
+    } else if (target == "fuzz_case_file") {
+      (void)load_case(path.string());
+    } else {
+      const CsvTable t = read_csv(path.string(), {"t"});
+      (void)t.column("t");
+    }
+  } catch (const InputError&) {
+  }
+}
+
+TEST(Hardening, FuzzRegressionInputsLoadOrGiveInputError) {
+  int n = 0;
+  for (const std::string target : {"fuzz_case_file", "fuzz_csv", "fuzz_gains"})
+    for (const auto& dir : {fs::path(kSource) / "tests/fuzz/regressions" / target, fs::path(kSource) / "tests/fuzz/seeds" / target})
+      for (const fs::path& f : files_in(dir)) {
+        SCOPED_TRACE(f.string());
+        EXPECT_NO_FATAL_FAILURE(load_with(target, f));
+        ++n;
+      }
+  EXPECT_GE(n, 2) << "the seed inputs are missing";
+}
+
+TEST(Hardening, GainSeedsLoadWithTheirWrittenValues) {
+  const auto g = read_gains_file(kSource + "/tests/fuzz/seeds/fuzz_gains/block_style.yaml");
+  // theta is an alias of phi's anchored block; x and y carry the range ends a = 1, b close to 1.
+  EXPECT_EQ(g[kChTheta].kp, 9.0);
+  EXPECT_EQ(g[kChTheta].ki, 1.24);
+  EXPECT_EQ(g[kChPhi].b, 0.65);
+  EXPECT_EQ(g[kChX].a, 1.0);
+  EXPECT_EQ(g[kChY].a, 1e-3);
+  EXPECT_EQ(g[kChY].b, 0.999);
+  // Round trip through the writer (%.17g) is exact.
+  const auto back = parse_gains_text(gains_yaml(g, "round trip"), "round-trip");
+  for (int c = 0; c < kChannelCount; ++c) {
+    EXPECT_EQ(back[c].kp, g[c].kp);
+    EXPECT_EQ(back[c].b, g[c].b);
+  }
+}
+
+// ---------------------------------------------------------------- SIGINT
+
+/// A `qcd` child process with its stderr on a pipe (stdout to a file).
+class Child {
+ public:
+  Child(const std::vector<std::string>& args, const fs::path& stdout_file) {
+    int fds[2];
+    if (pipe(fds) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(fds[1], 2);
+      close(fds[0]);
+      close(fds[1]);
+      if (std::FILE* f = std::fopen(stdout_file.c_str(), "w")) dup2(fileno(f), 1);
+      std::vector<char*> argv;
+      std::string exe = QCD_EXE;
+      argv.push_back(exe.data());
+      std::vector<std::string> copy = args;
+      for (auto& a : copy) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(exe.c_str(), argv.data());
+      _exit(127);
+    }
+    close(fds[1]);
+    err_ = fds[0];
+  }
+  ~Child() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (err_ >= 0) close(err_);
+  }
+  bool started() const { return pid_ > 0 && err_ >= 0; }
+
+  /// Reads stderr until `needle` appears (true) or EOF / timeout (false).
+  bool wait_for(const std::string& needle, double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (stderr_.find(needle) == std::string::npos) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()).count();
+      if (left <= 0 || !read_some(int(std::min<long long>(left, 1000)))) {
+        if (std::chrono::steady_clock::now() >= end || eof_) return stderr_.find(needle) != std::string::npos;
+      }
+    }
+    return true;
+  }
+  void interrupt() { kill(pid_, SIGINT); }
+  /// Drains stderr and waits for the exit; −1 (after SIGKILL) on timeout or a signal death.
+  int wait_exit(double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!eof_ && std::chrono::steady_clock::now() < end) read_some(200);
+    int status = 0;
+    while (std::chrono::steady_clock::now() < end) {
+      const pid_t r = waitpid(pid_, &status, WNOHANG);
+      if (r == pid_) {
+        reaped_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      usleep(20000);
+    }
+    return -1;
+  }
+  const std::string& err() const { return stderr_; }
+
+ private:
+  bool read_some(int timeout_ms) {
+    if (eof_) return false;
+    pollfd p{err_, POLLIN, 0};
+    if (poll(&p, 1, timeout_ms) <= 0) return false;
+    char buf[4096];
+    const ssize_t n = read(err_, buf, sizeof buf);
+    if (n <= 0) {
+      eof_ = true;
+      return false;
+    }
+    stderr_.append(buf, std::size_t(n));
+    return true;
+  }
+  pid_t pid_ = -1;
+  int err_ = -1;
+  bool eof_ = false, reaped_ = false;
+  std::string stderr_;
+};
+
+// A short closed-loop synthesis: one 2 s scenario, the 24 gains kp, kd, λ, k
+// free, tolerances that cannot stop it within a few iterations.
+std::string synthesis_case(int threads, int max_iterations) {
+  return "name: hardening_synthesis\nvehicle: paper\nduration: 2.0\ndt_ctrl: 0.002\ncontroller:\n  type: pfoid_smc_bs\n"
+         "  switching: tanh\n  boundary_layer: 1.0\n  gains:\n"
+         "    all: {kp: 6, ki: 1.0, kd: 0.5, lambda: 3, k: 10, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
+         "    phi: {kp: 9, ki: 1.24, kd: 0.33, lambda: 1, k: 19, a: 0.8, b: 0.65}\n"
+         "    theta: {kp: 9, ki: 1.36, kd: 0.33, lambda: 1, k: 19, a: 0.8, b: 0.65}\n"
+         "trajectory: {type: step, from: [0, 0, 0], to: [0.5, -0.3, 0.5], psi: 0.3}\n"
+         "disturbances: {aero_amplitude: 1.0, sensor_amplitude: 1.0, external_scale: 0.1, seed: 5}\n"
+         "scenarios:\n  - name: t1\n"
+         "synthesis:\n  free: [kp, kd, lambda, k]\n  orders: {free: false}\n  samples: 100\n  gradient_check: false\n"
+         "  function_tolerance: 1.0e-300\n  max_iterations: " +
+         std::to_string(max_iterations) + "\n  threads: " + std::to_string(threads) + "\n";
+}
+
+TEST(Hardening, SigintDuringSynthesisKeepsTheBestIterateMarkedPartial) {
+  const fs::path dir = scratch("sigint_synthesis");
+  write(dir / "case.yaml", synthesis_case(1, 1000));
+  const fs::path out = dir / "out";
+  Child child({"synthesize", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
+  ASSERT_TRUE(child.started());
+  // Ceres reports iteration 0 after the first evaluation; interrupt then.
+  ASSERT_TRUE(child.wait_for("synthesize: iter", 600.0)) << child.err();
+  child.interrupt();
+  const int status = child.wait_exit(600.0);
+  EXPECT_EQ(status, 0) << child.err();  // an interrupted run is a result, exit status kExitOk
+  // Whole files under their final names, no temporary left behind.
+  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out / "synthesis.json"));  // throws if truncated
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_LT(j["iterations"].size(), 1000u);
+  EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
+  EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
+  EXPECT_NE(slurp(out / "report.md").find("PARTIAL"), std::string::npos);
+  // The kept gains are the best iterate: their cost is no higher than the start.
+  EXPECT_LE(j["final_cost"].get<double>(), j["initial_cost"].get<double>());
+  EXPECT_FALSE(has_nonfinite_token(slurp(out / "gains.yaml")));
+}
+
+TEST(Hardening, SigintDuringIdentificationKeepsTheBestIterateMarkedPartial) {
+  const fs::path dir = scratch("sigint_identify");
+  const fs::path out = dir / "out";
+  Child child({"identify", kSource + "/cases/identify/crazyflie_log10_test.yaml", "--data",
+               kSource + "/data/crazyflie/log10_30_66.csv", "--out", out.string()},
+              dir / "stdout.txt");
+  ASSERT_TRUE(child.started());
+  ASSERT_TRUE(child.wait_for("identify: iteration", 600.0)) << child.err();
+  child.interrupt();
+  const int status = child.wait_exit(600.0);
+  EXPECT_EQ(status, 0) << child.err();
+  EXPECT_NE(child.err().find("interrupted"), std::string::npos) << child.err();
+  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out / "identification.json"));
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_EQ(j["status"], "interrupted");
+  // vehicle.yaml through the real vehicle reader, fit.csv through the real CSV reader.
+  const YamlReader v = YamlReader::open((out / "vehicle.yaml").string());
+  EXPECT_NO_THROW((void)read_vehicle(v, "vehicle"));
+  EXPECT_NO_THROW((void)read_csv((out / "fit.csv").string()));
+  EXPECT_NE(slurp(out / "report.md").find("interrupted"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- named results, no NaN
+
+TEST(Hardening, PitchTorqueReachesHalfPiAsANamedDivergenceAtTheClosedFormTime) {
+  // Open loop, ideal rotors without lag, constant u_theta: θ̈ = (l/Jyy)·u_theta
+  // exactly (φ̇ = ψ̇ = 0, so the drift is 0) and RK4 integrates the quadratic
+  // θ = ½ β u t² exactly: θ reaches π/2 at t* = sqrt(π/(β u)); the run stops
+  // after the control step that crosses it, at ceil(t*/dt)·dt.
+  const QuadParams p = paper_params();
+  const double beta = p.l / p.Jyy, dt = 0.001;
+  const double u = std::numbers::pi / (beta * 0.3004 * 0.3004);  // t* = 0.3004 s, away from the grid
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "name: pitch_over\nvehicle: {preset: paper, actuator: {time_constant: 0}}\nduration: 1.0\ndt_ctrl: %.17g\n"
+                "controller: open_loop\ninputs:\n  constant: {u_z: %.17g, u_theta: %.17g}\n",
+                dt, p.m * p.g, u);
+  const fs::path dir = scratch("pitch_over");
+  write(dir / "case.yaml", text);
+  const CommandRun r = run_qcd("simulate " + (dir / "case.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir / "out/summary.json"));
+  EXPECT_EQ(j["status"], "diverged");
+  EXPECT_EQ(j["reason"], "|theta| reached pi/2");
+  const double t_star = std::sqrt(std::numbers::pi / (beta * u));
+  EXPECT_NEAR(j["diverged_at"].get<double>(), std::ceil(t_star / dt) * dt, 1e-12);
+  const std::string csv = slurp(dir / "out/trajectory.csv");
+  EXPECT_FALSE(has_nonfinite_token(csv));
+  const CsvTable t = read_csv((dir / "out/trajectory.csv").string(), {"t", "theta"});
+  EXPECT_GT(t.rows.size(), 250u);
+}
+
+/// A synthetic yaw-only flight log (CSV, Crazyflie columns) and a case around
+/// it with `free` parameters, in `dir`.
+void write_synthetic_identification(const fs::path& dir, const std::string& free, int threads) {
+  QuadParams truth = test::synthetic_truth();
+  truth.Jr = 0.0;
+  test::SyntheticOptions so;
+  so.duration = 1.2;
+  so.roll_pitch_rate = 0.0;
+  so.substeps = 4;
+  so.sigma_gyro = 0.01;
+  so.sigma_acc = 0.1;
+  so.gaps = {0.6};
+  so.cutoffs = {};
+  const design::FlightLog log = test::synthetic_log(truth, so);
+  std::ostringstream csv;
+  csv.precision(17);
+  csv << "time_s,acc_z_mps2,gyro_x_radps,gyro_y_radps,gyro_z_radps,motor_m1_pwm,motor_m2_pwm,motor_m3_pwm,motor_m4_pwm\n";
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    csv << log.t[k] + 10.0 << "," << log.specific_force_z[k] << "," << log.gyro[k](0) << "," << log.gyro[k](1) << ","
+        << log.gyro[k](2);
+    for (int i = 0; i < 4; ++i) csv << "," << log.command[k](i) * 65536.0;
+    csv << "\n";
+  }
+  write(dir / "log.csv", csv.str());
+  std::ostringstream y;
+  y.precision(17);
+  y << "name: synthetic\nvehicle:\n  preset: crazyflie2\n  Jxx: " << truth.Jxx << "\n  Jyy: " << truth.Jyy
+    << "\n  Jzz: " << truth.Jzz << "\n  Jr: 0\n  actuator: {kind: command, time_constant: " << truth.actuator.time_constant
+    << ", c0: " << truth.actuator.c0 << ", c1: " << truth.actuator.c1 << ", c2: " << truth.actuator.c2 << "}\n  rotors:\n";
+  for (const auto& r : truth.layout.rotors)
+    y << "    - {position: [" << r.position(0) << ", " << r.position(1) << ", 0], spin: " << r.spin << "}\n";
+  y << "  yaw_per_thrust: " << truth.layout.yaw_per_thrust << "\n";
+  y << "identification:\n  windows: [[10.0, 11.2]]\n  max_iterations: 15\n  threads: " << threads << "\n  free:\n" << free;
+  write(dir / "case.yaml", y.str());
+}
+
+const std::string kRankDeficientFree =
+    "    K_tau: {lower: 0.0001, upper: 0.1}\n    Jzz: {lower: 1.0e-6, upper: 1.0e-3}\n"
+    "    Jxx: {lower: 1.0e-7, upper: 1.0e-3}\n";
+
+TEST(Hardening, RankDeficientIdentificationWritesNoNan) {
+  // Yaw-only data and K_tau, Jzz free: only K_tau/Jzz is in the data (rank
+  // deficiency by one); Jxx gets no excitation (a zero column).
+  const fs::path dir = scratch("rank_deficient");
+  write_synthetic_identification(dir, kRankDeficientFree, 1);
+  const CommandRun r = run_qcd("identify " + (dir / "case.yaml").string() + " --data " + (dir / "log.csv").string() +
+                               " --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto files = files_in(dir / "out");
+  ASSERT_FALSE(files.empty());
+  for (const fs::path& f : files) {
+    if (f.extension() == ".svg") continue;  // plots: gnuplot's own text
+    EXPECT_FALSE(has_nonfinite_token(slurp(f))) << f << " holds a NaN or infinity";
+  }
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir / "out/identification.json"));
+  // The named result: not identifiable, no standard error, the pair reported as a combination.
+  for (const char* name : {"K_tau", "Jzz", "Jxx"}) {
+    EXPECT_FALSE(j["parameters"][name]["identifiable"].get<bool>()) << name;
+    EXPECT_TRUE(j["parameters"][name]["std"].is_null()) << name;
+  }
+  EXPECT_NE(j.dump().find("K_tau/Jzz"), std::string::npos) << j.dump(2);
+  EXPECT_NO_THROW((void)read_vehicle(YamlReader::open((dir / "out/vehicle.yaml").string()), "vehicle"));
+}
+
+// ---------------------------------------------------------------- determinism
+
+/// `j` without its wall-clock fields (every key named "seconds", at any depth).
+nlohmann::json without_seconds(nlohmann::json j) {
+  if (j.is_object()) {
+    j.erase("seconds");
+    for (auto& [k, v] : j.items()) v = without_seconds(v);
+  } else if (j.is_array()) {
+    for (auto& v : j) v = without_seconds(v);
+  }
+  return j;
+}
+
+/// Runs `args` (with OUT replaced by the output directory) twice: `data_files`
+/// must be byte-identical, `json_files` identical once the wall-clock
+/// "seconds" fields are removed (and otherwise byte-identical in layout).
+void expect_byte_identical(const std::string& name, const std::string& args, const std::vector<std::string>& data_files,
+                           const std::vector<std::string>& json_files = {}) {
+  const fs::path dir = scratch("determinism_" + name);
+  std::string a = args, b = args;
+  a.replace(a.find("OUT"), 3, (dir / "a").string());
+  b.replace(b.find("OUT"), 3, (dir / "b").string());
+  const CommandRun ra = run_qcd(a), rb = run_qcd(b);
+  ASSERT_EQ(ra.status, 0) << ra.output;
+  ASSERT_EQ(rb.status, 0) << rb.output;
+  for (const std::string& f : data_files) {
+    SCOPED_TRACE(name + ": " + f);
+    ASSERT_TRUE(fs::exists(dir / "a" / f));
+    const std::string x = slurp(dir / "a" / f), y = slurp(dir / "b" / f);
+    EXPECT_FALSE(x.empty());
+    EXPECT_TRUE(x == y) << "differs between two runs";
+  }
+  for (const std::string& f : json_files) {
+    SCOPED_TRACE(name + ": " + f);
+    ASSERT_TRUE(fs::exists(dir / "a" / f));
+    const nlohmann::json x = nlohmann::json::parse(slurp(dir / "a" / f)), y = nlohmann::json::parse(slurp(dir / "b" / f));
+    EXPECT_TRUE(without_seconds(x).dump(2) == without_seconds(y).dump(2)) << "differs between two runs beyond \"seconds\"";
+  }
+}
+
+TEST(Hardening, SimulateTwiceIsByteIdentical) {
+  expect_byte_identical("simulate",
+                        "simulate " + kSource + "/cases/paper/t1_pfoid_smc_bs_wind_sen1.yaml --no-plots --out OUT",
+                        {"trajectory.csv", "summary.json"});
+}
+
+TEST(Hardening, BoundTwiceIsByteIdenticalApartFromSeconds) {
+  // The paper box with small limits: max_boxes ends the search, never the time limit.
+  std::string text = slurp(kSource + "/cases/bound/paper_box.yaml");
+  auto sub = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  sub("channels: [phi, theta, psi, z, x, y]", "channels: [phi, z]");
+  sub("max_boxes: 2000000", "max_boxes: 60");
+  sub("time_limit: 300", "time_limit: 100000");
+  sub("starts: 8", "starts: 2");
+  const fs::path dir = scratch("determinism_bound_case");
+  write(dir / "case.yaml", text);
+  expect_byte_identical("bound", "bound " + (dir / "case.yaml").string() + " --out OUT", {}, {"bounds.json"});
+}
+
+TEST(Hardening, SynthesizeTwiceIsByteIdenticalAndOneOrTwoThreadsAgree) {
+  const fs::path dir = scratch("determinism_synthesis_cases");
+  write(dir / "one.yaml", synthesis_case(1, 4));
+  write(dir / "two.yaml", synthesis_case(2, 4));
+  expect_byte_identical("synthesize", "synthesize " + (dir / "two.yaml").string() + " --out OUT", {"gains.yaml"},
+                        {"synthesis.json"});
+  const CommandRun r = run_qcd("synthesize " + (dir / "one.yaml").string() + " --out " + (dir / "one").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j1 = nlohmann::json::parse(slurp(dir / "one/synthesis.json"));
+  const nlohmann::json j2 =
+      nlohmann::json::parse(slurp(fs::path(QCD_BINARY_DIR) / "test_scratch/hardening_determinism_synthesize/a/synthesis.json"));
+  ASSERT_EQ(j1["parameters"].size(), j2["parameters"].size());
+  ASSERT_GE(j1["iterations"].size(), 2u) << "the solver must have taken steps for the comparison to mean anything";
+  for (const auto& [name, v] : j1["parameters"].items()) {
+    const double a = v["final"], b = j2["parameters"][name]["final"];
+    EXPECT_LE(std::abs(a - b), 1e-12 * std::max(1.0, std::abs(a))) << name;
+  }
+  const double c1 = j1["final_cost"], c2 = j2["final_cost"];
+  EXPECT_LE(std::abs(c1 - c2), 1e-12 * c1);
+}
+
+TEST(Hardening, IdentifyTwiceIsByteIdenticalAndOneOrTwoThreadsAgree) {
+  const std::string free = "    c1: {lower: 0.0, upper: 0.5}\n    K_tau: {lower: 0.0001, upper: 0.1}\n";
+  const fs::path one = scratch("determinism_identify_one"), two = scratch("determinism_identify_two");
+  write_synthetic_identification(one, free, 1);
+  write_synthetic_identification(two, free, 2);
+  expect_byte_identical("identify",
+                        "identify " + (two / "case.yaml").string() + " --data " + (two / "log.csv").string() + " --out OUT",
+                        {"fit.csv", "vehicle.yaml"}, {"identification.json"});
+  const CommandRun r = run_qcd("identify " + (one / "case.yaml").string() + " --data " + (one / "log.csv").string() +
+                               " --out " + (one / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j1 = nlohmann::json::parse(slurp(one / "out/identification.json"));
+  const nlohmann::json j2 =
+      nlohmann::json::parse(slurp(fs::path(QCD_BINARY_DIR) / "test_scratch/hardening_determinism_identify/a/identification.json"));
+  for (const char* name : {"c1", "K_tau"}) {
+    const double a = j1["parameters"][name]["value"], b = j2["parameters"][name]["value"];
+    EXPECT_LE(std::abs(a - b), 1e-12 * std::abs(a)) << name;
+    const double sa = j1["parameters"][name]["std"], sb = j2["parameters"][name]["std"];
+    EXPECT_LE(std::abs(sa - sb), 1e-12 * std::abs(sa)) << name;
+  }
+}
+
+}  // namespace
+}  // namespace qcd::app
