@@ -60,6 +60,10 @@ struct FalsificationRun {
   double rmse = 0.0;        // position error norm, RMS over the run (m)
   double late_max = 0.0;    // max position error norm over the second half (m)
   double max_tilt = 0.0;    // max |φ|, |θ| (rad)
+  // The first time a state left the envelope X that d⁺ (and so the
+  // certificate) assumes, for the states whose envelope is a range.
+  double left_envelope_at = std::nan("");
+  std::string left_state;
 };
 
 FalsificationRun simulate_point(const CertifyCase& cc, const ParamPoint& p, const std::string& source) {
@@ -77,7 +81,9 @@ FalsificationRun simulate_point(const CertifyCase& cc, const ParamPoint& p, cons
   d.aero_amplitude = p[kPAAe];
   d.sensor_amplitude = p[kPASn];
   if (d.gust.enabled) d.gust.peak = p[kPWind];
-  FalsificationRun r{source, p};
+  FalsificationRun r;
+  r.source = source;
+  r.point = p;
   const ClosedLoopOutcome out = run_closed_loop_case(c);
   r.diverged = out.result.status != SimStatus::ok;
   r.diverged_at = out.result.diverged_at;
@@ -89,6 +95,16 @@ FalsificationRun simulate_point(const CertifyCase& cc, const ParamPoint& p, cons
     sum += e2;
     if (out.record.t[k] >= 0.5 * c.sim.duration) r.late_max = std::max(r.late_max, std::sqrt(e2));
     r.max_tilt = std::max({r.max_tilt, std::abs(out.record.state[k](kPhi)), std::abs(out.record.state[k](kTheta))});
+    if (std::isnan(r.left_envelope_at))
+      for (int st = 0; st < kStateSize; ++st) {
+        const double lo = cc.options.envelope.lower[state_var(st)], hi = cc.options.envelope.upper[state_var(st)];
+        const double v = out.record.state[k](st);
+        if (lo < hi && (v < lo || v > hi)) {
+          r.left_envelope_at = out.record.t[k];
+          r.left_state = std::string(kVarNames[state_var(st)]);
+          break;
+        }
+      }
   }
   r.rmse = n ? std::sqrt(sum / double(n)) : 0.0;
   return r;
@@ -325,7 +341,9 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   for (const auto& r : runs)
     fals.push_back({{"source", r.source}, {"point", point_json(r.point, o.box)}, {"diverged", r.diverged},
                     {"diverged_at", r.diverged ? json(r.diverged_at) : json(nullptr)}, {"position_rmse", r.rmse},
-                    {"late_max_position_error", r.late_max}, {"max_tilt", r.max_tilt}});
+                    {"late_max_position_error", r.late_max}, {"max_tilt", r.max_tilt},
+                    {"left_envelope_at", num(r.left_envelope_at)},
+                    {"left_envelope_state", r.left_state.empty() ? json(nullptr) : json(r.left_state)}});
   json doc = {{"verdict", label_name(cert.verdict)},
               {"verdict_by_form", {{"seed", label_name(cert.form_verdict[0])}, {"energy", label_name(cert.form_verdict[1])}}},
               {"channels", channels},
@@ -472,17 +490,25 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   rep.heading(2, "Falsification (closed-loop simulations under the case's disturbances)");
   {
     std::vector<std::vector<std::string>> rows;
-    std::size_t worst = 0;
+    std::size_t worst = 0, outside = 0;
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const auto& r = runs[i];
       if (r.rmse > runs[worst].rmse || (r.diverged && !runs[worst].diverged)) worst = i;
+      const bool left = !std::isnan(r.left_envelope_at);
+      outside += left;
       rows.push_back({r.source, box_range_text(ParamBox{r.point, r.point}, o.box),
-                      r.diverged ? "diverged at " + g(r.diverged_at) + " s" : "ok", g(r.rmse), g(r.late_max), g(r.max_tilt)});
+                      r.diverged ? "diverged at " + g(r.diverged_at) + " s" : "ok", g(r.rmse), g(r.late_max), g(r.max_tilt),
+                      left ? r.left_state + " at " + g(r.left_envelope_at) + " s" : std::string("no")});
     }
     if (!runs.empty())
       rep.paragraph("Worst tracking error found: position RMSE " + g(runs[worst].rmse) + " m at " +
-                    box_range_text(ParamBox{runs[worst].point, runs[worst].point}, o.box) + " (" + runs[worst].source + ").");
-    rep.table({"source", "point", "status", "position RMSE (m)", "max |e| second half (m)", "max tilt (rad)"}, rows);
+                    box_range_text(ParamBox{runs[worst].point, runs[worst].point}, o.box) + " (" + runs[worst].source +
+                    "). " + std::to_string(outside) + " of " + std::to_string(runs.size()) +
+                    " runs leave the state envelope X that d⁺ is computed over (the case's bound.states); the "
+                    "certificate, holds or violated, says nothing about a trajectory once it has left X.");
+    rep.table({"source", "point", "status", "position RMSE (m)", "max |e| second half (m)", "max tilt (rad)",
+               "leaves X (first state, time)"},
+              rows);
   }
   rep.heading(2, "Seed Table 5 side by side with ours (nominal point)");
   {
