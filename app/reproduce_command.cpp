@@ -37,7 +37,6 @@ namespace fs = std::filesystem;
 
 // Channels in the order of the seed's tables.
 constexpr int kTableChannels[6] = {kChX, kChY, kChZ, kChPhi, kChTheta, kChPsi};
-const char* const kMetrics[5] = {"rise_time", "overshoot", "settling_time", "steady_state_error", "rmse"};
 const double kScales[2] = {1.0, 0.1};
 
 std::atomic<bool>& g_interrupted = interrupt_flag();
