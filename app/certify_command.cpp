@@ -53,7 +53,7 @@ struct MarginSet {
 };
 
 struct FalsificationRun {
-  std::string source;  // "corner", "halton", "witness"
+  std::string source;  // "corner", "sobol", "witness"
   ParamPoint point;
   bool diverged = false;
   double diverged_at = 0.0;
@@ -241,7 +241,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     }
   }
 
-  // Falsification: corners, Halton points, witnesses (at most 8).
+  // Falsification: corners, Sobol points, witnesses (at most 8).
   std::vector<FalsificationRun> runs;
   if (cc.falsification_points > 0 || !cc.margin_parameters.empty()) {
     std::vector<std::pair<std::string, ParamPoint>> pts;
@@ -249,7 +249,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     int free = 0;
     for (int k = 0; k < kParamCount; ++k) free += o.box.upper[k] > o.box.lower[k];
     const std::size_t corners = free <= 10 ? (std::size_t(1) << free) : 0;
-    for (std::size_t i = 0; i < fp.size(); ++i) pts.push_back({i < corners ? "corner" : "halton", fp[i]});
+    for (std::size_t i = 0; i < fp.size(); ++i) pts.push_back({i < corners ? "corner" : "sobol", fp[i]});
     int witnesses = 0;
     for (const CertBox& b : cert.boxes)
       for (const Witness& w : b.witnesses)

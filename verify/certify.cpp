@@ -50,6 +50,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include <boost/random/sobol.hpp>
+
 namespace qcd::verify {
 
 namespace {
@@ -833,21 +835,20 @@ std::vector<ParamPoint> falsification_points(const ParamBox& box, int count, uns
       p[free[k]] = (mask >> k) & 1 ? box.upper[free[k]] : box.lower[free[k]];
     pts.push_back(p);
   }
-  // Halton points with a seeded Cranley–Patterson shift (low discrepancy, reproducible).
-  static constexpr int kPrimes[kParamCount] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31};
+  // Sobol points (Boost.Random's sobol engine, Joe–Kuo direction numbers) with a
+  // seeded Cranley–Patterson shift: low discrepancy, reproducible from the case's seed.
+  if (free.empty() || count <= 0) return pts;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<double> shift(free.size());
   for (double& s : shift) s = unit(rng);
+  boost::random::sobol sobol(free.size());
+  sobol.discard(free.size());  // skip the origin, the first point of the sequence
+  const double span = double(sobol.max() - sobol.min()) + 1.0;
   for (int i = 1; i <= count; ++i) {
     ParamPoint p = box.lower;
     for (std::size_t k = 0; k < free.size(); ++k) {
-      double f = 1.0, h = 0.0;
-      for (int n = i; n > 0; n /= kPrimes[k]) {
-        f /= kPrimes[k];
-        h += f * (n % kPrimes[k]);
-      }
-      const double u = std::fmod(h + shift[k], 1.0);
+      const double u = std::fmod(double(sobol() - sobol.min()) / span + shift[k], 1.0);
       p[free[k]] = box.lower[free[k]] + u * (box.upper[free[k]] - box.lower[free[k]]);
     }
     pts.push_back(p);

@@ -239,7 +239,7 @@ MarginResult certify_margin(const CertifyOptions& options, const std::vector<int
 ParamBox scaled_box(const ParamPoint& nominal, const std::vector<int>& which, double delta);
 
 /// Corners of the box's free dimensions (up to 2^10), then `count` points of
-/// the Halton sequence (bases 2, 3, 5, …) scrambled by a seeded shift.
+/// the Sobol sequence (boost::random::sobol) moved by a seeded Cranley–Patterson shift.
 std::vector<ParamPoint> falsification_points(const ParamBox& box, int count, unsigned long seed);
 
 }  // namespace qcd::verify

@@ -244,7 +244,7 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   EXPECT_GT(j["boxes"].size(), 8u);  // refined beyond the first split
   EXPECT_GT(j["volume_by_form"]["energy"]["holds"].get<double>(), 0.0);
   EXPECT_GT(j["volume_by_form"]["energy"]["violated"].get<double>(), 0.0);
-  EXPECT_GE(j["falsification"].size(), 8u + 3u);  // 2³ corners, 3 Halton points, witnesses
+  EXPECT_GE(j["falsification"].size(), 8u + 3u);  // 2³ corners, 3 Sobol points, witnesses
   EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
 }
 
