@@ -260,21 +260,6 @@ ClosedLoopSpec read_closed_loop(const YamlReader& root, const QuadParams& plant,
   return spec;
 }
 
-namespace {
-
-FlightReference<double> to_flight_reference(const Reference& r) {
-  FlightReference<double> f;
-  f.pos = r.pos;
-  f.vel = r.vel;
-  f.acc = r.acc;
-  f.psi = r.psi;
-  f.psi_dot = r.psi_dot;
-  f.psi_ddot = r.psi_ddot;
-  return f;
-}
-
-}  // namespace
-
 ClosedLoopOutcome run_closed_loop_case(const Case& c) {
   const ClosedLoopSpec& spec = *c.closed_loop;
   ClosedLoopOutcome out;

@@ -17,17 +17,6 @@ namespace {
 
 using namespace qcd;
 
-FlightReference<double> flight_reference(const Reference& r) {
-  FlightReference<double> f;
-  f.pos = r.pos;
-  f.vel = r.vel;
-  f.acc = r.acc;
-  f.psi = r.psi;
-  f.psi_dot = r.psi_dot;
-  f.psi_ddot = r.psi_ddot;
-  return f;
-}
-
 // The seed's disturbances (s_en = 1) with the helix's gust from 25 s.
 DisturbanceOptions seed_disturbances(double gust_start) {
   DisturbanceOptions d;
@@ -42,7 +31,7 @@ SimResult run_one(const QuadParams& plant, const ControllerConfig<double>& cfg, 
   opt.duration = duration;
   DisturbanceModel<double> dist(seed_disturbances(gust_start), plant);
   double acc = 0.0;
-  const auto reference = [&](double t) { return flight_reference(evaluate(traj, t)); };
+  const auto reference = [&](double t) { return to_flight_reference(evaluate(traj, t)); };
   const Vec12<double> x0 = Vec12<double>::Zero();
   const SimResult r = run_closed_loop(plant, cfg, reference, dist, opt, x0,
                                       [&](const ClosedLoopView<double>& v) { acc += v.channels[kChX].err; });

@@ -9,8 +9,22 @@
 
 #include "core/controllers/flight_controller.hpp"
 #include "core/simulate.hpp"
+#include "core/trajectories.hpp"
 
 namespace qcd {
+
+/// A trajectory sample (core/trajectories.hpp) as the controller's reference, in scalar T.
+template <class T = double>
+FlightReference<T> to_flight_reference(const Reference& r) {
+  FlightReference<T> f;
+  f.pos = r.pos.template cast<T>();
+  f.vel = r.vel.template cast<T>();
+  f.acc = r.acc.template cast<T>();
+  f.psi = T(r.psi);
+  f.psi_dot = T(r.psi_dot);
+  f.psi_ddot = T(r.psi_ddot);
+  return f;
+}
 
 /// What the observer of run_closed_loop sees at each control instant.
 template <class T>

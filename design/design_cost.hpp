@@ -21,18 +21,6 @@
 
 namespace qcd::design::detail {
 
-template <class T>
-FlightReference<T> flight_reference(const Reference& r) {
-  FlightReference<T> f;
-  f.pos = r.pos.cast<T>();
-  f.vel = r.vel.cast<T>();
-  f.acc = r.acc.cast<T>();
-  f.psi = T(r.psi);
-  f.psi_dot = T(r.psi_dot);
-  f.psi_ddot = T(r.psi_ddot);
-  return f;
-}
-
 /// Synthesis residuals of one scenario, sampled every `stride` design steps:
 /// per sample and channel sqrt(w_s w_c Δ/T)·e_c, then (if weighted) the
 /// effort sqrt(w_s w_u Δ/T)·u_c and the chattering
@@ -54,7 +42,7 @@ struct ScenarioResiduals {
     const DesignScenario& sc = *scenario;
     const QuadParamsTpl<T> plant = sc.plant.cast<T>();
     DisturbanceModel<T> dist(sc.disturbances, sc.plant);
-    const auto reference = [&](double t) { return flight_reference<T>(qcd::evaluate(sc.trajectory, t)); };
+    const auto reference = [&](double t) { return to_flight_reference<T>(qcd::evaluate(sc.trajectory, t)); };
     const double dt = sim.dt_ctrl, T_run = sim.duration;
     const double w_track = sc.weight * stride * dt / T_run;
     const double w_effort = sc.weight * weights.effort * stride * dt / T_run;
@@ -117,7 +105,7 @@ struct FitResiduals {
   bool evaluate(const ControllerConfig<T>& cfg, T* r) const {
     const QuadParamsTpl<T> p = plant.cast<T>();
     DisturbanceModel<T> dist(disturbances, plant);
-    const auto ref = [&](double t) { return flight_reference<T>(qcd::evaluate(*reference, t)); };
+    const auto ref = [&](double t) { return to_flight_reference<T>(qcd::evaluate(*reference, t)); };
     const std::size_t n = step.size(), m = states.size();
     std::size_t next = 0;  // first sample not yet completed
     Vec12<T> previous = Vec12<T>::Zero();

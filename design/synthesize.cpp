@@ -317,7 +317,7 @@ ScenarioEvaluation evaluate_scenario(const ControllerConfig<double>& config, con
   ClosedLoopRecord rec;
   rec.reserve(std::size_t(sc.sim.steps()) + 1);
   DisturbanceModel<double> dist(sc.disturbances, sc.plant);
-  const auto reference = [&](double t) { return detail::flight_reference<double>(evaluate(sc.trajectory, t)); };
+  const auto reference = [&](double t) { return to_flight_reference(evaluate(sc.trajectory, t)); };
   ev.result = run_closed_loop(sc.plant, config, reference, dist, sc.sim, sc.x0,
                               [&](const ClosedLoopView<double>& v) { rec.add(v); });
   const auto* step = std::get_if<StepTrajectory>(&sc.trajectory);

@@ -82,7 +82,7 @@ FitOptions fit_problem(double noise_sigma, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   DisturbanceModel<double> none(o.disturbances, o.plant);
-  const auto ref = [&](double t) { return detail::flight_reference<double>(evaluate(o.reference, t)); };
+  const auto ref = [&](double t) { return to_flight_reference(evaluate(o.reference, t)); };
   run_closed_loop(o.plant, real, ref, none, o.sim, Vec12<double>(Vec12<double>::Zero()), [&](const ClosedLoopView<double>& v) {
     o.data.t.push_back(v.step.t);
     Vec12<double> x = v.step.state.head<12>();
