@@ -140,6 +140,20 @@ TEST(FractionalSoe, HistoryWeightsMeetTheToleranceOverTheHorizon) {
   }
 }
 
+// The direct GL sum Σ_(j≤n) w_j f_(n−j) at step n, and the sum Σ_(j≥n0) |w_j f_(n−j)|
+// over the history an SOE operator approximates (its promise is tol times that).
+struct DirectGl {
+  long double value, history;
+};
+DirectGl direct_gl(const std::vector<long double>& w, const std::vector<double>& f, long n, int n0) {
+  DirectGl d{0.0L, 0.0L};
+  for (long j = 0; j <= n; ++j) {
+    d.value += w[std::size_t(j)] * f[std::size_t(n - j)];
+    if (j >= n0) d.history += std::fabs(w[std::size_t(j)] * f[std::size_t(n - j)]);
+  }
+  return d;
+}
+
 double smooth_signal(double t) { return std::sin(0.7 * t) + 0.5 * std::cos(0.13 * t + 0.4); }
 double step_signal(double t) { return t >= 31.4159 ? 1.0 : 0.0; }
 double sign_signal(double t) { return std::sin(0.9 * t) >= 0.0 ? 1.0 : -1.0; }
@@ -169,11 +183,7 @@ TEST(FractionalSoe, AgreesWithFullGlToItsPromiseOverOneHundredThousandSteps) {
         const int n0 = op.soe()->local_window();
         double worst = 0.0, worst_abs = 0.0;
         for (long n : sample) {
-          long double gl = 0.0L, bound = 0.0L;
-          for (long j = 0; j <= n; ++j) {
-            gl += w[std::size_t(j)] * f[std::size_t(n - j)];
-            if (j >= n0) bound += std::fabs(w[std::size_t(j)] * f[std::size_t(n - j)]);
-          }
+          const auto [gl, bound] = direct_gl(w, f, n, n0);
           const double err = std::fabs(y[std::size_t(n)] - double(scale * gl));
           const double promise = tol * double(scale * bound);
           worst_abs = std::max(worst_abs, err);
@@ -396,11 +406,7 @@ TEST(FractionalRate, SoeBackwardDifferenceMeetsTheOrderPlusOnePromise) {
       const int n0 = 16;  // SoeDesign::local
       double worst = 0.0, worst_abs = 0.0;
       for (long n : sample) {
-        long double gl = 0.0L, bound = 0.0L;
-        for (long j = 0; j <= n; ++j) {
-          gl += w[std::size_t(j)] * f[std::size_t(n - j)];
-          if (j >= n0) bound += std::fabs(w[std::size_t(j)] * f[std::size_t(n - j)]);
-        }
+        const auto [gl, bound] = direct_gl(w, f, n, n0);
         const double err = std::fabs(rate[std::size_t(n)] - double(scale * gl));
         const double promise = tol * double(scale * bound);
         const double previous = n > 0 ? std::fabs(value[std::size_t(n - 1)]) : 0.0;
