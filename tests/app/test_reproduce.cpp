@@ -70,24 +70,26 @@ TEST(PaperCases, EveryScenarioIsPresentAndLoads) {
   EXPECT_EQ(paper_cases().size(), 26u);
 }
 
-// Every case runs (the whole set is what `qcd reproduce` runs; here each one
-// once through the library) and trajectory 1 without wind settles in x, y, z.
-// Every seed case loads and runs to the end (none diverges); the settling
-// times are printed for the report.
+// One line per run: status, divergence time, and for Table 3 cases the settling times of x, y, z.
+void print_run(const Case& c, const ClosedLoopOutcome& out) {
+  const auto settling = [&](int ch) {
+    return out.metrics[ch].settling_time ? std::to_string(*out.metrics[ch].settling_time) : std::string("none");
+  };
+  std::printf("%-45s %s", c.name.c_str(), out.result.status == SimStatus::ok ? "ok" : "DIVERGED");
+  if (out.result.status != SimStatus::ok) std::printf(" at %.3f s (%s)", out.result.diverged_at, out.result.reason.c_str());
+  if (c.closed_loop->reproduction->table == 3 && out.result.status == SimStatus::ok)
+    std::printf("  settling x %s y %s z %s", settling(kChX).c_str(), settling(kChY).c_str(), settling(kChZ).c_str());
+  std::printf("\n");
+}
+
+// Every seed case loads and runs to the end through the library (the whole set
+// is what `qcd reproduce` runs; none diverges); the settling times are printed.
 TEST(PaperCases, EveryCaseLoadsAndRuns) {
   for (const auto& f : paper_cases()) {
     const Case c = load_case(f);
     const ClosedLoopOutcome out = run_closed_loop_case(c);
-    const auto& tag = *c.closed_loop->reproduction;
     ASSERT_GT(out.record.size(), 1u) << f;
-    std::printf("%-45s %s", c.name.c_str(), out.result.status == SimStatus::ok ? "ok" : "DIVERGED");
-    if (out.result.status != SimStatus::ok) std::printf(" at %.3f s (%s)", out.result.diverged_at, out.result.reason.c_str());
-    if (tag.table == 3 && out.result.status == SimStatus::ok) {
-      std::printf("  settling x %s y %s z %s", out.metrics[kChX].settling_time ? std::to_string(*out.metrics[kChX].settling_time).c_str() : "none",
-                  out.metrics[kChY].settling_time ? std::to_string(*out.metrics[kChY].settling_time).c_str() : "none",
-                  out.metrics[kChZ].settling_time ? std::to_string(*out.metrics[kChZ].settling_time).c_str() : "none");
-    }
-    std::printf("\n");
+    print_run(c, out);
     EXPECT_EQ(out.result.status, SimStatus::ok) << f;
   }
 }
@@ -121,14 +123,7 @@ TEST(PaperCases, DISABLED_Trajectory1SettlesWithoutWind) {
     const ClosedLoopOutcome out = run_closed_loop_case(c);
     const auto& tag = *c.closed_loop->reproduction;
     ASSERT_GT(out.record.size(), 1u) << f;
-    std::printf("%-45s %s", c.name.c_str(), out.result.status == SimStatus::ok ? "ok" : "DIVERGED");
-    if (out.result.status != SimStatus::ok) std::printf(" at %.3f s (%s)", out.result.diverged_at, out.result.reason.c_str());
-    if (tag.table == 3 && out.result.status == SimStatus::ok) {
-      std::printf("  settling x %s y %s z %s", out.metrics[kChX].settling_time ? std::to_string(*out.metrics[kChX].settling_time).c_str() : "none",
-                  out.metrics[kChY].settling_time ? std::to_string(*out.metrics[kChY].settling_time).c_str() : "none",
-                  out.metrics[kChZ].settling_time ? std::to_string(*out.metrics[kChZ].settling_time).c_str() : "none");
-    }
-    std::printf("\n");
+    print_run(c, out);
     if (tag.table == 3 && tag.condition == "nominal" && tag.uncertainty == 0) {
       // Settled: inside the 2 % band at the end of the run (settling time exists and is before the end).
       EXPECT_EQ(out.result.status, SimStatus::ok) << f;
