@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <numeric>
 #include <sstream>
+#include <thread>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
@@ -412,6 +414,106 @@ class ProgressCallback final : public ceres::IterationCallback {
   bool print_;
   const std::atomic<bool>* interrupt_;
   bool* partial_;
+};
+
+/// Every segment's residuals and Jacobians, evaluated before Ceres asks for
+/// them, with segment s on thread s mod n. Ceres then runs on one thread and
+/// sums the blocks in its fixed order, so the result has the same bits for any
+/// thread count and any scheduling (Ceres' own threaded evaluation sums the
+/// per-thread costs and gradients in the order the threads finish).
+class SegmentCache final : public ceres::EvaluationCallback {
+ public:
+  SegmentCache(std::vector<const SegmentCost*> costs, std::vector<std::vector<const double*>> params, int threads)
+      : costs_(std::move(costs)), params_(std::move(params)), threads_(std::max(threads, 1)), entries_(costs_.size()) {}
+
+  void PrepareForEvaluation(bool jacobians, bool new_point) override {
+    if (!new_point && valid_ && (!jacobians || with_jacobians_)) return;
+    const auto run = [&](std::size_t first) {
+      for (std::size_t s = first; s < costs_.size(); s += std::size_t(threads_)) fill(s, jacobians);
+    };
+    if (threads_ == 1 || costs_.size() < 2) {
+      run(0);
+    } else {
+      std::vector<std::jthread> pool;
+      for (int t = 1; t < threads_; ++t) pool.emplace_back(run, std::size_t(t));
+      run(0);
+    }
+    valid_ = true;
+    with_jacobians_ = jacobians;
+  }
+
+  /// Forgets the cached values (after the whitening levels change).
+  void invalidate() { valid_ = false; }
+
+  /// Copies segment s's cached values when they were computed at `parameters`
+  /// (and with Jacobians if asked); false when the caller must evaluate.
+  bool lookup(std::size_t s, double const* const* parameters, double* residuals, double** jacobians) const {
+    if (!valid_ || (jacobians && !with_jacobians_)) return false;
+    const Entry& e = entries_[s];
+    const std::size_t n = params_[s].size();
+    for (std::size_t b = 0; b < n; ++b) {
+      const std::size_t size = b == 0 ? 7 : 1;
+      if (std::memcmp(parameters[b], &e.at[b == 0 ? 0 : 6 + b], size * sizeof(double)) != 0) return false;
+    }
+    if (!e.ok) return true;  // evaluated here and failed: the caller reports failure
+    std::copy(e.residuals.begin(), e.residuals.end(), residuals);
+    if (jacobians)
+      for (std::size_t b = 0; b < n; ++b)
+        if (jacobians[b]) std::copy(e.jacobians[b].begin(), e.jacobians[b].end(), jacobians[b]);
+    return true;
+  }
+  bool ok(std::size_t s) const { return entries_[s].ok; }
+
+ private:
+  struct Entry {
+    std::vector<double> at, residuals;
+    std::vector<std::vector<double>> jacobians;
+    bool ok = false;
+  };
+
+  void fill(std::size_t s, bool jacobians) {
+    Entry& e = entries_[s];
+    const std::vector<const double*>& p = params_[s];
+    const std::size_t rows = std::size_t(costs_[s]->num_residuals());
+    e.at.assign(p[0], p[0] + 7);
+    for (std::size_t b = 1; b < p.size(); ++b) e.at.push_back(*p[b]);
+    e.residuals.resize(rows);
+    std::vector<double*> jac(p.size());
+    if (jacobians) {
+      e.jacobians.resize(p.size());
+      for (std::size_t b = 0; b < p.size(); ++b) {
+        e.jacobians[b].resize(rows * (b == 0 ? 7 : 1));
+        jac[b] = e.jacobians[b].data();
+      }
+    }
+    e.ok = costs_[s]->Evaluate(p.data(), e.residuals.data(), jacobians ? jac.data() : nullptr);
+  }
+
+  std::vector<const SegmentCost*> costs_;
+  std::vector<std::vector<const double*>> params_;
+  int threads_;
+  std::vector<Entry> entries_;
+  bool valid_ = false, with_jacobians_ = false;
+};
+
+/// A segment's cost as Ceres sees it: the cached values when they match the
+/// point asked for, the segment's own evaluation otherwise.
+class CachedSegmentCost final : public ceres::CostFunction {
+ public:
+  CachedSegmentCost(const SegmentCache* cache, std::size_t index, const SegmentCost* cost)
+      : cache_(cache), index_(index), cost_(cost) {
+    set_num_residuals(cost->num_residuals());
+    *mutable_parameter_block_sizes() = cost->parameter_block_sizes();
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (cache_->lookup(index_, parameters, residuals, jacobians)) return cache_->ok(index_);
+    return cost_->Evaluate(parameters, residuals, jacobians);
+  }
+
+ private:
+  const SegmentCache* cache_;
+  std::size_t index_;
+  const SegmentCost* cost_;
 };
 
 /// The vehicle and model terms with the free parameters at their start values.
@@ -966,16 +1068,25 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   const auto states_start = states;
   const std::vector<double> theta_start = theta;
 
+  std::vector<std::unique_ptr<SegmentCost>> evaluators;
+  std::vector<const SegmentCost*> costs;
+  std::vector<std::vector<const double*>> cost_params;
+  for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+    evaluators.push_back(std::make_unique<SegmentCost>(&ctx, sum.segments[s]));
+    costs.push_back(evaluators.back().get());
+    cost_params.push_back({states[s].data()});
+    for (std::size_t i = 0; i < nfree; ++i) cost_params.back().push_back(&theta[i]);
+  }
+  SegmentCache cache(costs, cost_params, opt.num_threads);
   ceres::Problem::Options popt;
   popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  popt.evaluation_callback = &cache;
   ceres::Problem problem(popt);
-  std::vector<std::unique_ptr<SegmentCost>> evaluators;  // same costs, for statistics after the solve
   std::vector<double*> blocks(1 + nfree);
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
     blocks[0] = states[s].data();
     for (std::size_t i = 0; i < nfree; ++i) blocks[1 + i] = &theta[i];
-    problem.AddResidualBlock(new SegmentCost(&ctx, sum.segments[s]), nullptr, blocks);
-    evaluators.push_back(std::make_unique<SegmentCost>(&ctx, sum.segments[s]));
+    problem.AddResidualBlock(new CachedSegmentCost(&cache, s, evaluators[s].get()), nullptr, blocks);
     for (int i = 3; i < 7; ++i) {
       problem.SetParameterLowerBound(states[s].data(), i, 0.0);
       problem.SetParameterUpperBound(states[s].data(), i, 1.0);
@@ -1007,7 +1118,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   sopt.function_tolerance = opt.function_tolerance;
   sopt.parameter_tolerance = opt.parameter_tolerance;
   sopt.gradient_tolerance = opt.gradient_tolerance;
-  sopt.num_threads = opt.num_threads;
+  sopt.num_threads = 1;  // the segments are evaluated on opt.num_threads threads by `cache`
   sopt.logging_type = ceres::SILENT;
   sopt.minimizer_progress_to_stdout = false;
   ProgressCallback progress(opt.progress, opt.interrupt, &sum.partial);
@@ -1045,6 +1156,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
       ctx.sigma(sig) = std::max(1.4826 * r[r.size() / 2], ctx.sigma(sig));
     }
+    cache.invalidate();
     sum.noise_method = "1.4826 MAD of the residuals after a first solve of " +
                        std::to_string(sum.first_stage_iterations) + " iterations (model error included)";
     sopt.max_num_iterations = std::max(opt.max_iterations - sum.first_stage_iterations, 0);
@@ -1125,6 +1237,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     // Information matrix of θ with the segment states eliminated (Schur
     // complement of JᵀJ, data residuals only), from the same Jacobians Ceres uses.
     Eigen::MatrixXd info = Eigen::MatrixXd::Zero(long(nfree), long(nfree));
+    cache.PrepareForEvaluation(true, true);
     for (std::size_t s = 0; s < sum.segments.size(); ++s) {
       const int rows = evaluators[s]->num_residuals();
       std::vector<double> res(rows);
@@ -1136,7 +1249,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       params[0] = states[s].data();
       jacs[0] = js.data();
       for (std::size_t i = 0; i < nfree; ++i) { params[1 + i] = &theta[i]; jacs[1 + i] = jcols[i].data(); }
-      evaluators[s]->Evaluate(params.data(), res.data(), jacs.data());
+      if (!cache.lookup(s, params.data(), res.data(), jacs.data())) evaluators[s]->Evaluate(params.data(), res.data(), jacs.data());
       for (std::size_t i = 0; i < nfree; ++i)
         for (int r = 0; r < rows; ++r) jp(r, long(i)) = jcols[i][r];
       const Eigen::Matrix<double, 7, 7> hss = js.transpose() * js;

@@ -497,14 +497,16 @@ TEST(Hardening, IdentifyTwiceIsByteIdenticalAndOneOrTwoThreadsAgree) {
     const double sa = j1["parameters"][name]["std"], sb = j2["parameters"][name]["std"];
     EXPECT_LE(std::abs(sa - sb), 1e-12 * std::abs(sa)) << name;
   }
+  // Stronger than 1e-12: the segments are evaluated on a fixed thread
+  // partition and Ceres sums them on one thread, so the bits do not depend on
+  // the thread count.
+  EXPECT_EQ(slurp(fs::path(QCD_BINARY_DIR) / "test_scratch/hardening_determinism_identify/a/fit.csv"),
+            slurp(two / "out/fit.csv"));
 }
 
-// DISABLED, measured 14 Dec 2026: with `threads: 2` two runs of the case
-// above differ — parameters in the 16th digit (c1 0.0698232008859794 vs
-// 0.06982320088597933), fit.csv by up to 8.7e-10 relative — so the files are
-// not byte-identical (Ceres' threaded evaluation/Schur reduction order).
-// 1 vs 2 threads agree to 1e-12 (test above). Left to issue 6.
-TEST(Hardening, DISABLED_IdentifyOnTwoThreadsTwiceIsByteIdentical) {
+// With Ceres' own threaded evaluation two runs on 2 threads differed in the
+// 16th digit (per-thread partial sums added in the order the threads finish).
+TEST(Hardening, IdentifyOnTwoThreadsTwiceIsByteIdentical) {
   const fs::path two = scratch("determinism_identify_two_twice");
   write_synthetic_identification(two, "    c1: {lower: 0.0, upper: 0.5}\n    K_tau: {lower: 0.0001, upper: 0.1}\n", 2);
   expect_byte_identical("identify_two",

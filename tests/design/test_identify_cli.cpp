@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "app/case_file.hpp"
@@ -49,12 +51,15 @@ const std::string kLogCsv = kSource + "/data/crazyflie/log10_30_66.csv";
 class RealLog : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    out_ = new std::string(scratch("crazyflie"));
+    // ctest runs each test of this suite in its own process, in parallel:
+    // one output directory per process, removed at the end.
+    out_ = new std::string(scratch("crazyflie_" + std::to_string(::getpid())));
     run_ = new CommandRun(run_qcd("identify " + kSource + "/cases/identify/crazyflie_log10_test.yaml --data " + kLogCsv +
                                   " --out " + *out_));
     if (run_->status == 0) json_ = new nlohmann::json(nlohmann::json::parse(slurp(*out_ + "/identification.json")));
   }
   static void TearDownTestSuite() {
+    fs::remove_all(*out_);
     delete out_;
     delete run_;
     delete json_;
