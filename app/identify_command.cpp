@@ -44,6 +44,7 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
     p["ci95"] = e.identifiable && std::isfinite(e.std) ? nlohmann::json::array({e.ci_low, e.ci_high})
                                                        : nlohmann::json(nullptr);
     p["identifiable"] = e.identifiable;
+    p["held"] = e.held;
     params[e.name] = p;
   }
   j["parameters"] = params;
@@ -186,7 +187,8 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   for (const auto& e : s.parameters)
     rows.push_back({e.name, fmt(e.initial), fmt(e.equation_error), fmt(e.value), e.identifiable ? fmt(e.std, "%.3g") : "—",
                     e.identifiable && std::isfinite(e.std) ? "[" + fmt(e.ci_low) + ", " + fmt(e.ci_high) + "]" : "—",
-                    std::string(e.identifiable ? "yes" : "NO") + (e.at_bound ? " (at bound)" : "")});
+                    std::string(e.identifiable ? "yes" : "NO") + (e.at_bound ? " (at bound)" : "") +
+                        (e.held ? " (held at its start value)" : "")});
   d.table({"parameter", "start", "equation error", "output error", "std", "95% CI", "identifiable"}, rows);
   if (!s.unidentifiable.empty()) {
     d.heading(3, "Not separable by these data");
@@ -295,6 +297,13 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   fs::create_directories(out_dir);
   std::vector<std::string> notes;
   if (s.partial) notes.push_back("interrupted by the user (SIGINT): the results are the best iterate so far, not converged");
+  // A fitted vehicle the other commands would reject (e.g. inertias that break
+  // the triangle inequality) is not written as one: the report says why.
+  std::string vehicle_problem;
+  const bool vehicle_ok = is_valid(s.fitted, &vehicle_problem);
+  if (!vehicle_ok)
+    notes.push_back("vehicle.yaml not written: the fitted vehicle is not physical (" + vehicle_problem +
+                    "); see the identifiability section");
   const auto plots = make_plots(c, s, out_dir, &notes);
   const reports::Document report = make_report(c, s, log, data_path, plots, notes);
 
@@ -307,11 +316,21 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
                     format_csv({"t", "window", "gyro_x", "gyro_x_pred", "gyro_y", "gyro_y_pred", "gyro_z", "gyro_z_pred",
                                 "specific_force_z", "specific_force_z_pred"},
                                rows));
-  write_file_atomic(out_dir + "/vehicle.yaml",
-                    vehicle_yaml(s.fitted, s.fitted_terms, "qcd identify " + case_path + " --data " + data_path));
+  if (vehicle_ok) {
+    write_file_atomic(out_dir + "/vehicle.yaml",
+                      vehicle_yaml(s.fitted, s.fitted_terms, "qcd identify " + case_path + " --data " + data_path));
+  } else {
+    std::error_code ec;
+    fs::remove(out_dir + "/vehicle.yaml", ec);
+    std::fprintf(stderr, "identify: vehicle.yaml not written: the fitted vehicle is not physical (%s)\n",
+                 vehicle_problem.c_str());
+  }
   write_file_atomic(out_dir + "/report.md", report.markdown());
   write_file_atomic(out_dir + "/index.html", report.html());
-  write_file_atomic(out_dir + "/identification.json", identification_json(c, s, data_path).dump(2) + "\n");
+  nlohmann::json j = identification_json(c, s, data_path);
+  j["vehicle_file"] = vehicle_ok ? nlohmann::json("vehicle.yaml") : nlohmann::json(nullptr);
+  if (!vehicle_ok) j["vehicle_problem"] = vehicle_problem;
+  write_file_atomic(out_dir + "/identification.json", j.dump(2) + "\n");
 
   std::printf("%s", s.BriefReport().c_str());
   std::printf("specific-force RMS residual %.6g m/s^2, hover command %.6g; results in %s\n", s.signals[3].rms,

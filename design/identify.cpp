@@ -1002,6 +1002,153 @@ std::string IdentificationSummary::BriefReport() const {
   return s.str();
 }
 
+namespace {
+
+/// Information matrix of the free parameters with the segment states
+/// eliminated: the sum over segments of the Schur complement of JᵀJ (data
+/// residuals only), from the same Jacobians Ceres uses, at the current values.
+Eigen::MatrixXd reduced_information(SegmentCache* cache, const std::vector<std::unique_ptr<SegmentCost>>& evaluators,
+                                    std::vector<std::array<double, 7>>* states, std::vector<double>* theta) {
+  const std::size_t nfree = theta->size();
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(long(nfree), long(nfree));
+  cache->PrepareForEvaluation(true, true);
+  for (std::size_t s = 0; s < evaluators.size(); ++s) {
+    const int rows = evaluators[s]->num_residuals();
+    std::vector<double> res(static_cast<std::size_t>(rows));
+    Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor> js(rows, 7);
+    Eigen::MatrixXd jp(rows, long(nfree));
+    std::vector<std::vector<double>> jcols(nfree, std::vector<double>(std::size_t(rows)));
+    std::vector<const double*> params(1 + nfree);
+    std::vector<double*> jacs(1 + nfree);
+    params[0] = (*states)[s].data();
+    jacs[0] = js.data();
+    for (std::size_t i = 0; i < nfree; ++i) { params[1 + i] = &(*theta)[i]; jacs[1 + i] = jcols[i].data(); }
+    if (!cache->lookup(s, params.data(), res.data(), jacs.data()))
+      evaluators[s]->Evaluate(params.data(), res.data(), jacs.data());
+    for (std::size_t i = 0; i < nfree; ++i)
+      for (int r = 0; r < rows; ++r) jp(r, long(i)) = jcols[i][std::size_t(r)];
+    const Eigen::Matrix<double, 7, 7> hss = js.transpose() * js;
+    const Eigen::Matrix<double, 7, Eigen::Dynamic> hsp = js.transpose() * jp;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 7, 7>> eig(hss);
+    const double lmax = std::max(eig.eigenvalues().maxCoeff(), 1e-300);
+    Eigen::Matrix<double, 7, 7> hss_pinv = Eigen::Matrix<double, 7, 7>::Zero();
+    for (int i = 0; i < 7; ++i)
+      if (eig.eigenvalues()(i) > 1e-14 * lmax)
+        hss_pinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / eig.eigenvalues()(i);
+    info += jp.transpose() * jp - hsp.transpose() * hss_pinv * hsp;
+  }
+  return 0.5 * (info + info.transpose());
+}
+
+/// What the information matrix says about the parameters `considered`.
+struct Identifiability {
+  std::vector<bool> identifiable;       ///< per free parameter (false for those not considered)
+  std::vector<Unidentifiable> groups;   ///< not informed (one name) or not separable (several)
+  std::vector<long> rest;               ///< the considered parameters informed on their own
+  Eigen::MatrixXd c_pinv;               ///< pseudo-inverse of the unit-diagonal information of `rest`
+  Eigen::VectorXd dinv;                 ///< 1/√diag(information) over `rest`
+};
+
+/// A parameter is not informed when its conditional relative standard error
+/// (all others known) exceeds opt.max_relative_std. A direction v of the
+/// unit-diagonal information c = D^{-1/2} I D^{-1/2} (eigenvalue l) is not
+/// separable when l < opt.rank_tolerance or when one standard error along it,
+/// δθ_a = σ v_a/√(l I_aa), moves some parameter by more than max_relative_std
+/// of its value: the data cannot tell the parameters apart along v.
+Identifiability analyse_identifiability(const Eigen::MatrixXd& info, const std::vector<long>& considered,
+                                        const std::vector<double>& theta, const std::vector<std::string>& names,
+                                        double variance, const IdentificationOptions& opt) {
+  Identifiability out;
+  out.identifiable.assign(theta.size(), false);
+  const double sigma = std::sqrt(std::max(variance, 0.0));
+  for (long i : considered) {
+    const double ii = info(i, i);
+    const double rel = ii > 0.0 ? sigma / std::sqrt(ii) / std::max(std::abs(theta[std::size_t(i)]), 1e-300)
+                                : std::numeric_limits<double>::infinity();
+    if (rel < opt.max_relative_std) {
+      out.rest.push_back(i);
+      out.identifiable[std::size_t(i)] = true;
+      continue;
+    }
+    Unidentifiable u;
+    u.names = {names[std::size_t(i)]};
+    u.null_direction = {1.0};
+    u.reason = names[std::size_t(i)] + " is not informed by the data (conditional relative standard error " +
+               (std::isfinite(rel) ? std::to_string(rel) : std::string("infinite")) + ")";
+    out.groups.push_back(u);
+  }
+  const long nr = long(out.rest.size());
+  Eigen::MatrixXd c(nr, nr);
+  out.dinv.resize(nr);
+  for (long a = 0; a < nr; ++a) out.dinv(a) = 1.0 / std::sqrt(info(out.rest[a], out.rest[a]));
+  for (long a = 0; a < nr; ++a)
+    for (long b = 0; b < nr; ++b) c(a, b) = info(out.rest[a], out.rest[b]) * out.dinv(a) * out.dinv(b);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+  out.c_pinv = Eigen::MatrixXd::Zero(nr, nr);
+  for (long k = 0; k < nr; ++k) {
+    const double l = eig.eigenvalues()(k);
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    // Relative change of each parameter at one standard error along v.
+    Eigen::VectorXd rel(nr);
+    for (long a = 0; a < nr; ++a)
+      rel(a) = sigma * v(a) * out.dinv(a) / std::max(std::abs(theta[std::size_t(out.rest[a])]), 1e-300);
+    const double move = l > 0.0 ? rel.cwiseAbs().maxCoeff() / std::sqrt(l) : std::numeric_limits<double>::infinity();
+    if (l >= opt.rank_tolerance && move <= opt.max_relative_std) {
+      out.c_pinv += v * v.transpose() / l;
+      continue;
+    }
+    // Null direction in log-parameters: δ log p_a ∝ rel_a (sign of θ_a kept).
+    Unidentifiable u;
+    Eigen::VectorXd dlog(nr);
+    for (long a = 0; a < nr; ++a) dlog(a) = rel(a) * (theta[std::size_t(out.rest[a])] < 0 ? -1.0 : 1.0);
+    if (dlog.norm() > 0.0) dlog.normalize();
+    const double vmax = dlog.cwiseAbs().maxCoeff();
+    for (long a = 0; a < nr; ++a) {
+      if (!(std::abs(dlog(a)) > 0.05 * vmax)) continue;
+      u.names.push_back(names[std::size_t(out.rest[a])]);
+      u.null_direction.push_back(dlog(a));
+      out.identifiable[std::size_t(out.rest[a])] = false;
+    }
+    std::string list;
+    for (std::size_t i = 0; i < u.names.size(); ++i)
+      list += (i == 0 ? "" : (i + 1 == u.names.size() ? " and " : ", ")) + u.names[i];
+    std::ostringstream why_not;
+    why_not << list << " cannot be separated by these data (normalised information eigenvalue " << l;
+    if (std::isfinite(move)) why_not << "; one standard error along this direction changes them by up to " << 100.0 * move << " %";
+    why_not << ")";
+    u.reason = why_not.str();
+    out.groups.push_back(u);
+  }
+  return out;
+}
+
+/// The identifiable combination of a non-separable pair, p_a · p_b^e with
+/// e = −u_a/u_b (rounded to ±1 when within 0.05), so that it does not change
+/// along the null direction u; sets u->combination and returns e.
+double name_combination(Unidentifiable* u) {
+  double e = -u->null_direction[0] / u->null_direction[1];
+  if (std::abs(e + 1.0) < 0.05) {
+    u->combination = u->names[0] + "/" + u->names[1];
+    return -1.0;
+  }
+  if (std::abs(e - 1.0) < 0.05) {
+    u->combination = u->names[0] + "*" + u->names[1];
+    return 1.0;
+  }
+  std::ostringstream o;
+  o << u->names[0] << "*" << u->names[1] << "^" << e;
+  u->combination = o.str();
+  return e;
+}
+
+long index_of(const std::vector<ParameterEstimate>& ps, const std::string& name) {
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (ps[i].name == name) return long(i);
+  return -1;
+}
+
+}  // namespace
+
 IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   IdentificationSummary sum;
@@ -1123,6 +1270,37 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   sopt.minimizer_progress_to_stdout = false;
   ProgressCallback progress(opt.progress, opt.interrupt, &sum.partial);
   sopt.callbacks.push_back(&progress);
+
+  // Identifiability at the start, at the noise level (whitened residual
+  // variance 1): a parameter the data do not inform is held at its start
+  // value, and of a set they cannot separate only the first (in the case's
+  // order) stays free, so the fit does not wander along directions the data
+  // do not see (on noisy data it would otherwise fit the noise there).
+  std::vector<bool> held(nfree, false);
+  std::vector<Unidentifiable> held_groups;
+  std::vector<std::string> free_names;
+  for (const auto& f : opt.free) free_names.push_back(std::string(param_name(f.id)));
+  // Holds the members of `groups` (all but the first of a set) at their start values.
+  const auto hold = [&](std::vector<Unidentifiable> groups, const std::string& when) {
+    for (auto& u : groups) {
+      for (std::size_t m = u.names.size() == 1 ? 0 : 1; m < u.names.size(); ++m) {
+        const std::size_t i = std::size_t(std::find(free_names.begin(), free_names.end(), u.names[m]) - free_names.begin());
+        held[i] = true;
+        theta[i] = theta_start[i];
+        problem.SetParameterBlockConstant(&theta[i]);
+      }
+      u.reason += "; found " + when + ": " +
+                  (u.names.size() == 1 ? "held at its start value" : "all but " + u.names[0] + " held at their start values");
+      if (opt.progress) std::fprintf(stderr, "identify: %s\n", u.reason.c_str());
+      held_groups.push_back(u);
+    }
+  };
+  if (nfree > 0 && opt.max_iterations > 0) {
+    std::vector<long> all(nfree);
+    std::iota(all.begin(), all.end(), 0L);
+    const Eigen::MatrixXd info0 = reduced_information(&cache, evaluators, &states, &theta);
+    hold(analyse_identifiability(info0, all, theta, free_names, 1.0, opt).groups, "at the start");
+  }
   ceres::Solver::Summary cs;
   double first_stage_initial_cost = -1.0;
   sum.noise_method = "robust second differences of each signal (sensor noise)";
@@ -1163,6 +1341,29 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     if (sum.partial) sopt.max_num_iterations = 0;
   }
   ceres::Solve(sopt, &problem, &cs);
+  int resolve_iterations = 0;
+  if (nfree > 0 && !sum.partial && opt.max_iterations > 0 && cs.num_successful_steps > 0) {
+    // Sets the fit shows the data cannot separate (on noisy data the start
+    // point can hide them): hold them as above and solve again, so that the
+    // held values are the start values, not wherever the fit wandered.
+    std::vector<long> considered;
+    for (std::size_t i = 0; i < nfree; ++i)
+      if (!held[i]) considered.push_back(long(i));
+    const long unknowns = long(considered.size()) + 7L * long(sum.segments.size());
+    const double variance = 2.0 * cs.final_cost / double(std::max(sum.residuals - unknowns, 1L));
+    const Eigen::MatrixXd info = reduced_information(&cache, evaluators, &states, &theta);
+    auto found = analyse_identifiability(info, considered, theta, free_names, variance, opt).groups;
+    if (!found.empty()) {
+      hold(found, "after the fit");
+      resolve_iterations = int(cs.iterations.size()) - 1;
+      ceres::Solver::Options again = sopt;
+      again.max_num_iterations = std::max(sopt.max_num_iterations - resolve_iterations, 1);
+      ceres::Solver::Summary cs2;
+      ceres::Solve(again, &problem, &cs2);
+      cs2.initial_cost = cs.initial_cost;
+      cs = cs2;
+    }
+  }
 
   sum.ok = cs.termination_type != ceres::FAILURE || cs.num_successful_steps > 0;
   sum.converged = cs.termination_type == ceres::CONVERGENCE;
@@ -1170,7 +1371,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   sum.message = cs.message;
   sum.linear_solver = std::string(ceres::LinearSolverTypeToString(cs.linear_solver_type_used)) + " (" +
                       ceres::SparseLinearAlgebraLibraryTypeToString(cs.sparse_linear_algebra_library_type) + ")";
-  sum.iterations = int(cs.iterations.size()) - 1 + sum.first_stage_iterations;
+  sum.iterations = int(cs.iterations.size()) - 1 + sum.first_stage_iterations + resolve_iterations;
   sum.initial_cost = first_stage_initial_cost >= 0.0 ? first_stage_initial_cost : cs.initial_cost;
   sum.solver_seconds = cs.total_time_in_seconds;
   sum.jacobian_seconds = cs.jacobian_evaluation_time_in_seconds + cs.residual_evaluation_time_in_seconds;
@@ -1234,126 +1435,49 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
 
   const auto cov_start = std::chrono::steady_clock::now();
   if (nfree > 0 && sum.ok) {
-    // Information matrix of θ with the segment states eliminated (Schur
-    // complement of JᵀJ, data residuals only), from the same Jacobians Ceres uses.
-    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(long(nfree), long(nfree));
-    cache.PrepareForEvaluation(true, true);
-    for (std::size_t s = 0; s < sum.segments.size(); ++s) {
-      const int rows = evaluators[s]->num_residuals();
-      std::vector<double> res(rows);
-      Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor> js(rows, 7);
-      Eigen::MatrixXd jp(rows, long(nfree));
-      std::vector<std::vector<double>> jcols(nfree, std::vector<double>(rows));
-      std::vector<const double*> params(1 + nfree);
-      std::vector<double*> jacs(1 + nfree);
-      params[0] = states[s].data();
-      jacs[0] = js.data();
-      for (std::size_t i = 0; i < nfree; ++i) { params[1 + i] = &theta[i]; jacs[1 + i] = jcols[i].data(); }
-      if (!cache.lookup(s, params.data(), res.data(), jacs.data())) evaluators[s]->Evaluate(params.data(), res.data(), jacs.data());
-      for (std::size_t i = 0; i < nfree; ++i)
-        for (int r = 0; r < rows; ++r) jp(r, long(i)) = jcols[i][r];
-      const Eigen::Matrix<double, 7, 7> hss = js.transpose() * js;
-      const Eigen::Matrix<double, 7, Eigen::Dynamic> hsp = js.transpose() * jp;
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 7, 7>> eig(hss);
-      const double lmax = std::max(eig.eigenvalues().maxCoeff(), 1e-300);
-      Eigen::Matrix<double, 7, 7> hss_pinv = Eigen::Matrix<double, 7, 7>::Zero();
-      for (int i = 0; i < 7; ++i)
-        if (eig.eigenvalues()(i) > 1e-14 * lmax)
-          hss_pinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / eig.eigenvalues()(i);
-      info += jp.transpose() * jp - hsp.transpose() * hss_pinv * hsp;
-    }
-    info = 0.5 * (info + info.transpose());
-
-    // Parameters the data do not inform at all, then non-separable directions.
-    std::vector<bool> identifiable(nfree, true);
-    std::vector<long> rest;
-    for (std::size_t i = 0; i < nfree; ++i) {
-      const double cond_std = info(long(i), long(i)) > 0.0 ? std::sqrt(sum.residual_variance / info(long(i), long(i)))
-                                                           : std::numeric_limits<double>::infinity();
-      const double rel = cond_std * ctx.scale[i] / std::max(std::abs(sum.parameters[i].value), 1e-300);
-      if (!(rel < opt.max_relative_std)) {
-        identifiable[i] = false;
-        Unidentifiable u;
-        u.names = {sum.parameters[i].name};
-        u.null_direction = {1.0};
-        u.reason = sum.parameters[i].name + " is not informed by the data (conditional relative standard error " +
-                   (std::isfinite(rel) ? std::to_string(rel) : std::string("infinite")) + ")";
-        sum.unidentifiable.push_back(u);
-      } else {
-        rest.push_back(long(i));
+    std::vector<std::string> names;
+    for (const auto& e : sum.parameters) names.push_back(e.name);
+    std::vector<long> considered;
+    for (std::size_t i = 0; i < nfree; ++i)
+      if (!held[i]) considered.push_back(long(i));
+    const Eigen::MatrixXd info = reduced_information(&cache, evaluators, &states, &theta);
+    Identifiability post = analyse_identifiability(info, considered, theta, names, sum.residual_variance, opt);
+    // The sets found at the start (their other members held there) come first.
+    std::vector<bool> identifiable = post.identifiable;
+    for (const auto& u : held_groups)
+      for (const auto& n : u.names) identifiable[std::size_t(index_of(sum.parameters, n))] = false;
+    for (auto& u : post.groups)
+      if (u.names.size() == 2) {
+        // Var(log combination) = gᵀ S⁺ g with g = (1/θ_a, e/θ_b) in θ coordinates.
+        const double e = name_combination(&u);
+        const long nr = long(post.rest.size());
+        long ia = -1, ib = -1;
+        for (long a = 0; a < nr; ++a) {
+          if (names[std::size_t(post.rest[a])] == u.names[0]) ia = a;
+          if (names[std::size_t(post.rest[a])] == u.names[1]) ib = a;
+        }
+        if (ia < 0 || ib < 0) continue;
+        const double va = sum.parameters[std::size_t(post.rest[ia])].value;
+        const double vb = sum.parameters[std::size_t(post.rest[ib])].value;
+        u.value = va * std::pow(vb, e);
+        Eigen::VectorXd g = Eigen::VectorXd::Zero(nr);
+        g(ia) = 1.0 / theta[std::size_t(post.rest[ia])] * post.dinv(ia);
+        g(ib) = e / theta[std::size_t(post.rest[ib])] * post.dinv(ib);
+        const double var_log = sum.residual_variance * g.dot(post.c_pinv * g);
+        u.std = std::abs(u.value) * std::sqrt(std::max(var_log, 0.0));
       }
-    }
-    const long nr = long(rest.size());
-    Eigen::MatrixXd c(nr, nr);
-    Eigen::VectorXd dinv(nr);
-    for (long a = 0; a < nr; ++a) dinv(a) = 1.0 / std::sqrt(info(rest[a], rest[a]));
-    for (long a = 0; a < nr; ++a)
-      for (long b = 0; b < nr; ++b) c(a, b) = info(rest[a], rest[b]) * dinv(a) * dinv(b);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
-    Eigen::MatrixXd c_pinv = Eigen::MatrixXd::Zero(nr, nr);
-    for (long k = 0; k < nr; ++k) {
-      const double l = eig.eigenvalues()(k);
-      const Eigen::VectorXd v = eig.eigenvectors().col(k);
-      if (l >= opt.rank_tolerance) {
-        c_pinv += v * v.transpose() / l;
-        continue;
-      }
-      // Null direction: δθ ∝ D^{-1/2} v; in log-parameters δ log p_i = δθ_i/θ_i.
-      Unidentifiable u;
-      std::vector<long> involved;
-      Eigen::VectorXd dlog(nr);
-      for (long a = 0; a < nr; ++a) dlog(a) = v(a) * dinv(a) / std::max(std::abs(theta[rest[a]]), 1e-300) *
-                                              (theta[rest[a]] < 0 ? -1.0 : 1.0);
-      dlog.normalize();
-      const double vmax = dlog.cwiseAbs().maxCoeff();
-      for (long a = 0; a < nr; ++a)
-        if (std::abs(dlog(a)) > 0.05 * vmax) involved.push_back(a);
-      for (long a : involved) {
-        u.names.push_back(sum.parameters[rest[a]].name);
-        u.null_direction.push_back(dlog(a));
-        identifiable[rest[a]] = false;
-      }
-      std::string list;
-      for (std::size_t i = 0; i < u.names.size(); ++i)
-        list += (i == 0 ? "" : (i + 1 == u.names.size() ? " and " : ", ")) + u.names[i];
-      std::ostringstream why_not;
-      why_not << list << " cannot be separated by these data (normalised information eigenvalue " << l << ")";
-      u.reason = why_not.str();
-      sum.unidentifiable.push_back(u);
-    }
-    // The identifiable combination of a non-separable pair: p_a · p_b^e with
-    // e = −u_a/u_b, so that it does not change along the null direction.
-    for (auto& u : sum.unidentifiable) {
-      if (u.names.size() != 2) continue;
-      long ia = -1, ib = -1;
-      for (long a = 0; a < nr; ++a) {
-        if (sum.parameters[rest[a]].name == u.names[0]) ia = a;
-        if (sum.parameters[rest[a]].name == u.names[1]) ib = a;
-      }
-      if (ia < 0 || ib < 0) continue;
-      double e = -u.null_direction[0] / u.null_direction[1];
-      std::string expr;
-      if (std::abs(e + 1.0) < 0.05) { e = -1.0; expr = u.names[0] + "/" + u.names[1]; }
-      else if (std::abs(e - 1.0) < 0.05) { e = 1.0; expr = u.names[0] + "*" + u.names[1]; }
-      else { std::ostringstream o; o << u.names[0] << "*" << u.names[1] << "^" << e; expr = o.str(); }
-      const double va = sum.parameters[rest[ia]].value, vb = sum.parameters[rest[ib]].value;
-      u.combination = expr;
-      u.value = va * std::pow(vb, e);
-      // Var(log combination) = gᵀ S⁺ g with g = (1/θ_a, e/θ_b) in θ coordinates.
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(nr);
-      g(ia) = 1.0 / theta[rest[ia]] * dinv(ia);
-      g(ib) = e / theta[rest[ib]] * dinv(ib);
-      const double var_log = sum.residual_variance * g.dot(c_pinv * g);
-      u.std = std::abs(u.value) * std::sqrt(std::max(var_log, 0.0));
-    }
-    for (std::size_t i = 0; i < nfree; ++i) sum.parameters[i].identifiable = identifiable[i];
+    sum.unidentifiable = held_groups;
+    sum.unidentifiable.insert(sum.unidentifiable.end(), post.groups.begin(), post.groups.end());
 
     // Standard errors: ceres::Covariance (SuiteSparse QR) with the
-    // non-identifiable parameters held, scaled by the residual variance.
+    // non-identifiable parameters held, scaled by the residual variance. The
+    // free member of a set held at the start is included: its standard error
+    // (the others known) is that of the set's combination.
+    std::vector<bool> in_covariance = post.identifiable;
     std::vector<const double*> cov_blocks;
     for (std::size_t i = 0; i < nfree; ++i) {
-      if (identifiable[i]) cov_blocks.push_back(&theta[i]);
-      else problem.SetParameterBlockConstant(&theta[i]);
+      if (in_covariance[i]) cov_blocks.push_back(&theta[i]);
+      else if (!held[i]) problem.SetParameterBlockConstant(&theta[i]);
     }
     std::vector<double> var_theta(nfree, kNaN);
     if (!cov_blocks.empty()) {
@@ -1368,7 +1492,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
         sum.covariance_ok = true;
         sum.covariance_message = "ceres::Covariance, SPARSE_QR (SuiteSparse), scaled by the residual variance";
         for (std::size_t i = 0; i < nfree; ++i) {
-          if (!identifiable[i]) continue;
+          if (!in_covariance[i]) continue;
           double v = 0.0;
           cov.GetCovarianceBlock(&theta[i], &theta[i], &v);
           var_theta[i] = v * sum.residual_variance;
@@ -1378,17 +1502,32 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
         sum.covariance_message =
             "ceres::Covariance failed (Jacobian numerically rank deficient); standard errors from the "
             "pseudo-inverse of the reduced information matrix";
-        Eigen::MatrixXd full_pinv = Eigen::MatrixXd::Zero(long(nfree), long(nfree));
-        for (long a = 0; a < nr; ++a)
-          for (long b = 0; b < nr; ++b) full_pinv(rest[a], rest[b]) = c_pinv(a, b) * dinv(a) * dinv(b);
-        for (std::size_t i = 0; i < nfree; ++i)
-          if (identifiable[i]) var_theta[i] = full_pinv(long(i), long(i)) * sum.residual_variance;
+        const long nr = long(post.rest.size());
+        for (long a = 0; a < nr; ++a) {
+          const std::size_t i = std::size_t(post.rest[a]);
+          if (in_covariance[i]) var_theta[i] = post.c_pinv(a, a) * post.dinv(a) * post.dinv(a) * sum.residual_variance;
+        }
       }
     }
     for (std::size_t i = 0; i < nfree; ++i) {
       auto& e = sum.parameters[i];
-      if (!identifiable[i] || !std::isfinite(var_theta[i])) continue;
-      e.std = std::sqrt(std::max(var_theta[i], 0.0)) * ctx.scale[i];
+      e.held = held[i];
+      e.identifiable = identifiable[i];
+      if (!in_covariance[i] || !std::isfinite(var_theta[i])) continue;
+      const double sd = std::sqrt(std::max(var_theta[i], 0.0)) * ctx.scale[i];
+      if (!identifiable[i]) {
+        // The free member of a set held at the start: the combination's error.
+        for (std::size_t g = 0; g < held_groups.size(); ++g) {
+          auto& u = sum.unidentifiable[g];
+          if (u.names.size() != 2 || u.names[0] != e.name) continue;
+          const long ib = index_of(sum.parameters, u.names[1]);
+          const double ex = name_combination(&u);
+          u.value = e.value * std::pow(sum.parameters[std::size_t(ib)].value, ex);
+          u.std = std::abs(u.value) * sd / std::max(std::abs(e.value), 1e-300);
+        }
+        continue;
+      }
+      e.std = sd;
       e.ci_low = e.value - 1.959963984540054 * e.std;
       e.ci_high = e.value + 1.959963984540054 * e.std;
     }

@@ -186,6 +186,9 @@ struct ParameterEstimate {
   double ci_low = std::numeric_limits<double>::quiet_NaN(), ci_high = std::numeric_limits<double>::quiet_NaN();
   bool identifiable = true;
   bool at_bound = false;
+  /// Held at its start value: found at the start not informed, or not the
+  /// first of a set the data cannot separate (see IdentificationSummary::unidentifiable).
+  bool held = false;
 };
 
 /// A set of parameters the data cannot separate, and (for two) the combination it does determine.

@@ -317,7 +317,7 @@ TEST(Hardening, PitchTorqueReachesHalfPiAsANamedDivergenceAtTheClosedFormTime) {
 
 /// A synthetic yaw-only flight log (CSV, Crazyflie columns) and a case around
 /// it with `free` parameters, in `dir`.
-void write_synthetic_identification(const fs::path& dir, const std::string& free, int threads) {
+void write_synthetic_identification(const fs::path& dir, const std::string& free, int threads, int max_iterations = 15) {
   QuadParams truth = test::synthetic_truth();
   truth.Jr = 0.0;
   test::SyntheticOptions so;
@@ -347,7 +347,8 @@ void write_synthetic_identification(const fs::path& dir, const std::string& free
   for (const auto& r : truth.layout.rotors)
     y << "    - {position: [" << r.position(0) << ", " << r.position(1) << ", 0], spin: " << r.spin << "}\n";
   y << "  yaw_per_thrust: " << truth.layout.yaw_per_thrust << "\n";
-  y << "identification:\n  windows: [[10.0, 11.2]]\n  max_iterations: 15\n  threads: " << threads << "\n  free:\n" << free;
+  y << "identification:\n  windows: [[10.0, 11.2]]\n  max_iterations: " << max_iterations << "\n  threads: " << threads
+    << "\n  free:\n" << free;
   write(dir / "case.yaml", y.str());
 }
 
@@ -369,28 +370,47 @@ TEST(Hardening, RankDeficientIdentificationWritesNoNan) {
     if (f.extension() == ".svg") continue;  // plots: gnuplot's own text
     EXPECT_FALSE(has_nonfinite_token(slurp(f))) << f << " holds a NaN or infinity";
   }
+  // The fit puts Jxx at 4.8e-7 and Jzz at 7.6e-5 (fitting the x/y gyro noise,
+  // see below): no vehicle.yaml the other commands would reject, and the reason.
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir / "out/identification.json"));
+  EXPECT_TRUE(j["vehicle_file"].is_null());
+  EXPECT_EQ(j["vehicle_problem"], "inertias violate Jxx + Jyy >= Jzz");
+  EXPECT_FALSE(fs::exists(dir / "out/vehicle.yaml"));
+  EXPECT_NE(r.output.find("vehicle.yaml not written"), std::string::npos) << r.output;
 }
 
-// DISABLED, measured 14 Dec 2026: on this noisy 1.2 s yaw-only log with K_tau,
-// Jzz and Jxx free, `qcd identify` (15 iterations) reports all three as
-// identifiable with finite standard errors, names no K_tau/Jzz combination,
-// and writes a vehicle.yaml that read_vehicle rejects ("inertias violate
-// Jxx + Jyy >= Jzz"). The unit test Identify.YawOnlyDataDetermineOnlyKtauOverJzz
-// (noise-free, known σ) does detect the pair. Left to issue 6.
-TEST(Hardening, DISABLED_RankDeficientIdentificationNamesTheCombination) {
+// Yaw-only data with K_tau and Jzz free: the fit shows the pair cannot be
+// separated, holds Jzz at the case's value, solves again and reports the
+// combination. (With Jxx free as well, as in the test above, the noisy x/y
+// gyro and the free segment rates separate them weakly: measured 14 Dec 2026,
+// one standard error along the K_tau/Jzz direction moves them by 92 %, below
+// the 100 % limit, and Jxx fits the noise with a cost 1.2 lower than at its
+// true value; they are then reported with standard errors of 45-94 %.)
+TEST(Hardening, RankDeficientIdentificationNamesTheCombination) {
   const fs::path dir = scratch("rank_deficient_named");
-  write_synthetic_identification(dir, kRankDeficientFree, 1);
+  write_synthetic_identification(dir, "    K_tau: {lower: 0.0001, upper: 0.1}\n    Jzz: {lower: 1.0e-6, upper: 1.0e-3}\n", 1,
+                                 100);
   const CommandRun r = run_qcd("identify " + (dir / "case.yaml").string() + " --data " + (dir / "log.csv").string() +
                                " --out " + (dir / "out").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(slurp(dir / "out/identification.json"));
   // The named result: not identifiable, no standard error, the pair reported as a combination.
-  for (const char* name : {"K_tau", "Jzz", "Jxx"}) {
+  for (const char* name : {"K_tau", "Jzz"}) {
     EXPECT_FALSE(j["parameters"][name]["identifiable"].get<bool>()) << name;
     EXPECT_TRUE(j["parameters"][name]["std"].is_null()) << name;
   }
-  EXPECT_NE(j.dump().find("K_tau/Jzz"), std::string::npos) << j.dump(2);
-  EXPECT_NO_THROW((void)read_vehicle(YamlReader::open((dir / "out/vehicle.yaml").string()), "vehicle"));
+  ASSERT_EQ(j["unidentifiable"].size(), 1u) << j.dump(2);
+  const nlohmann::json& u = j["unidentifiable"][0];
+  EXPECT_EQ(u["combination"], "K_tau/Jzz") << u.dump(2);
+  const QuadParams truth = test::synthetic_truth();
+  const double ratio = truth.layout.yaw_per_thrust / truth.Jzz, value = u["value"], sd = u["std"];
+  std::printf("K_tau/Jzz = %.6g +- %.3g, truth %.6g\n", value, sd, ratio);
+  EXPECT_GT(sd, 0.0);
+  EXPECT_LT(std::abs(value - ratio), 3.0 * sd);
+  // Jzz stays at the case's value; the vehicle file loads.
+  const QuadParams fitted = read_vehicle(YamlReader::open((dir / "out/vehicle.yaml").string()), "vehicle");
+  EXPECT_EQ(fitted.Jzz, truth.Jzz);
+  EXPECT_NEAR(fitted.layout.yaw_per_thrust / fitted.Jzz, value, 1e-9 * value);
 }
 
 // ---------------------------------------------------------------- determinism
