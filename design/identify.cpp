@@ -1060,10 +1060,17 @@ Identifiability analyse_identifiability(const Eigen::MatrixXd& info, const std::
                                         double variance, const IdentificationOptions& opt) {
   Identifiability out;
   out.identifiable.assign(theta.size(), false);
+  // Relative to the value, or for a parameter whose bounds admit zero (a
+  // bias, a delay, a polynomial coefficient) to the larger of the value and
+  // its scale (θ = 1).
+  const auto reference = [&](long i) {
+    const double v = std::abs(theta[std::size_t(i)]);
+    return opt.free[std::size_t(i)].lower > 0.0 ? std::max(v, 1e-300) : std::max(v, 1.0);
+  };
   const double sigma = std::sqrt(std::max(variance, 0.0));
   for (long i : considered) {
     const double ii = info(i, i);
-    const double rel = ii > 0.0 ? sigma / std::sqrt(ii) / std::max(std::abs(theta[std::size_t(i)]), 1e-300)
+    const double rel = ii > 0.0 ? sigma / std::sqrt(ii) / reference(i)
                                 : std::numeric_limits<double>::infinity();
     if (rel < opt.max_relative_std) {
       out.rest.push_back(i);
@@ -1091,7 +1098,7 @@ Identifiability analyse_identifiability(const Eigen::MatrixXd& info, const std::
     // Relative change of each parameter at one standard error along v.
     Eigen::VectorXd rel(nr);
     for (long a = 0; a < nr; ++a)
-      rel(a) = sigma * v(a) * out.dinv(a) / std::max(std::abs(theta[std::size_t(out.rest[a])]), 1e-300);
+      rel(a) = sigma * v(a) * out.dinv(a) / reference(out.rest[a]);
     const double move = l > 0.0 ? rel.cwiseAbs().maxCoeff() / std::sqrt(l) : std::numeric_limits<double>::infinity();
     if (l >= opt.rank_tolerance && move <= opt.max_relative_std) {
       out.c_pinv += v * v.transpose() / l;

@@ -151,8 +151,10 @@ struct IdentificationOptions {
   /// of the free parameters below which a direction counts as not separable.
   double rank_tolerance = 1e-8;
   /// A parameter whose conditional relative standard error (all others known)
-  /// exceeds this (its standard error is larger than its value) is reported
-  /// as not informed by the data.
+  /// exceeds this (its standard error is larger than its value; for one whose
+  /// bounds admit zero, larger than the larger of its value and its scale) is
+  /// reported as not informed by the data, and a direction along which one
+  /// standard error moves some parameter by more than this is not separable.
   double max_relative_std = 1.0;
   /// Whitening levels re-estimated from the fit: after a first solve, each
   /// signal's σ becomes the robust spread (1.4826·MAD) of its residuals and

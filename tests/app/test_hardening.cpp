@@ -274,12 +274,15 @@ TEST(Hardening, SigintDuringIdentificationKeepsTheBestIterateMarkedPartial) {
   const nlohmann::json j = nlohmann::json::parse(slurp(out / "identification.json"));
   EXPECT_TRUE(j["partial"].get<bool>());
   EXPECT_EQ(j["status"], "interrupted");
-  // vehicle.yaml is whole YAML with the vehicle mapping (read_vehicle itself
-  // rejects this early iterate: measured 14 Dec 2026, "inertias violate
-  // Jxx + Jyy >= Jzz", the same finding as RealLog.DISABLED_WritesALoadableVehicleAndAReport);
-  // fit.csv through the real CSV reader.
-  const YamlReader v = YamlReader::open((out / "vehicle.yaml").string());
-  EXPECT_NO_THROW((void)v.map("vehicle"));
+  // vehicle.yaml loads, or (an early iterate can break the inertias'
+  // triangle inequality; which one depends on when the signal lands) it is
+  // absent and identification.json says why. fit.csv through the real CSV reader.
+  if (j["vehicle_file"].is_null()) {
+    EXPECT_FALSE(fs::exists(out / "vehicle.yaml"));
+    EXPECT_TRUE(j["vehicle_problem"].is_string()) << j.dump(2);
+  } else {
+    EXPECT_NO_THROW((void)read_vehicle(YamlReader::open((out / "vehicle.yaml").string()), "vehicle"));
+  }
   EXPECT_NO_THROW((void)read_csv((out / "fit.csv").string()));
   EXPECT_NE(slurp(out / "report.md").find("interrupted"), std::string::npos);
 }
