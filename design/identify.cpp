@@ -336,7 +336,9 @@ class SegmentCost final : public ceres::CostFunction {
 
  private:
   template <class T, int N>
-  bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  // flatten: the Jet arithmetic inlined into one body (GCC otherwise calls each
+  // 18-lane Eigen assignment as a function; measured 14 Dec 2026, see bench/RESULTS.md).
+  [[gnu::flatten]] bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
     const std::size_t nfree = ctx_->free.size();
     QuadParamsTpl<T> p = ctx_->base.template cast<T>();
     ModelTermsTpl<T> terms = ctx_->base_terms.template cast<T>();
