@@ -9,6 +9,11 @@ add_library(qcd_core
 )
 add_library(qcd::core ALIAS qcd_core)
 set_target_properties(qcd_core PROPERTIES EXPORT_NAME core)
+if(QCD_SANITIZE OR QCD_BUILD_FUZZ)
+  # Instrumented static libraries need the sanitizer runtimes in whatever
+  # links them, also a project using the installed package.
+  target_link_options(qcd_core INTERFACE -fsanitize=address,undefined)
+endif()
 target_include_directories(qcd_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/qcd>)

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -1351,6 +1352,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   }
   ceres::Solve(sopt, &problem, &cs);
   int resolve_iterations = 0;
+  std::optional<Eigen::MatrixXd> final_info;  // at the solution, when no second solve moved it
   if (nfree > 0 && !sum.partial && opt.max_iterations > 0 && cs.num_successful_steps > 0) {
     // Sets the fit shows the data cannot separate (on noisy data the start
     // point can hide them): hold them as above and solve again, so that the
@@ -1360,9 +1362,10 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       if (!held[i]) considered.push_back(long(i));
     const long unknowns = long(considered.size()) + 7L * long(sum.segments.size());
     const double variance = 2.0 * cs.final_cost / double(std::max(sum.residuals - unknowns, 1L));
-    const Eigen::MatrixXd info = reduced_information(&cache, evaluators, &states, &theta);
-    auto found = analyse_identifiability(info, considered, theta, free_names, variance, opt).groups;
+    final_info = reduced_information(&cache, evaluators, &states, &theta);
+    auto found = analyse_identifiability(*final_info, considered, theta, free_names, variance, opt).groups;
     if (!found.empty()) {
+      final_info.reset();
       hold(found, "after the fit");
       resolve_iterations = int(cs.iterations.size()) - 1;
       ceres::Solver::Options again = sopt;
@@ -1449,7 +1452,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     std::vector<long> considered;
     for (std::size_t i = 0; i < nfree; ++i)
       if (!held[i]) considered.push_back(long(i));
-    const Eigen::MatrixXd info = reduced_information(&cache, evaluators, &states, &theta);
+    const Eigen::MatrixXd info = final_info ? *final_info : reduced_information(&cache, evaluators, &states, &theta);
     Identifiability post = analyse_identifiability(info, considered, theta, names, sum.residual_variance, opt);
     // The sets found at the start (their other members held there) come first.
     std::vector<bool> identifiable = post.identifiable;
