@@ -99,6 +99,8 @@ int run_bound(const std::string& case_path, const std::string& out_dir) {
     std::fprintf(stderr, "bound: %-5s [%.9g, %.9g]  boxes %ld  %.1f s\n", std::string(kChannelNames[p.channel]).c_str(),
                  p.lower, p.upper, p.boxes, p.seconds);
   };
+  std::fprintf(stderr, "bound: %zu channels, %d Ipopt starts per channel and sign, relative gap %g, at most %ld boxes each\n",
+               c.problem.channels.size(), c.options.ipopt_starts, c.options.relative_gap, c.options.max_boxes);
   const verify::BoundSummary s = verify::worst_case_bound(c.problem, c.options);
   sigint.reset();
   if (s.channels.empty() && !s.interrupted) {

@@ -287,6 +287,65 @@ TEST(Hardening, SigintDuringIdentificationKeepsTheBestIterateMarkedPartial) {
   EXPECT_NE(slurp(out / "report.md").find("interrupted"), std::string::npos);
 }
 
+/// `text` with the first `from` replaced by `to` (which must occur).
+std::string with(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+TEST(Hardening, SigintDuringBoundKeepsTheBracketsSoFarMarkedPartial) {
+  const fs::path dir = scratch("sigint_bound");
+  // 2000 Ipopt starts per channel and sign: minutes of work, so the signal
+  // lands in the first channel.
+  write(dir / "case.yaml", with(slurp(kSource + "/cases/bound/paper_box.yaml"), "starts: 8,", "starts: 2000,"));
+  const fs::path out = dir / "out";
+  Child child({"bound", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
+  ASSERT_TRUE(child.started());
+  ASSERT_TRUE(child.wait_for("bound: 6 channels", 600.0)) << child.err();
+  child.interrupt();
+  EXPECT_EQ(child.wait_exit(600.0), 0) << child.err();
+  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out / "bounds.json"));
+  EXPECT_TRUE(j["partial"].get<bool>());
+  // What it has is a bracket (lower from a witness, upper from the interval
+  // search so far) around the value the uninterrupted run finds (66.7301148,
+  // bench/RESULTS.md); channels not reached are absent, not zero.
+  ASSERT_TRUE(j["channels"].contains("phi")) << j.dump(2);
+  EXPECT_FALSE(j["channels"].contains("y")) << j.dump(2);
+  EXPECT_LE(j["channels"]["phi"]["lower"].get<double>(), 66.7301148 + 1e-6);
+  EXPECT_GE(j["channels"]["phi"]["upper"].get<double>(), 66.7301148 - 1e-6);
+  EXPECT_NE(slurp(out / "bounds.md").find("Partial"), std::string::npos);
+  EXPECT_FALSE(has_nonfinite_token(slurp(out / "bounds.json")));
+}
+
+TEST(Hardening, SigintDuringCertifyKeepsThePavingSoFarMarkedPartial) {
+  const fs::path dir = scratch("sigint_certify");
+  // A width limit of 1e-9 and no box budget: the paving would run for hours.
+  std::string text = slurp(kSource + "/cases/certify/paper_mass20.yaml");
+  text = with(text, "width_limit: 0.03125", "width_limit: 1.0e-9");
+  text = with(text, "  max_boxes: 20000\n  time_limit: 600", "  max_boxes: 100000000\n  time_limit: 600");
+  write(dir / "case.yaml", text);
+  const fs::path out = dir / "out";
+  Child child({"certify", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
+  ASSERT_TRUE(child.started());
+  ASSERT_TRUE(child.wait_for("certify: paving", 600.0)) << child.err();
+  child.interrupt();
+  EXPECT_EQ(child.wait_exit(600.0), 0) << child.err();
+  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out / "certificate.json"));
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_EQ(j["stats"]["stopped_by"].get<std::string>().rfind("interrupted", 0), 0u) << j["stats"].dump(2);
+  // The boxes decided so far keep their labels; the rest is undecided, and
+  // the three volume fractions of each form still add up to the whole box.
+  for (const char* form : {"seed", "energy"}) {
+    const auto& v = j["volume_by_form"][form];
+    EXPECT_NEAR(v["holds"].get<double>() + v["violated"].get<double>() + v["undecided"].get<double>(), 1.0, 1e-9) << form;
+  }
+  EXPECT_NE(slurp(out / "report.md").find("PARTIAL"), std::string::npos);
+}
+
 // ---------------------------------------------------------------- named results, no NaN
 
 TEST(Hardening, PitchTorqueReachesHalfPiAsANamedDivergenceAtTheClosedFormTime) {

@@ -251,6 +251,11 @@ TEST(Reproduce, WritesEveryCellOfTheSeedTables) {
   const std::string md = slurp(out + "/reproduction/report.md");
   EXPECT_NE(md.find("27.9"), std::string::npos);
   EXPECT_NE(md.find("Deviations from the seed"), std::string::npos);
+  // The same scenarios on one thread: the same bytes (the report's wall-clock
+  // column is the only timing, and it is not in reproduction.json).
+  const CommandRun one = run_qcd("reproduce --out " + out + "/one_thread --cases " + kPaper + " --threads 1");
+  ASSERT_EQ(one.status, 0) << one.output;
+  EXPECT_TRUE(slurp(out + "/reproduction/reproduction.json") == slurp(out + "/one_thread/reproduction.json"));
 }
 
 }  // namespace
