@@ -17,6 +17,14 @@
 #include "core/rigid_body_model.hpp"
 #include "core/rotors.hpp"
 
+// Not under the sanitizers: an instrumented flattened body takes GCC over
+// 20 minutes and several GB to compile, and those builds are not for speed.
+#if defined(__SANITIZE_ADDRESS__)
+#define QCD_FLATTEN
+#else
+#define QCD_FLATTEN [[gnu::flatten]]
+#endif
+
 namespace qcd::design {
 
 namespace {
@@ -339,7 +347,7 @@ class SegmentCost final : public ceres::CostFunction {
   template <class T, int N>
   // flatten: the Jet arithmetic inlined into one body (GCC otherwise calls each
   // 18-lane Eigen assignment as a function; measured 14 Dec 2026, see bench/RESULTS.md).
-  [[gnu::flatten]] bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  QCD_FLATTEN bool evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
     const std::size_t nfree = ctx_->free.size();
     QuadParamsTpl<T> p = ctx_->base.template cast<T>();
     ModelTermsTpl<T> terms = ctx_->base_terms.template cast<T>();
