@@ -234,20 +234,34 @@ std::string synthesis_case(int threads, int max_iterations) {
          std::to_string(max_iterations) + "\n  threads: " + std::to_string(threads) + "\n";
 }
 
+/// Runs `qcd args...` with its output in `out`, sends SIGINT as soon as its
+/// stderr shows `line`, and checks that the run ends as a result: exit status
+/// 0 and whole files under their final names (no temporary left behind).
+/// Returns `out/json_file` parsed (it throws if the file is truncated) and,
+/// in `err`, what the process wrote on stderr.
+nlohmann::json interrupted_run(const std::vector<std::string>& args, const fs::path& dir, const fs::path& out,
+                               const std::string& line, const std::string& json_file, std::string* err = nullptr) {
+  Child child(args, dir / "stdout.txt");
+  EXPECT_TRUE(child.started());
+  if (!child.started() || !child.wait_for(line, 600.0)) {
+    ADD_FAILURE() << "no \"" << line << "\" on stderr: " << child.err();
+    return nlohmann::json::object();
+  }
+  child.interrupt();
+  EXPECT_EQ(child.wait_exit(600.0), 0) << child.err();  // an interrupted run is a result, exit status kExitOk
+  if (err) *err = child.err();
+  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
+  return nlohmann::json::parse(slurp(out / json_file));
+}
+
 TEST(Hardening, SigintDuringSynthesisKeepsTheBestIterateMarkedPartial) {
   const fs::path dir = scratch("sigint_synthesis");
   write(dir / "case.yaml", synthesis_case(1, 1000));
   const fs::path out = dir / "out";
-  Child child({"synthesize", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
-  ASSERT_TRUE(child.started());
   // Ceres reports iteration 0 after the first evaluation; interrupt then.
-  ASSERT_TRUE(child.wait_for("synthesize: iter", 600.0)) << child.err();
-  child.interrupt();
-  const int status = child.wait_exit(600.0);
-  EXPECT_EQ(status, 0) << child.err();  // an interrupted run is a result, exit status kExitOk
-  // Whole files under their final names, no temporary left behind.
-  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
-  const nlohmann::json j = nlohmann::json::parse(slurp(out / "synthesis.json"));  // throws if truncated
+  const nlohmann::json j = interrupted_run({"synthesize", (dir / "case.yaml").string(), "--out", out.string()}, dir, out,
+                                           "synthesize: iter", "synthesis.json");
+  ASSERT_TRUE(j.contains("partial")) << j.dump(2);
   EXPECT_TRUE(j["partial"].get<bool>());
   EXPECT_LT(j["iterations"].size(), 1000u);
   EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
@@ -261,17 +275,12 @@ TEST(Hardening, SigintDuringSynthesisKeepsTheBestIterateMarkedPartial) {
 TEST(Hardening, SigintDuringIdentificationKeepsTheBestIterateMarkedPartial) {
   const fs::path dir = scratch("sigint_identify");
   const fs::path out = dir / "out";
-  Child child({"identify", kSource + "/cases/identify/crazyflie_log10_test.yaml", "--data",
-               kSource + "/data/crazyflie/log10_30_66.csv", "--out", out.string()},
-              dir / "stdout.txt");
-  ASSERT_TRUE(child.started());
-  ASSERT_TRUE(child.wait_for("identify: iteration", 600.0)) << child.err();
-  child.interrupt();
-  const int status = child.wait_exit(600.0);
-  EXPECT_EQ(status, 0) << child.err();
-  EXPECT_NE(child.err().find("interrupted"), std::string::npos) << child.err();
-  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
-  const nlohmann::json j = nlohmann::json::parse(slurp(out / "identification.json"));
+  std::string err;
+  const nlohmann::json j = interrupted_run({"identify", kSource + "/cases/identify/crazyflie_log10_test.yaml", "--data",
+                                            kSource + "/data/crazyflie/log10_30_66.csv", "--out", out.string()},
+                                           dir, out, "identify: iteration", "identification.json", &err);
+  ASSERT_TRUE(j.contains("partial")) << j.dump(2);
+  EXPECT_NE(err.find("interrupted"), std::string::npos) << err;
   EXPECT_TRUE(j["partial"].get<bool>());
   EXPECT_EQ(j["status"], "interrupted");
   // vehicle.yaml loads, or (an early iterate can break the inertias'
@@ -301,13 +310,9 @@ TEST(Hardening, SigintDuringBoundKeepsTheBracketsSoFarMarkedPartial) {
   // lands in the first channel.
   write(dir / "case.yaml", with(slurp(kSource + "/cases/bound/paper_box.yaml"), "starts: 8,", "starts: 2000,"));
   const fs::path out = dir / "out";
-  Child child({"bound", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
-  ASSERT_TRUE(child.started());
-  ASSERT_TRUE(child.wait_for("bound: 6 channels", 600.0)) << child.err();
-  child.interrupt();
-  EXPECT_EQ(child.wait_exit(600.0), 0) << child.err();
-  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
-  const nlohmann::json j = nlohmann::json::parse(slurp(out / "bounds.json"));
+  const nlohmann::json j = interrupted_run({"bound", (dir / "case.yaml").string(), "--out", out.string()}, dir, out,
+                                           "bound: 6 channels", "bounds.json");
+  ASSERT_TRUE(j.contains("partial")) << j.dump(2);
   EXPECT_TRUE(j["partial"].get<bool>());
   // What it has is a bracket (lower from a witness, upper from the interval
   // search so far) around the value the uninterrupted run finds (66.7301148,
@@ -328,13 +333,9 @@ TEST(Hardening, SigintDuringCertifyKeepsThePavingSoFarMarkedPartial) {
   text = with(text, "  max_boxes: 20000\n  time_limit: 600", "  max_boxes: 100000000\n  time_limit: 600");
   write(dir / "case.yaml", text);
   const fs::path out = dir / "out";
-  Child child({"certify", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
-  ASSERT_TRUE(child.started());
-  ASSERT_TRUE(child.wait_for("certify: paving", 600.0)) << child.err();
-  child.interrupt();
-  EXPECT_EQ(child.wait_exit(600.0), 0) << child.err();
-  for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
-  const nlohmann::json j = nlohmann::json::parse(slurp(out / "certificate.json"));
+  const nlohmann::json j = interrupted_run({"certify", (dir / "case.yaml").string(), "--out", out.string()}, dir, out,
+                                           "certify: paving", "certificate.json");
+  ASSERT_TRUE(j.contains("partial")) << j.dump(2);
   EXPECT_TRUE(j["partial"].get<bool>());
   EXPECT_EQ(j["stats"]["stopped_by"].get<std::string>().rfind("interrupted", 0), 0u) << j["stats"].dump(2);
   // The boxes decided so far keep their labels; the rest is undecided, and
