@@ -1159,12 +1159,6 @@ double name_combination(Unidentifiable* u) {
   return e;
 }
 
-long index_of(const std::vector<ParameterEstimate>& ps, const std::string& name) {
-  for (std::size_t i = 0; i < ps.size(); ++i)
-    if (ps[i].name == name) return long(i);
-  return -1;
-}
-
 }  // namespace
 
 IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& opt) {
@@ -1298,11 +1292,20 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   std::vector<Unidentifiable> held_groups;
   std::vector<std::string> free_names;
   for (const auto& f : opt.free) free_names.push_back(std::string(param_name(f.id)));
+  const auto free_index = [&](const std::string& name) {
+    return std::size_t(std::find(free_names.begin(), free_names.end(), name) - free_names.begin());
+  };
+  const auto not_held = [&] {
+    std::vector<long> v;
+    for (std::size_t i = 0; i < nfree; ++i)
+      if (!held[i]) v.push_back(long(i));
+    return v;
+  };
   // Holds the members of `groups` (all but the first of a set) at their start values.
   const auto hold = [&](std::vector<Unidentifiable> groups, const std::string& when) {
     for (auto& u : groups) {
       for (std::size_t m = u.names.size() == 1 ? 0 : 1; m < u.names.size(); ++m) {
-        const std::size_t i = std::size_t(std::find(free_names.begin(), free_names.end(), u.names[m]) - free_names.begin());
+        const std::size_t i = free_index(u.names[m]);
         held[i] = true;
         theta[i] = theta_start[i];
         problem.SetParameterBlockConstant(&theta[i]);
@@ -1314,10 +1317,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     }
   };
   if (nfree > 0 && opt.max_iterations > 0) {
-    std::vector<long> all(nfree);
-    std::iota(all.begin(), all.end(), 0L);
     const Eigen::MatrixXd info0 = reduced_information(&cache, evaluators, &states, &theta);
-    hold(analyse_identifiability(info0, all, theta, free_names, 1.0, opt).groups, "at the start");
+    hold(analyse_identifiability(info0, not_held(), theta, free_names, 1.0, opt).groups, "at the start");
   }
   ceres::Solver::Summary cs;
   double first_stage_initial_cost = -1.0;
@@ -1365,9 +1366,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     // Sets the fit shows the data cannot separate (on noisy data the start
     // point can hide them): hold them as above and solve again, so that the
     // held values are the start values, not wherever the fit wandered.
-    std::vector<long> considered;
-    for (std::size_t i = 0; i < nfree; ++i)
-      if (!held[i]) considered.push_back(long(i));
+    const std::vector<long> considered = not_held();
     const long unknowns = long(considered.size()) + 7L * long(sum.segments.size());
     const double variance = 2.0 * cs.final_cost / double(std::max(sum.residuals - unknowns, 1L));
     final_info = reduced_information(&cache, evaluators, &states, &theta);
@@ -1455,17 +1454,12 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
 
   const auto cov_start = std::chrono::steady_clock::now();
   if (nfree > 0 && sum.ok) {
-    std::vector<std::string> names;
-    for (const auto& e : sum.parameters) names.push_back(e.name);
-    std::vector<long> considered;
-    for (std::size_t i = 0; i < nfree; ++i)
-      if (!held[i]) considered.push_back(long(i));
     const Eigen::MatrixXd info = final_info ? *final_info : reduced_information(&cache, evaluators, &states, &theta);
-    Identifiability post = analyse_identifiability(info, considered, theta, names, sum.residual_variance, opt);
+    Identifiability post = analyse_identifiability(info, not_held(), theta, free_names, sum.residual_variance, opt);
     // The sets found at the start (their other members held there) come first.
     std::vector<bool> identifiable = post.identifiable;
     for (const auto& u : held_groups)
-      for (const auto& n : u.names) identifiable[std::size_t(index_of(sum.parameters, n))] = false;
+      for (const auto& n : u.names) identifiable[free_index(n)] = false;
     for (auto& u : post.groups)
       if (u.names.size() == 2) {
         // Var(log combination) = gᵀ S⁺ g with g = (1/θ_a, e/θ_b) in θ coordinates.
@@ -1473,8 +1467,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
         const long nr = long(post.rest.size());
         long ia = -1, ib = -1;
         for (long a = 0; a < nr; ++a) {
-          if (names[std::size_t(post.rest[a])] == u.names[0]) ia = a;
-          if (names[std::size_t(post.rest[a])] == u.names[1]) ib = a;
+          if (free_names[std::size_t(post.rest[a])] == u.names[0]) ia = a;
+          if (free_names[std::size_t(post.rest[a])] == u.names[1]) ib = a;
         }
         if (ia < 0 || ib < 0) continue;
         const double va = sum.parameters[std::size_t(post.rest[ia])].value;
@@ -1540,9 +1534,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
         for (std::size_t g = 0; g < held_groups.size(); ++g) {
           auto& u = sum.unidentifiable[g];
           if (u.names.size() != 2 || u.names[0] != e.name) continue;
-          const long ib = index_of(sum.parameters, u.names[1]);
           const double ex = name_combination(&u);
-          u.value = e.value * std::pow(sum.parameters[std::size_t(ib)].value, ex);
+          u.value = e.value * std::pow(sum.parameters[free_index(u.names[1])].value, ex);
           u.std = std::abs(u.value) * sd / std::max(std::abs(e.value), 1e-300);
         }
         continue;

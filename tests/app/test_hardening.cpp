@@ -392,16 +392,7 @@ void write_synthetic_identification(const fs::path& dir, const std::string& free
   so.gaps = {0.6};
   so.cutoffs = {};
   const design::FlightLog log = test::synthetic_log(truth, so);
-  std::ostringstream csv;
-  csv.precision(17);
-  csv << "time_s,acc_z_mps2,gyro_x_radps,gyro_y_radps,gyro_z_radps,motor_m1_pwm,motor_m2_pwm,motor_m3_pwm,motor_m4_pwm\n";
-  for (std::size_t k = 0; k < log.size(); ++k) {
-    csv << log.t[k] + 10.0 << "," << log.specific_force_z[k] << "," << log.gyro[k](0) << "," << log.gyro[k](1) << ","
-        << log.gyro[k](2);
-    for (int i = 0; i < 4; ++i) csv << "," << log.command[k](i) * 65536.0;
-    csv << "\n";
-  }
-  write(dir / "log.csv", csv.str());
+  write(dir / "log.csv", test::synthetic_csv(log));
   std::ostringstream y;
   y.precision(17);
   y << "name: synthetic\nvehicle:\n  preset: crazyflie2\n  Jxx: " << truth.Jxx << "\n  Jyy: " << truth.Jyy

@@ -189,19 +189,6 @@ TEST_F(RealLog, FitConvergesAndReportsTheModelTerms) {
 
 // ---------------------------------------------------------------- synthetic CSV logs
 
-/// A synthetic log as a CSV in the Crazyflie column layout (PWM = u·65536).
-std::string synthetic_csv(const design::FlightLog& log) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "time_s,acc_z_mps2,gyro_x_radps,gyro_y_radps,gyro_z_radps,motor_m1_pwm,motor_m2_pwm,motor_m3_pwm,motor_m4_pwm\n";
-  for (std::size_t k = 0; k < log.size(); ++k) {
-    s << log.t[k] + 10.0 << "," << log.specific_force_z[k] << "," << log.gyro[k](0) << "," << log.gyro[k](1) << ","
-      << log.gyro[k](2);
-    for (int i = 0; i < 4; ++i) s << "," << log.command[k](i) * 65536.0;
-    s << "\n";
-  }
-  return s.str();
-}
 
 std::string synthetic_case(const std::string& free, const std::string& windows = "[[10.0, 11.2]]") {
   const QuadParams p = test::synthetic_truth();
@@ -232,7 +219,7 @@ class SyntheticCli : public ::testing::Test {
     so.sigma_acc = 0.1;
     so.gaps = {0.6};
     so.cutoffs = {};
-    csv_text_ = synthetic_csv(test::synthetic_log(truth, so));
+    csv_text_ = test::synthetic_csv(test::synthetic_log(truth, so));
     csv_ = dir_ + "/log.csv";
     write(csv_, csv_text_);
   }

@@ -4,6 +4,8 @@
 // body-rate controller, sampled at irregular instants with gaps, motor
 // cut-offs and Gaussian noise of known σ.
 #include <random>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "core/integrate.hpp"
@@ -146,6 +148,20 @@ inline design::IdentificationOptions synthetic_options(const QuadParams& truth) 
   }
   o.num_threads = 2;
   return o;
+}
+
+/// A synthetic log as a CSV in the Crazyflie column layout (PWM = u·65536).
+inline std::string synthetic_csv(const design::FlightLog& log) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "time_s,acc_z_mps2,gyro_x_radps,gyro_y_radps,gyro_z_radps,motor_m1_pwm,motor_m2_pwm,motor_m3_pwm,motor_m4_pwm\n";
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    s << log.t[k] + 10.0 << "," << log.specific_force_z[k] << "," << log.gyro[k](0) << "," << log.gyro[k](1) << ","
+      << log.gyro[k](2);
+    for (int i = 0; i < 4; ++i) s << "," << log.command[k](i) * 65536.0;
+    s << "\n";
+  }
+  return s.str();
 }
 
 }  // namespace qcd::test
