@@ -17,6 +17,7 @@
 #include "core/closed_loop.hpp"
 #include "core/disturbance_model.hpp"
 #include "core/trajectories.hpp"
+#include "design/parallel.hpp"
 #include "design/synthesize.hpp"
 
 namespace qcd::design::detail {
@@ -181,8 +182,6 @@ std::unique_ptr<ceres::CostFunction> make_fit_cost(const Parameterisation* p, co
 std::unique_ptr<ceres::CostFunction> scenario_cost(const Parameterisation* p, const ScenarioResiduals* m);
 std::unique_ptr<ceres::CostFunction> fit_cost(const Parameterisation* p, const FitResiduals* m);
 
-/// Runs f(i) for i in [0, n) on up to `threads` threads.
-void parallel_for(int n, int threads, const std::function<void(int)>& f);
 double seconds_since(std::chrono::steady_clock::time_point t0);
 
 /// Central differences of every cost in `costs` against their Jacobians at x0.

@@ -8,7 +8,6 @@
 #include <numeric>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
@@ -16,6 +15,7 @@
 #include "core/integrate.hpp"
 #include "core/rigid_body_model.hpp"
 #include "core/rotors.hpp"
+#include "design/parallel.hpp"
 
 // Not under the sanitizers: an instrumented flattened body takes GCC over
 // 20 minutes and several GB to compile, and those builds are not for speed.
@@ -428,10 +428,11 @@ class ProgressCallback final : public ceres::IterationCallback {
 };
 
 /// Every segment's residuals and Jacobians, evaluated before Ceres asks for
-/// them, with segment s on thread s mod n. Ceres then runs on one thread and
-/// sums the blocks in its fixed order, so the result has the same bits for any
-/// thread count and any scheduling (Ceres' own threaded evaluation sums the
-/// per-thread costs and gradients in the order the threads finish).
+/// them, on `threads` threads, each segment into its own slot. Ceres then runs
+/// on one thread and sums the blocks in its fixed order, so the result has the
+/// same bits for any thread count and any scheduling (Ceres' own threaded
+/// evaluation sums the per-thread costs and gradients in the order the threads
+/// finish).
 class SegmentCache final : public ceres::EvaluationCallback {
  public:
   SegmentCache(std::vector<const SegmentCost*> costs, std::vector<std::vector<const double*>> params, int threads)
@@ -439,16 +440,7 @@ class SegmentCache final : public ceres::EvaluationCallback {
 
   void PrepareForEvaluation(bool jacobians, bool new_point) override {
     if (!new_point && valid_ && (!jacobians || with_jacobians_)) return;
-    const auto run = [&](std::size_t first) {
-      for (std::size_t s = first; s < costs_.size(); s += std::size_t(threads_)) fill(s, jacobians);
-    };
-    if (threads_ == 1 || costs_.size() < 2) {
-      run(0);
-    } else {
-      std::vector<std::jthread> pool;
-      for (int t = 1; t < threads_; ++t) pool.emplace_back(run, std::size_t(t));
-      run(0);
-    }
+    detail::parallel_for(int(costs_.size()), threads_, [&](int s) { fill(std::size_t(s), jacobians); });
     valid_ = true;
     with_jacobians_ = jacobians;
   }
