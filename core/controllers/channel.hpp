@@ -13,6 +13,13 @@ struct ChannelInput {
   T f = T(0);        ///< the nominal drift f(x)
   T beta = T(1);     ///< the nominal input gain β
   bool hold = false; ///< conditional anti-windup: freeze s and feed integrals a zero
+  /// Smooth anti-windup of design runs: when `gated`, the integrals and s
+  /// integrate `gate`·(their input), gate ∈ (0, 1] (see position_loop).
+  bool gated = false;
+  T gate = T(1);
+
+  /// What the integrators of the law are fed instead of x.
+  T integrand(const T& x) const { return hold ? T(0.0) : gated ? T(gate * x) : x; }
 };
 
 template <class T>

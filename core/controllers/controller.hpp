@@ -84,6 +84,11 @@ struct ControllerConfig {
   FractionalOptions fractional;   ///< the operators of PFOID-SMC-BS (default SOE); horizon set per run
   double max_tilt = 35.0 * 3.14159265358979323846 / 180.0;  ///< rad, limit on φd and θd
   bool anti_windup = true;        ///< conditional anti-windup of x and y (SPEC §5)
+  /// Design runs (SPEC §5: "design runs use a smooth one"): the tilt limit is
+  /// a smooth saturation and the anti-windup a smooth gate instead of a clip
+  /// and a switch, so that a cost sampled along the run is differentiable in
+  /// the gains. Off in every evaluated run.
+  bool smooth_limits = false;
   double filter_omega = 50.0;     ///< ωn (rad/s) of the attitude command filter (ζ = 1)
   QuadParamsTpl<T> nominal;       ///< the controller's model of the vehicle
 
@@ -98,6 +103,7 @@ struct ControllerConfig {
     c.fractional = fractional;
     c.max_tilt = max_tilt;
     c.anti_windup = anti_windup;
+    c.smooth_limits = smooth_limits;
     c.filter_omega = filter_omega;
     c.nominal = nominal.template cast<U>();
     return c;

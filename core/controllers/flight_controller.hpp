@@ -59,13 +59,18 @@ class FlightController {
   /// u = [uz, uφ, uθ, uψ] for the measured state x and net rotor speed Ω̄.
   Vec4<T> command(const FlightReference<T>& ref, const Vec12<T>& x, const T& omega_bar) {
     const QuadParamsTpl<T>& p = cfg_.nominal;
-    const bool hold_xy = cfg_.anti_windup && tilt_limited_;
+    // The anti-windup acts on the previous step's tilt command: a switch, or
+    // in design runs (smooth_limits) the position loop's smooth gate.
+    const bool smooth = cfg_.smooth_limits && cfg_.anti_windup;
+    const bool hold_xy = cfg_.anti_windup && !smooth && tilt_limited_;
     // Translational channels (β = 1, f = 0): desired accelerations (SPEC §2, §5).
     const T az = run(kChZ, ref.pos(2), ref.vel(2), ref.acc(2), x(kZ), x(kZDot), T(0.0), false);
-    const T ax = run(kChX, ref.pos(0), ref.vel(0), ref.acc(0), x(kX), x(kXDot), T(0.0), hold_xy);
-    const T ay = run(kChY, ref.pos(1), ref.vel(1), ref.acc(1), x(kY), x(kYDot), T(0.0), hold_xy);
-    const AttitudeCommand<T> att = position_loop(ax, ay, az, x(kPsi), x(kPhi), x(kTheta), p.m, p.g, cfg_.max_tilt);
+    const T ax = run(kChX, ref.pos(0), ref.vel(0), ref.acc(0), x(kX), x(kXDot), T(0.0), hold_xy, smooth);
+    const T ay = run(kChY, ref.pos(1), ref.vel(1), ref.acc(1), x(kY), x(kYDot), T(0.0), hold_xy, smooth);
+    const AttitudeCommand<T> att =
+        position_loop(ax, ay, az, x(kPsi), x(kPhi), x(kTheta), p.m, p.g, cfg_.max_tilt, cfg_.smooth_limits);
     tilt_limited_ = att.tilt_limited;
+    gate_ = att.gate;
     const auto phi_ref = phi_filter_.step(att.phi_d);
     const auto theta_ref = theta_filter_.step(att.theta_d);
     const Vec3<T> f = rotational_drift(p, x, omega_bar);
@@ -83,7 +88,8 @@ class FlightController {
   const ControllerConfig<T>& config() const { return cfg_; }
 
  private:
-  T run(int c, const T& ref, const T& ref_rate, const T& ref_acc, const T& pos, const T& rate, const T& f, bool hold) {
+  T run(int c, const T& ref, const T& ref_rate, const T& ref_acc, const T& pos, const T& rate, const T& f, bool hold,
+        bool gated = false) {
     ChannelInput<T> in;
     in.e = ref - pos;
     in.e_dot = ref_rate - rate;
@@ -91,6 +97,8 @@ class FlightController {
     in.f = f;
     in.beta = beta_(c);
     in.hold = hold;
+    in.gated = gated;
+    if (gated) in.gate = gate_;
     const ChannelOutput<T> out = std::visit([&](auto& law) { return law.step(in); }, *laws_[c]);
     ChannelTelemetry<T>& tel = telemetry_[c];
     tel.ref = ref;
@@ -110,6 +118,7 @@ class FlightController {
   std::array<std::optional<Law>, kChannelCount> laws_;
   std::array<ChannelTelemetry<T>, kChannelCount> telemetry_{};
   bool tilt_limited_ = false;
+  T gate_ = T(1.0);
 };
 
 }  // namespace qcd

@@ -25,7 +25,7 @@ class PfoidSmcBsChannel {
 
   ChannelOutput<T> step(const ChannelInput<T>& in) {
     // SPEC §5: σ = kp e + ki I^a e + kd ε + kf D^b e, ε = ė + η e.
-    const auto integral = integral_.step(in.hold ? T(0.0) : in.e);
+    const auto integral = integral_.step(in.integrand(in.e));
     const auto caputo = caputo_.step(in.e_dot);
     const T ia = integral.value, d_ia = integral.rate;  // I^a e, D^(1−a) e
     const T db = caputo.value, d_db = caputo.rate;      // D^b e, D^(1+b) e
@@ -40,7 +40,7 @@ class PfoidSmcBsChannel {
       out.u = (-g_.gamma * s_dot + known) / bkd + g_.lambda * s_ + g_.k * switching_function(sw_, s_dot, phi_);
       out.s = s_;
       out.s_dot = s_dot;
-      if (!in.hold) s_ = s_ + T(h_) * s_dot;
+      if (!in.hold) s_ = s_ + T(h_) * (in.gated ? T(in.gate * s_dot) : s_dot);
     } else {
       out.u = known / bkd + g_.lambda * sigma + g_.k * switching_function(sw_, sigma, phi_);
       out.s = sigma;

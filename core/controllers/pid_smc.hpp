@@ -15,8 +15,8 @@ class PidSmcChannel {
       : g_(g), sw_(sw), phi_(boundary_layer), h_(h) {}
 
   ChannelOutput<T> step(const ChannelInput<T>& in) {
-    if (!in.hold) integral_ = integral_ + T(h_) * in.e;
-    const T de = in.hold ? T(0.0) : in.e;  // d/dt ∫e
+    const T de = in.integrand(in.e);  // d/dt ∫e
+    if (!in.hold) integral_ = integral_ + T(h_) * de;
     const T sigma = g_.kp * in.e + g_.ki * integral_ + g_.kd * in.e_dot;
     ChannelOutput<T> out;
     out.u = (g_.kp * in.e_dot + g_.ki * de + g_.kd * (in.ref_acc - in.f)) / (in.beta * g_.kd) + g_.lambda * sigma +

@@ -116,6 +116,43 @@ TEST(Guards, PositionLoopDerivativeAtTheThrustFloorIsZeroInAz) {
   EXPECT_TRUE(std::isfinite(a.phi_d.v(0)));
 }
 
+// ---------------------------------------------------------------- smooth limits of design runs
+
+// θd = atan2(ax, g) at hover (az = 0, ψ = φ = θ = 0): the raw pitch command
+// is known in closed form, so the smooth limit x/(1 + (x/L)^8)^(1/8) and the
+// gate 1/(1 + (x/L)^16) can be checked against their formulas.
+TEST(Guards, SmoothTiltLimitFollowsItsFormulaAndIsDifferentiableThroughTheLimit) {
+  using J = ceres::Jet<double, 1>;
+  const QuadParams p = paper_params();
+  const double L = kMaxTilt;
+  for (double ax : {0.5, 2.0, p.g * std::tan(L), 8.0, 30.0}) {
+    const double raw = std::atan2(ax, p.g);
+    const AttitudeCommand<double> hard = position_loop(ax, 0.0, 0.0, 0.0, 0.0, 0.0, p.m, p.g, L);
+    const AttitudeCommand<double> soft = position_loop(ax, 0.0, 0.0, 0.0, 0.0, 0.0, p.m, p.g, L, true);
+    const double r = raw / L;
+    EXPECT_NEAR(soft.theta_d, raw / std::pow(1.0 + std::pow(r, 8), 0.125), 1e-14) << ax;
+    EXPECT_NEAR(soft.gate, 1.0 / (1.0 + std::pow(r, 16)), 1e-14) << ax;
+    EXPECT_LT(soft.theta_d, L) << ax;
+    EXPECT_EQ(hard.gate, 1.0);                             // the hard loop switches instead
+    if (raw <= L / 2) EXPECT_LT(std::abs(soft.theta_d / hard.theta_d - 1.0), 5e-4) << ax;
+    EXPECT_EQ(soft.uz, hard.uz) << ax;                     // thrust unchanged
+  }
+  // At the limit itself: L/2^(1/8) and a gate of 1/2.
+  const AttitudeCommand<double> at = position_loop(p.g * std::tan(L), 0.0, 0.0, 0.0, 0.0, 0.0, p.m, p.g, L, true);
+  EXPECT_NEAR(at.theta_d, L / std::pow(2.0, 0.125), 1e-12);
+  EXPECT_NEAR(at.gate, 0.5, 1e-12);
+  // The derivative in ax agrees with central differences at the limit, where
+  // the clip's slope jumps from 1/(g(1 + (ax/g)^2)) to 0.
+  const double ax0 = p.g * std::tan(L), h = 1e-6;
+  const AttitudeCommand<J> d = position_loop(J(ax0, 0), J(0.0), J(0.0), J(0.0), J(0.0), J(0.0), J(p.m), J(p.g), L, true);
+  const auto theta_at = [&](double ax) { return position_loop(ax, 0.0, 0.0, 0.0, 0.0, 0.0, p.m, p.g, L, true).theta_d; };
+  const auto gate_at = [&](double ax) { return position_loop(ax, 0.0, 0.0, 0.0, 0.0, 0.0, p.m, p.g, L, true).gate; };
+  EXPECT_NEAR(d.theta_d.v(0), (theta_at(ax0 + h) - theta_at(ax0 - h)) / (2 * h), 1e-7);
+  EXPECT_NEAR(d.gate.v(0), (gate_at(ax0 + h) - gate_at(ax0 - h)) / (2 * h), 1e-7);
+  EXPECT_GT(d.theta_d.v(0), 0.0);
+  EXPECT_LT(d.gate.v(0), 0.0);
+}
+
 // ---------------------------------------------------------------- interval divisor
 
 bool has_nan(const Interval& x) { return std::isnan(x.lower()) || std::isnan(x.upper()); }
