@@ -24,6 +24,7 @@
 /// stop resolving the kernel).
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -180,7 +181,7 @@ class SoeOperator {
     const T small_front = exp((order + T(1.0)) * std::log(d.small_scale));
     for (int k = 0; k < count; ++k) {
       const double s = d.exponents[std::size_t(k)];
-      decay_(k) = T(std::exp(-s));
+      decay_(k) = std::exp(-s);
       T c;
       if (k < ms) {
         T lambda(0.0);
@@ -203,8 +204,20 @@ class SoeOperator {
     ++count_;
     const T* f = ring_.data() + head_;  // f[0] = newest
     // The oldest sample of the window (lag n0 at the next step) enters the exponentials.
-    state_ = decay_ * state_ + f[local_ - 1];
-    T acc = (weight_ * state_).sum();
+    T acc;
+    if constexpr (std::is_same_v<T, double>) {
+      state_ = decay_ * state_ + f[local_ - 1];
+      acc = (weight_ * state_).sum();
+    } else {
+      // The decays are fixed nodes, without derivative even when T is a Jet:
+      // a scalar product per term instead of a Jet product.
+      const T& entering = f[local_ - 1];
+      acc = T(0.0);
+      for (int k = 0; k < int(decay_.size()); ++k) {
+        state_(k) = decay_(k) * state_(k) + entering;
+        acc += weight_(k) * state_(k);
+      }
+    }
     for (int j = 1; j < local_; ++j) acc += local_weights_[std::size_t(j)] * f[j - 1];
     pending_ = acc;
   }
@@ -231,7 +244,8 @@ class SoeOperator {
  private:
   int local_ = 16;
   std::vector<T> local_weights_, ring_;
-  Array decay_, weight_, state_;
+  Eigen::ArrayXd decay_;  ///< e^(−s_k), one per exponential
+  Array weight_, state_;
   std::vector<double> exponents_;
   T pending_ = T(0.0);
   int head_ = 0;
