@@ -205,6 +205,7 @@ design::SynthesisOptions read_synthesis(const Case& c) {
     }
     o.weights.effort = w.positive_number("effort", 0.0, true);
     o.weights.chattering = w.positive_number("chattering", 0.0, true);
+    o.weights.normalise_tracking = w.boolean("normalise_tracking", false);
     w.finish();
   }
   s.finish();

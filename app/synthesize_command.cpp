@@ -150,6 +150,7 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
                          {"worst_relative_difference", s.gradient_check.worst_relative_difference},
                          {"worst_parameter", s.gradient_check.worst_parameter}};
   j["jet_size"] = s.jet_size;
+  j["normalise_tracking"] = o.weights.normalise_tracking;
   j["seconds"] = s.seconds;
   nlohmann::json params = nlohmann::json::object();
   for (std::size_t i = 0; i < s.names.size(); ++i) params[s.names[i]] = {{"initial", s.initial_values[i]}, {"final", s.final_values[i]}};
@@ -167,6 +168,8 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
                 std::to_string(s.names.size()) + " free parameters (Jet width " + std::to_string(s.jet_size) + "), " +
                 std::to_string(o.scenarios.size()) + " scenarios. Design runs: controller period " +
                 num(o.dt_ctrl > 0 ? o.dt_ctrl : o.scenarios[0].sim.dt_ctrl) + " s, switching replaced by tanh(·/Φ) where the case uses sign, " +
+                "tilt limit and anti-windup smoothed (a smooth saturation and gate instead of the clip and switch), " +
+                (o.weights.normalise_tracking ? "each scenario's mean squared error per channel divided by its RMSE at the start, " : "") +
                 "SOE tolerance " + num(o.fractional_tolerance) + ", " + std::to_string(o.samples) +
                 " residual samples per scenario. Before/after metrics are simulated at each scenario's own settings.");
   if (s.partial) doc.paragraph("PARTIAL: interrupted by Ctrl-C; the gains are the best iterate reached.");

@@ -17,6 +17,7 @@
 #include "core/closed_loop.hpp"
 #include "core/disturbance_model.hpp"
 #include "core/trajectories.hpp"
+#include "design/flatten.hpp"
 #include "design/parallel.hpp"
 #include "design/synthesize.hpp"
 
@@ -33,9 +34,14 @@ struct ScenarioResiduals {
   int samples = 0;
   ResidualWeights weights;
   bool level_attitude = false;  ///< step trajectory: φ, θ errors are −φ, −θ (regulation about 0)
+  Vec6<double> tracking_scale = Vec6<double>::Ones();  ///< per channel, multiplies the tracking residual
 
   int per_sample() const { return 6 + (weights.effort > 0 ? 6 : 0) + (weights.chattering > 0 ? 6 : 0); }
   int residual_count() const { return samples * per_sample(); }
+
+  /// Per channel, the RMS of the sampled tracking error of a double run
+  /// (through evaluate(), so the same samples the cost sees); false when the run fails.
+  bool tracking_rms(const ControllerConfig<double>& cfg, Vec6<double>* rms) const;
 
   template <class T>
   bool evaluate(const ControllerConfig<T>& cfg, T* r) const {
@@ -70,7 +76,7 @@ struct ScenarioResiduals {
       for (int c = 0; c < kChannelCount; ++c) {
         T e = v.channels[c].err;
         if (level_attitude && (c == kChPhi || c == kChTheta)) e = -v.step.state(kChannelState[c]);
-        out[j++] = T(sqrt(w_track * weights.tracking(c))) * e;
+        out[j++] = T(sqrt(w_track * weights.tracking(c)) * tracking_scale(c)) * e;
       }
       if (weights.effort > 0)
         for (int c = 0; c < kChannelCount; ++c) out[j++] = T(sqrt(w_effort)) * v.channels[c].u;
@@ -138,6 +144,13 @@ struct FitResiduals {
   }
 };
 
+/// Only the widest Jet's run is flattened: flattened, the 50-lane run is
+/// 1.75× faster (default synthesis case: 14 s → 8 s per iteration, same
+/// iterates), but each flattened width takes GCC minutes to compile (all five
+/// widths: the qcd target 22.4 min on 2 cores instead of 4.7 min). Problems up
+/// to 30 parameters are fast enough without it.
+inline constexpr int kFlattenedJetWidth = 50;
+
 /// A ceres::CostFunction with one parameter block (the raw vector of a
 /// Parameterisation) evaluating `Model` in double or in Jet<double, N>.
 template <int N, class Model>
@@ -158,7 +171,13 @@ class ClosedLoopCost final : public ceres::CostFunction {
     const ControllerConfig<J> cfg = param_->config<J>(raw.data());
     const int m = num_residuals();
     std::vector<J> r(static_cast<std::size_t>(m));
-    if (!model_->evaluate(cfg, r.data())) return false;
+    bool ok;
+    if constexpr (N >= kFlattenedJetWidth) {
+      ok = evaluate_flattened(*model_, cfg, r.data());
+    } else {
+      ok = model_->evaluate(cfg, r.data());
+    }
+    if (!ok) return false;
     for (int i = 0; i < m; ++i) {
       residuals[i] = r[std::size_t(i)].a;
       for (int j = 0; j < n; ++j) jacobians[0][std::size_t(i) * std::size_t(n) + std::size_t(j)] = r[std::size_t(i)].v[j];
@@ -168,6 +187,12 @@ class ClosedLoopCost final : public ceres::CostFunction {
   }
 
  private:
+  /// The whole run in Jet arithmetic, flattened (design/flatten.hpp).
+  template <class J>
+  QCD_FLATTEN static bool evaluate_flattened(const Model& model, const ControllerConfig<J>& cfg, J* r) {
+    return model.evaluate(cfg, r);
+  }
+
   const Parameterisation* param_;
   const Model* model_;
 };

@@ -15,15 +15,9 @@
 #include "core/integrate.hpp"
 #include "core/rigid_body_model.hpp"
 #include "core/rotors.hpp"
+#include "design/flatten.hpp"
 #include "design/parallel.hpp"
 
-// Not under the sanitizers: an instrumented flattened body takes GCC over
-// 20 minutes and several GB to compile, and those builds are not for speed.
-#if defined(__SANITIZE_ADDRESS__)
-#define QCD_FLATTEN
-#else
-#define QCD_FLATTEN [[gnu::flatten]]
-#endif
 
 namespace qcd::design {
 

@@ -444,6 +444,23 @@ GradientCheck check_jacobian(const std::vector<const ceres::CostFunction*>& cost
   return out;
 }
 
+bool ScenarioResiduals::tracking_rms(const ControllerConfig<double>& cfg, Vec6<double>* rms) const {
+  ScenarioResiduals plain = *this;
+  plain.tracking_scale.setOnes();
+  plain.weights.tracking.setOnes();
+  std::vector<double> r(std::size_t(plain.residual_count()));
+  if (!plain.evaluate(cfg, r.data())) return false;
+  // Each tracking residual is sqrt(w_s·stride·dt/T)·e.
+  const double w = scenario->weight * stride * sim.dt_ctrl / sim.duration;
+  const int per = per_sample();
+  for (int c = 0; c < kChannelCount; ++c) {
+    double sum = 0.0;
+    for (int j = 0; j < samples; ++j) sum += r[std::size_t(j * per + c)] * r[std::size_t(j * per + c)];
+    (*rms)(c) = std::sqrt(sum / (w * samples));
+  }
+  return true;
+}
+
 ceres::Solver::Options solver_options(int max_iterations, double function_tolerance, int threads) {
   ceres::Solver::Options o;
   o.minimizer_type = ceres::TRUST_REGION;
@@ -469,16 +486,18 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
   SynthesisSummary out;
   out.initial = options.space.initial;
 
-  // The design configuration: smooth switching, the design's SOE tolerance.
+  // The design configuration: smooth switching, the design's SOE tolerance,
+  // and smooth limits: the tilt clip has a kink and the conditional
+  // anti-windup switches the x, y integrators on and off with it (a jump of
+  // the cost in every gain); design runs use a smooth saturation and a smooth
+  // gate instead (ControllerConfig::smooth_limits). The evaluation keeps the
+  // case's own limits.
   ParameterSpace design_space = options.space;
   ControllerConfig<double>& dc = design_space.initial;
   if (dc.switching == Switching::sign) dc.switching = Switching::tanh;
   if (options.boundary_layer > 0.0) dc.boundary_layer = options.boundary_layer;
+  dc.smooth_limits = true;
   dc.fractional.tolerance = std::max(dc.fractional.tolerance, options.fractional_tolerance);
-  // The conditional anti-windup switches the x, y integrators on and off with
-  // the tilt limit: a jump of the cost in every gain. Design runs go without it
-  // (the tilt clamp itself is continuous); the evaluation keeps the case's setting.
-  dc.anti_windup = false;
   const Parameterisation param(design_space);
   out.names = param.names();
   out.jet_size = jet_size_for(param.size());
@@ -500,14 +519,39 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
     m.weights = options.weights;
     m.level_attitude = std::holds_alternative<StepTrajectory>(sc.trajectory);
   }
+  if (options.weights.normalise_tracking) {
+    const ControllerConfig<double> start = param.config<double>(param.initial_raw().data());
+    std::vector<Vec6<double>> rms(models.size(), Vec6<double>::Zero());
+    detail::parallel_for(int(models.size()), options.num_threads, [&](int s) {
+      if (!models[std::size_t(s)].tracking_rms(start, &rms[std::size_t(s)])) rms[std::size_t(s)].setZero();
+    });
+    // Channels far below the largest RMSE add nothing to the summed RMSE;
+    // floored at 1 % of it, they do not dominate the cost either.
+    double largest = 0.0;
+    for (const auto& r : rms) largest = std::max(largest, r.maxCoeff());
+    const double floor = std::max(kNormalisationFloor * largest, 1e-12);
+    for (std::size_t s = 0; s < models.size(); ++s)
+      for (int c = 0; c < kChannelCount; ++c)
+        models[s].tracking_scale(c) = 1.0 / std::sqrt(std::max(rms[s](c), floor));
+  }
 
   std::vector<double> x = param.initial_raw();
   const std::vector<double> lo = param.raw_lower(), hi = param.raw_upper();
   out.initial_values = param.values(x.data());
 
+  // Longest runs first: Ceres hands the residual blocks to its threads in
+  // order, so this is longest-processing-time scheduling. With the default
+  // case's helix (25 000 design steps) last, one thread ran two 7 500-step
+  // runs and then the helix while the other idled.
+  std::vector<std::size_t> order(models.size());
+  for (std::size_t s = 0; s < order.size(); ++s) order[s] = s;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return models[a].sim.steps() * models[a].sim.substeps > models[b].sim.steps() * models[b].sim.substeps;
+  });
   ceres::Problem problem;
   std::vector<const ceres::CostFunction*> costs;
-  for (const auto& m : models) {
+  for (const std::size_t s : order) {
+    const detail::ScenarioResiduals& m = models[s];
     ceres::CostFunction* cost = detail::scenario_cost(&param, &m).release();
     costs.push_back(cost);
     problem.AddResidualBlock(cost, nullptr, x.data());

@@ -147,7 +147,15 @@ struct ResidualWeights {
   Vec6<double> tracking = Vec6<double>::Ones();  ///< per channel [φ, θ, ψ, z, x, y]
   double effort = 0.0;      ///< on the channel laws' outputs (uφ, uθ, uψ in N, N·m; az, ax, ay in m/s²)
   double chattering = 0.0;  ///< on their rate of change (quadratic variation per second)
+  /// Divide each scenario's mean e_c² by that channel's RMSE in the design
+  /// run at the starting gains, r0 (floored at kNormalisationFloor times the
+  /// largest r0 of all scenarios): the tracking part of the cost,
+  /// Σ w_c·RMSE_c²/r0_c, then has the gradient of 2 Σ w_c·RMSE_c at the start
+  /// — least squares aimed at the summed RMSE of the reports rather than at
+  /// the summed squares, which a few large-error channels dominate.
+  bool normalise_tracking = false;
 };
+inline constexpr double kNormalisationFloor = 0.01;
 
 struct SynthesisOptions {
   ParameterSpace space;

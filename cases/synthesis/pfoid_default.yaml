@@ -55,7 +55,7 @@ synthesis:
   dt_ctrl: 0.002          # design runs: 2 ms (at 4 ms the seed attitude loop with Phi = 1 sits at the discrete boundary-layer limit and its sensitivities explode); evaluation at 1 ms
   samples: 300            # residual samples per scenario and channel
   fractional_tolerance: 1.0e-4
-  max_iterations: 25
+  max_iterations: 14      # ~120 s on 2 cores (issue 5 target); 25 iterations: see bench/RESULTS.md
   threads: 2
   gradient_check: true
   margin: 0.05
@@ -65,5 +65,8 @@ synthesis:
   d_plus: {phi: 2.9, theta: 2.9, psi: 2.7, z: 4.2, x: 5.0, y: 5.0}
   weights:
     tracking: {phi: 1.0, theta: 1.0, psi: 1.0, z: 1.0, x: 1.0, y: 1.0}
+    # each scenario's squared error per channel divided by its RMSE at the start:
+    # the cost's gradient there is that of the summed RMSE the report compares
+    normalise_tracking: true
     effort: 0.0
     chattering: 1.0e-6

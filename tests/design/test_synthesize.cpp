@@ -234,7 +234,9 @@ TEST(Synthesis, BeatsSeedGainsOnTrajectory1AndHelixAndKeepsInequalities) {
   // (17 parameters, Jet width 18), attitude gains fixed at the seed's; short
   // runs at a 2 ms design period (at 4 ms the seed's attitude loop with Φ = 1
   // is at the discrete boundary-layer limit and its sensitivities explode);
-  // three iterations. The full problem is bench_synthesize.
+  // ten iterations, the tracking errors normalised by their RMSE at the start
+  // (the cost then aims at the summed RMSE compared below). The full problem
+  // is bench_synthesize.
   for (int c : {kChX, kChY, kChZ})
     for (Gain g : {Gain::kp, Gain::ki, Gain::kd, Gain::lambda, Gain::k})
       o.space.gains[std::size_t(c)][std::size_t(g)] = {true, g == Gain::kd ? 0.01 : 0.0, 100.0};
@@ -244,7 +246,8 @@ TEST(Synthesis, BeatsSeedGainsOnTrajectory1AndHelixAndKeepsInequalities) {
   o.dt_ctrl = 2e-3;
   o.samples = 100;
   o.fractional_tolerance = 1e-4;
-  o.max_iterations = 3;
+  o.weights.normalise_tracking = true;
+  o.max_iterations = 10;
   o.check_gradient = true;
   o.progress = std::getenv("QCD_PROGRESS") != nullptr;
   const SynthesisSummary s = synthesize(o);
@@ -264,7 +267,10 @@ TEST(Synthesis, BeatsSeedGainsOnTrajectory1AndHelixAndKeepsInequalities) {
   std::printf("synthesis (reduced): %zu iterations, cost %.4g -> %.4g, summed RMSE %.4f -> %.4f (%.1f %% lower), %.1f s\n",
               s.iterations.size(), s.initial_cost, s.final_cost, before, after, 100 * (1 - after / before), s.seconds);
   EXPECT_LT(s.final_cost, s.initial_cost);
-  EXPECT_LT(after, before);
+  // Issue 5's goal: at least 30 % below the seed's gains (measured 39.1 %,
+  // 2026-12-14; 12.9 % with the unnormalised cost, whose squares the z
+  // channel's 0.6 m RMSE dominates).
+  EXPECT_LT(after, 0.7 * before);
   // SPEC §8 at the nominal vehicle, recomputed from l and J (not from the library's β).
   const QuadParams v = paper_params();
   const double beta[6] = {v.l / v.Jxx, v.l / v.Jyy, 1.0 / v.Jzz, 1.0, 1.0, 1.0};
