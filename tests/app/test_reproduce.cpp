@@ -114,8 +114,18 @@ TEST(PaperCases, EveryCaseLoadsAndRuns) {
 //   rotor lag under the command filter's feed-forward (up to 1500 rad/s^2 for
 //   a 35 degree step), so the attitude overshoots and the position loop,
 //   whose switching k = 20 m/s^2 saturates the tilt, never sits still.
+// Session 4 (2026-12-14), the deciding ablation: with every disturbance off
+// (A_ae = A_sn = s_en = 0) and the step smoothed over 3 s, all three still
+// limit-cycle in x and y over the last 3 s (x spans PID-SMC 0.61-1.32 m,
+// SMC-BS 1.12-1.35 m, PFOID 0.86-1.25 m): the x/y laws' sign term (k = 20
+// m/s^2, three times what the 35 degree tilt can deliver) is a relay acting
+// through the command filter and attitude loop, and a relay around a lag
+// cycles. Even applying the thrust unlagged (lag on Omega-bar only) leaves a
+// 4 Hz cycle with SMC-BS 0.04-0.05 m off in x (no integral). Boundary layers
+// remove the cycle but then SMC-BS (no integral) and the slow integrals of
+// PID-SMC's z (ki/kp = 0.1 1/s) leave offsets beyond the 2 % band.
 // The assertion is kept as written and disabled: the seed's gains do not meet
-// it on this plant (gains designed for it are issue 5's job); the issue stays open.
+// it on this plant (gains designed for it are issue 5's job).
 // Run it with --gtest_also_run_disabled_tests.
 TEST(PaperCases, DISABLED_Trajectory1SettlesWithoutWind) {
   for (const auto& f : paper_cases()) {
