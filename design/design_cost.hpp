@@ -4,6 +4,7 @@
 /// of them with ceres::Jet<double, N> (one forward pass through the whole
 /// simulation gives all N derivatives; N is the smallest instantiated width
 /// that fits the free parameters, jet_size_for()).
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -165,11 +166,16 @@ class ClosedLoopCost final : public ceres::CostFunction {
     if (jacobians == nullptr || jacobians[0] == nullptr) {
       return model_->evaluate(param_->config<double>(parameters[0]), residuals);
     }
+    const int m = num_residuals();
+    if (memo_x_.size() == std::size_t(n) && std::equal(memo_x_.begin(), memo_x_.end(), parameters[0])) {
+      std::copy(memo_r_.begin(), memo_r_.end(), residuals);
+      std::copy(memo_j_.begin(), memo_j_.end(), jacobians[0]);
+      return true;
+    }
     using J = ceres::Jet<double, N>;
     std::vector<J> raw(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) raw[std::size_t(i)] = J(parameters[0][i], i);
     const ControllerConfig<J> cfg = param_->config<J>(raw.data());
-    const int m = num_residuals();
     std::vector<J> r(static_cast<std::size_t>(m));
     bool ok;
     if constexpr (N >= kFlattenedJetWidth) {
@@ -183,6 +189,9 @@ class ClosedLoopCost final : public ceres::CostFunction {
       for (int j = 0; j < n; ++j) jacobians[0][std::size_t(i) * std::size_t(n) + std::size_t(j)] = r[std::size_t(i)].v[j];
       if (!std::isfinite(residuals[i])) return false;
     }
+    memo_x_.assign(parameters[0], parameters[0] + n);
+    memo_r_.assign(residuals, residuals + m);
+    memo_j_.assign(jacobians[0], jacobians[0] + std::size_t(m) * std::size_t(n));
     return true;
   }
 
@@ -195,6 +204,12 @@ class ClosedLoopCost final : public ceres::CostFunction {
 
   const Parameterisation* param_;
   const Model* model_;
+  /// The last Jacobian evaluation (point, residuals, Jacobian). The check at
+  /// the first iterate and Ceres' first iteration ask for the same point: one
+  /// Jet run (2.9 s on the default case) instead of two, same numbers. Ceres
+  /// evaluates a residual block from one thread at a time, and residual-only
+  /// calls (which may run concurrently in the check) do not touch it.
+  mutable std::vector<double> memo_x_, memo_r_, memo_j_;
 };
 
 /// The instantiated Jet widths (design_cost_<N>.cpp each compile one).

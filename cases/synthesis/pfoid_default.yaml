@@ -55,7 +55,7 @@ synthesis:
   dt_ctrl: 0.002          # design runs: 2 ms (at 4 ms the seed attitude loop with Phi = 1 sits at the discrete boundary-layer limit and its sensitivities explode); evaluation at 1 ms
   samples: 300            # residual samples per scenario and channel
   fractional_tolerance: 1.0e-4
-  max_iterations: 14      # ~120 s on 2 cores (issue 5 target); 25 iterations: see bench/RESULTS.md
+  max_iterations: 14      # 78-121 s on 2 cores (issue 5 target 120 s); 20 iterations: 32 % in 112-130 s, see bench/RESULTS.md
   threads: 2
   gradient_check: true
   margin: 0.05
