@@ -134,7 +134,9 @@ TEST(Guards, SmoothTiltLimitFollowsItsFormulaAndIsDifferentiableThroughTheLimit)
     EXPECT_NEAR(soft.gate, 1.0 / (1.0 + std::pow(r, 16)), 1e-14) << ax;
     EXPECT_LT(soft.theta_d, L) << ax;
     EXPECT_EQ(hard.gate, 1.0);                             // the hard loop switches instead
-    if (raw <= L / 2) EXPECT_LT(std::abs(soft.theta_d / hard.theta_d - 1.0), 5e-4) << ax;
+    if (raw <= L / 2) {
+      EXPECT_LT(std::abs(soft.theta_d / hard.theta_d - 1.0), 5e-4) << ax;
+    }
     EXPECT_EQ(soft.uz, hard.uz) << ax;                     // thrust unchanged
   }
   // At the limit itself: L/2^(1/8) and a gate of 1/2.
