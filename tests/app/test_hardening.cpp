@@ -553,7 +553,7 @@ TEST(Hardening, SynthesizeTwiceIsByteIdenticalAndOneOrTwoThreadsAgree) {
 
 TEST(Hardening, IdentifyTwiceIsByteIdenticalAndOneOrTwoThreadsAgree) {
   const std::string free = "    c1: {lower: 0.0, upper: 0.5}\n    K_tau: {lower: 0.0001, upper: 0.1}\n";
-  const fs::path one = scratch("determinism_identify_one"), two = scratch("determinism_identify_two");
+  const fs::path one = scratch("determinism_identify_one"), two = scratch("determinism_identify_second_log");
   write_synthetic_identification(one, free, 1);
   write_synthetic_identification(two, free, 2);
   expect_byte_identical("identify",
