@@ -519,8 +519,9 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
     m.weights = options.weights;
     m.level_attitude = std::holds_alternative<StepTrajectory>(sc.trajectory);
   }
+  std::vector<double> x = param.initial_raw();
   if (options.weights.normalise_tracking) {
-    const ControllerConfig<double> start = param.config<double>(param.initial_raw().data());
+    const ControllerConfig<double> start = param.config<double>(x.data());
     std::vector<Vec6<double>> rms(models.size(), Vec6<double>::Zero());
     detail::parallel_for(int(models.size()), options.num_threads, [&](int s) {
       if (!models[std::size_t(s)].tracking_rms(start, &rms[std::size_t(s)])) rms[std::size_t(s)].setZero();
@@ -535,7 +536,6 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
         models[s].tracking_scale(c) = 1.0 / std::sqrt(std::max(rms[s](c), floor));
   }
 
-  std::vector<double> x = param.initial_raw();
   const std::vector<double> lo = param.raw_lower(), hi = param.raw_upper();
   out.initial_values = param.values(x.data());
 

@@ -18,7 +18,7 @@ struct ChannelInput {
   bool gated = false;
   T gate = T(1);
 
-  /// What the integrators of the law are fed instead of x.
+  /// What an integrator of the law (∫e, I^a e, the filter state s) is fed instead of x.
   T integrand(const T& x) const { return hold ? T(0.0) : gated ? T(gate * x) : x; }
 };
 

@@ -40,7 +40,7 @@ class PfoidSmcBsChannel {
       out.u = (-g_.gamma * s_dot + known) / bkd + g_.lambda * s_ + g_.k * switching_function(sw_, s_dot, phi_);
       out.s = s_;
       out.s_dot = s_dot;
-      if (!in.hold) s_ = s_ + T(h_) * (in.gated ? T(in.gate * s_dot) : s_dot);
+      if (!in.hold) s_ = s_ + T(h_) * in.integrand(s_dot);
     } else {
       out.u = known / bkd + g_.lambda * sigma + g_.k * switching_function(sw_, sigma, phi_);
       out.s = sigma;
