@@ -267,7 +267,7 @@ TEST(Synthesis, BeatsSeedGainsOnTrajectory1AndHelixAndKeepsInequalities) {
   std::printf("synthesis (reduced): %zu iterations, cost %.4g -> %.4g, summed RMSE %.4f -> %.4f (%.1f %% lower), %.1f s\n",
               s.iterations.size(), s.initial_cost, s.final_cost, before, after, 100 * (1 - after / before), s.seconds);
   EXPECT_LT(s.final_cost, s.initial_cost);
-  // Issue 5's goal: at least 30 % below the seed's gains (measured 39.1 %,
+  // Issue 5's goal: at least 30 % below the seed's gains (measured 35.5 %,
   // 2026-12-14; 12.9 % with the unnormalised cost, whose squares the z
   // channel's 0.6 m RMSE dominates).
   EXPECT_LT(after, 0.7 * before);
