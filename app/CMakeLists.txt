@@ -6,6 +6,7 @@ add_library(qcd_app
   certify_case.cpp
   certify_command.cpp
   closed_loop_case.cpp
+  motor_lag_sweep.cpp
   reproduce_command.cpp
   csv.cpp
   interrupt.cpp

@@ -168,7 +168,7 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
   // Other commands' sections and the simulation keys may share the file.
   for (const auto& key : kSectionKeys)
     if (root.has(key)) root.node(key);
-  for (const char* key : {"dt_ctrl", "substeps", "initial_state", "controller", "inputs"})
+  for (const char* key : {"dt_ctrl", "substeps", "initial_state", "controller", "inputs", "limits"})
     if (root.has(key)) root.node(key);
   root.finish();
   std::string why;

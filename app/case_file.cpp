@@ -28,7 +28,22 @@ void read_actuator(const YamlReader& v, QuadParams* p) {
   }
   const YamlReader a = v.map("actuator");
   if (a.has("kind")) set_kind(a.text("kind"), "kind", a);
-  p->actuator.time_constant = a.positive_number("time_constant", p->actuator.time_constant, true);
+  if (a.has("time_constant"))
+    a.fail("time_constant",
+           "'motor_lag' (T_m, the thrust lags its command) or, for ideal rotors, 'speed_lag' (T_s, only the "
+           "rotor speeds in Omega-bar lag; SPEC section 2)",
+           "the old key 'time_constant'");
+  // SPEC §2's two lags: the motor lag applies to every kind; the speed lag
+  // only to `ideal` rotors without a motor lag (otherwise Ω̄ already comes
+  // from the lagged thrust).
+  if (a.has("speed_lag") && p->actuator.kind != ActuatorKind::ideal)
+    a.fail("speed_lag", "no speed lag on a '" + std::string(to_string(p->actuator.kind)) +
+                            "' actuator: its rotor speeds follow the thrust, lagged by 'motor_lag'");
+  p->actuator.motor_lag = a.positive_number("motor_lag", p->actuator.motor_lag, true);
+  p->actuator.speed_lag = a.positive_number("speed_lag", p->actuator.speed_lag, true);
+  if (p->actuator.kind == ActuatorKind::ideal && a.has("speed_lag") && p->actuator.motor_lag > 0.0)
+    a.fail("speed_lag", "only one of 'motor_lag' and 'speed_lag' on ideal rotors: with a motor lag the rotor "
+                        "speeds follow the lagged thrust and a speed lag has no meaning");
   p->actuator.omega_max = a.positive_number("omega_max", p->actuator.omega_max);
   p->actuator.c0 = a.number("c0", p->actuator.c0);
   p->actuator.c1 = a.number("c1", p->actuator.c1);
@@ -178,6 +193,12 @@ Case read_case(const YamlReader& root, const std::string& origin, const std::fil
   c.sim.substeps = int(root.integer("substeps", 1, 1, 1000));
   std::string why;
   if (!c.sim.is_valid(&why)) throw InputError(root.where("duration") + ": " + why);
+  if (root.has("limits")) {  // SPEC §10: beyond these a run is `diverged`
+    const YamlReader lim = root.map("limits");
+    c.sim.max_position_error = lim.positive_number("position_error", c.sim.max_position_error);
+    c.sim.max_speed = lim.positive_number("speed", c.sim.max_speed);
+    lim.finish();
+  }
   c.initial_state = read_initial_state(root);
   if (std::abs(c.initial_state(kPhi)) >= M_PI / 2 || std::abs(c.initial_state(kTheta)) >= M_PI / 2)
     root.fail("initial_state", "|phi| and |theta| below pi/2", "a tilt at or beyond pi/2");

@@ -57,6 +57,7 @@ struct FalsificationRun {
   ParamPoint point;
   bool diverged = false;
   double diverged_at = 0.0;
+  std::string diverged_reason;
   double rmse = 0.0;        // position error norm, RMS over the run (m)
   double late_max = 0.0;    // max position error norm over the second half (m)
   double max_tilt = 0.0;    // max |φ|, |θ| (rad)
@@ -87,6 +88,7 @@ FalsificationRun simulate_point(const CertifyCase& cc, const ParamPoint& p, cons
   const ClosedLoopOutcome out = run_closed_loop_case(c);
   r.diverged = out.result.status != SimStatus::ok;
   r.diverged_at = out.result.diverged_at;
+  r.diverged_reason = out.result.reason;
   const std::size_t n = out.record.size();
   double sum = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -340,8 +342,12 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   json fals = json::array();
   for (const auto& r : runs)
     fals.push_back({{"source", r.source}, {"point", point_json(r.point, o.box)}, {"diverged", r.diverged},
-                    {"diverged_at", r.diverged ? json(r.diverged_at) : json(nullptr)}, {"position_rmse", r.rmse},
-                    {"late_max_position_error", r.late_max}, {"max_tilt", r.max_tilt},
+                    {"diverged_at", r.diverged ? json(r.diverged_at) : json(nullptr)},
+                    {"diverged_reason", r.diverged ? json(r.diverged_reason) : json(nullptr)},
+                    // a diverged run's metrics are not results (SPEC §10)
+                    {"position_rmse", r.diverged ? json(nullptr) : json(r.rmse)},
+                    {"late_max_position_error", r.diverged ? json(nullptr) : json(r.late_max)},
+                    {"max_tilt", r.diverged ? json(nullptr) : json(r.max_tilt)},
                     {"left_envelope_at", num(r.left_envelope_at)},
                     {"left_envelope_state", r.left_state.empty() ? json(nullptr) : json(r.left_state)}});
   json doc = {{"verdict", label_name(cert.verdict)},
@@ -488,21 +494,28 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     else rep.table({"form", "channel", "inequality", "point", "left side (λ or kβ)", "right side (1/(βkd) or |d|)"}, rows);
   }
   rep.heading(2, "Falsification (closed-loop simulations under the case's disturbances)");
+  rep.paragraph("The inequalities above are about the Euler channel model with its inputs as applied (SPEC section 8: no "
+                "actuator lag enters d+). These simulations fly the case's plant: " +
+                plant_description(cc.simulation.vehicle) + ".");
   {
     std::vector<std::vector<std::string>> rows;
     std::size_t worst = 0, outside = 0;
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const auto& r = runs[i];
-      if (r.rmse > runs[worst].rmse || (r.diverged && !runs[worst].diverged)) worst = i;
+      if (!runs[worst].diverged && (r.diverged || r.rmse > runs[worst].rmse)) worst = i;
       const bool left = !std::isnan(r.left_envelope_at);
       outside += left;
+      const std::string none = "— (diverged)";
       rows.push_back({r.source, box_range_text(ParamBox{r.point, r.point}, o.box),
-                      r.diverged ? "diverged at " + g(r.diverged_at) + " s" : "ok", g(r.rmse), g(r.late_max), g(r.max_tilt),
+                      r.diverged ? "diverged at " + g(r.diverged_at) + " s (" + r.diverged_reason + ")" : "ok",
+                      r.diverged ? none : g(r.rmse), r.diverged ? none : g(r.late_max), r.diverged ? none : g(r.max_tilt),
                       left ? r.left_state + " at " + g(r.left_envelope_at) + " s" : std::string("no")});
     }
     if (!runs.empty())
-      rep.paragraph("Worst tracking error found: position RMSE " + g(runs[worst].rmse) + " m at " +
-                    box_range_text(ParamBox{runs[worst].point, runs[worst].point}, o.box) + " (" + runs[worst].source +
+      rep.paragraph(std::string(runs[worst].diverged ? "Worst run found: diverged at " + g(runs[worst].diverged_at) + " s (" +
+                                                           runs[worst].diverged_reason + ")"
+                                                     : "Worst tracking error found: position RMSE " + g(runs[worst].rmse) + " m") +
+                    " at " + box_range_text(ParamBox{runs[worst].point, runs[worst].point}, o.box) + " (" + runs[worst].source +
                     "). " + std::to_string(outside) + " of " + std::to_string(runs.size()) +
                     " runs leave the state envelope X that d⁺ is computed over (the case's bound.states); the "
                     "certificate, holds or violated, says nothing about a trajectory once it has left X.");

@@ -282,6 +282,17 @@ ClosedLoopOutcome run_closed_loop_case(const Case& c) {
   return out;
 }
 
+std::string plant_description(const QuadParams& p) {
+  char buf[200];
+  if (!p.actuator.thrust_lagged())
+    std::snprintf(buf, sizeof buf, "ideal rotors, thrust as commanded, speed lag T_s = %.4g s (Omega-bar only)",
+                  p.actuator.speed_lag);
+  else
+    std::snprintf(buf, sizeof buf, "%s rotors, motor lag T_m = %.4g s (thrust lagged)",
+                  std::string(to_string(p.actuator.kind)).c_str(), p.actuator.motor_lag);
+  return buf;
+}
+
 std::vector<std::string> closed_loop_columns() {
   std::vector<std::string> cols{"t"};
   for (auto n : kStateNames) cols.emplace_back(n);
@@ -291,6 +302,7 @@ std::vector<std::string> closed_loop_columns() {
     const std::string c(n);
     for (const char* suffix : {"_ref", "_err", "_s", "_s_dot"}) cols.push_back(c + suffix);
   }
+  for (auto n : kInputNames) cols.push_back(std::string(n) + "_cmd");  // the controller's u before mixing (SPEC §10)
   return cols;
 }
 
@@ -299,7 +311,7 @@ std::vector<std::vector<double>> closed_loop_rows(const ClosedLoopRecord& r) {
   rows.reserve(r.size());
   for (std::size_t k = 0; k < r.size(); ++k) {
     std::vector<double> row;
-    row.reserve(1 + 12 + 8 + 24);
+    row.reserve(1 + 12 + 8 + 24 + 4);
     row.push_back(r.t[k]);
     for (int i = 0; i < 12; ++i) row.push_back(r.state[k](i));
     for (int i = 0; i < 4; ++i) row.push_back(r.inputs[k](i));
@@ -310,6 +322,7 @@ std::vector<std::vector<double>> closed_loop_rows(const ClosedLoopRecord& r) {
       row.push_back(r.s[c][k]);
       row.push_back(r.s_dot[c][k]);
     }
+    for (int i = 0; i < 4; ++i) row.push_back(r.command[k](i));
     rows.push_back(std::move(row));
   }
   return rows;

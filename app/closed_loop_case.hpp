@@ -54,6 +54,10 @@ struct ClosedLoopOutcome {
 /// Runs a closed-loop case (c.closed_loop must be set) in double.
 ClosedLoopOutcome run_closed_loop_case(const Case& c);
 
+/// Which of SPEC §2's plants a vehicle is, for reports and summaries: the
+/// speed-lag plant of ideal rotors (thrust as commanded) or a motor lag.
+std::string plant_description(const QuadParams& p);
+
 /// SPEC §10 trajectory.csv columns of a closed-loop run.
 std::vector<std::string> closed_loop_columns();
 /// One row per control instant in closed_loop_columns() order.

@@ -101,7 +101,7 @@ std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, c
   y << "  m: " << p.m << "\n  g: " << p.g << "\n  l: " << p.l << "\n";
   y << "  Jxx: " << p.Jxx << "\n  Jyy: " << p.Jyy << "\n  Jzz: " << p.Jzz << "\n  Jr: " << p.Jr << "\n";
   y << "  kf: " << p.kf << "\n  km: " << p.km << "\n";
-  y << "  actuator: {kind: command, time_constant: " << p.actuator.time_constant << ", omega_max: " << p.actuator.omega_max
+  y << "  actuator: {kind: command, motor_lag: " << p.actuator.motor_lag << ", omega_max: " << p.actuator.omega_max
     << ", c0: " << p.actuator.c0 << ", c1: " << p.actuator.c1 << ", c2: " << p.actuator.c2 << "}\n";
   y << "  rotors:\n";
   for (const auto& r : p.layout.rotors)
@@ -170,7 +170,10 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   using reports::Document;
   Document d("Identification: " + c.name);
   d.paragraph(c.description);
-  d.bullets({"case: " + c.path, "data: " + data_path + " (" + std::to_string(log.size()) + " samples, " +
+  d.bullets({"case: " + c.path,
+             "plant (SPEC section 2): the rigid-body model with `command` rotors whose normalised command passes the "
+             "motor lag T_m (thrust lagged, Omega-bar from the lagged speeds); T_m is a fitted or held parameter",
+             "data: " + data_path + " (" + std::to_string(log.size()) + " samples, " +
                                     fmt(log.t.front()) + " to " + fmt(log.t.back()) + " s)",
              "segments: " + std::to_string(s.segments.size()) + " of about " + fmt(c.options.segment_length) +
                  " s, cut at steps > " + fmt(c.options.gap_factor) + " x median step (" + fmt(s.median_step * 1e3) +

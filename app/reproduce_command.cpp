@@ -21,6 +21,7 @@
 #include "app/closed_loop_case.hpp"
 #include "app/commands.hpp"
 #include "app/interrupt.hpp"
+#include "app/motor_lag_sweep.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "reports/closed_loop_plots.hpp"
@@ -229,6 +230,8 @@ std::vector<std::string> deviations() {
       "Gust shape (1−cos, 3 m/s along +x+y, 1 s ramp), drag coefficient c_w = 0.3 N·s/m (no wind moment: c_wm = 0), "
       "and the helix's radius (1 m), rate (0.5 rad/s) and climb (0.1 m/s) are not given in the seed; they are this "
       "project's choices.",
+      "The seed's plant has no actuator dynamics; the reproduction applies thrust as commanded (speed lag only in "
+      "Omega-bar). With a physical motor lag the seed's gains limit-cycle in x and y: see 'With a motor lag'.",
   };
 }
 
@@ -276,6 +279,21 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   std::fprintf(stderr, "qcd reproduce: %zu scenarios from %s on %d threads\n", scenarios.size(), cases_dir.c_str(),
                threads);
   run_all(&scenarios, threads);
+  // The motor-lag sweep (SPEC §9 item 8): trajectory 1 with every disturbance
+  // off isolates the lag; the helix keeps its wind at s_en = 0.1.
+  std::vector<LagSweepGroup> groups(2);
+  groups[0].name = "trajectory 1, disturbances off";
+  groups[0].note = "Trajectory 1 (step to (1, 1, 1) m, 15 s), nominal vehicle, with the aerodynamic, sensor, external "
+                   "and wind terms all off, so that only the plant's lag differs between the rows.";
+  groups[1].name = "helix, wind, s_en = 0.1";
+  groups[1].note = "Trajectory 2 (the helix, 50 s) with its seed disturbances at s_en = 0.1 and the gust from 25 s, "
+                   "as in Table 4.";
+  for (const char* ctrl : {"PFOIDSMCBS", "SMCBS", "PIDSMC"}) {
+    if (const Scenario* s = find(scenarios, 3, ctrl, "nominal", 0, 0.1))
+      groups[0].cases.emplace_back(ctrl, without_disturbances(s->c));
+    if (const Scenario* s = find(scenarios, 4, ctrl, "wind", 0, 0.1)) groups[1].cases.emplace_back(ctrl, s->c);
+  }
+  const LagSweep sweep = g_interrupted.load() ? LagSweep{} : run_motor_lag_sweep(groups, kMotorLagGrid, threads);
   sigint.reset();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const bool interrupted = g_interrupted.load();
@@ -326,13 +344,29 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
       "its own reference (for roll and pitch the position loop's filtered attitude command). A run that diverged has "
       "no metrics (— in the tables, null in reproduction.json).");
 
+  doc.paragraph(
+      "The plant of these tables is the seed's (SPEC section 2, section 9 item 8): ideal rotors whose thrust and "
+      "torques act as commanded, with only the rotor speeds that enter Omega-bar lagged (speed lag T_s = 20 ms). "
+      "The section 'With a motor lag' flies the same gains with the thrust itself lagged.");
   doc.heading(2, "Runs");
   {
     std::vector<std::vector<std::string>> t;
-    for (const auto& s : scenarios)
-      t.push_back({s.c.name, s.controller, s.tag.condition, std::to_string(s.tag.uncertainty), fmt(s.s_en),
-                   status_text(s), s.done ? fmt(s.seconds) : "—"});
-    doc.table({"case", "controller", "condition", "mass change %", "s_en", "status", "wall s"}, t);
+    for (const auto& s : scenarios) {
+      std::vector<std::string> row{s.c.name, s.controller, s.tag.condition, std::to_string(s.tag.uncertainty), fmt(s.s_en),
+                                   status_text(s)};
+      for (int ch : {kChX, kChY, kChZ})
+        row.push_back(s.done && s.result.status == SimStatus::ok ? fmt(s.metrics[ch].residual_oscillation) : "—");
+      row.push_back(s.done ? std::to_string(s.result.negative_thrust_steps) : "—");
+      row.push_back(s.done ? fmt(s.seconds) : "—");
+      t.push_back(row);
+    }
+    doc.table({"case", "controller", "condition", "mass change %", "s_en", "status", "resid. x (m)", "resid. y (m)",
+               "resid. z (m)", "negative-thrust steps", "wall s"},
+              t);
+    doc.paragraph("Residual oscillation (resid.): the peak-to-peak tracking error over the last 3 s of the run; a limit "
+                  "cycle shows here even where the mean error is small. Negative-thrust steps: control steps at which "
+                  "the controller asked some rotor for a negative thrust, which the seed's ideal rotors apply as "
+                  "commanded (a physical rotor cannot).");
   }
 
   // Headline claim.
@@ -431,10 +465,17 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     if (!notes.empty()) doc.bullets(notes);
   }
 
+  if (!sweep.runs.empty()) {
+    std::vector<std::string> lag_notes;
+    report_motor_lag_sweep(sweep, out_dir, plots, &doc, &lag_notes);
+    if (!lag_notes.empty()) doc.bullets(lag_notes);
+  }
+
   doc.heading(2, "Deviations from the seed (SPEC section 9)");
   doc.bullets(deviations());
 
   write_file_atomic((out_dir / "reproduction.json").string(), rows.dump(2) + "\n");
+  if (!sweep.runs.empty()) write_file_atomic((out_dir / "motor_lag.json").string(), motor_lag_json(sweep).dump(2) + "\n");
   write_file_atomic((out_dir / "report.md").string(), doc.markdown());
   write_file_atomic((out_dir / "index.html").string(), doc.html());
   write_top_index(out_dir.parent_path().empty() ? fs::path(".") : out_dir.parent_path());

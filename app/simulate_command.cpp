@@ -28,11 +28,22 @@ nlohmann::json summary_json(const SimResult& r, const nlohmann::json& metrics) {
   nlohmann::json j;
   j["status"] = r.status == SimStatus::ok ? "ok" : "diverged";
   j["diverged_at"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.diverged_at);
-  j["reason"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.reason);
+  j["diverged_reason"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.reason);
   j["saturated"] = r.saturated;
+  j["negative_thrust_steps"] = r.negative_thrust_steps;
   j["steps"] = r.steps;
   j["metrics"] = metrics;
   return j;
+}
+
+// One line of the negative-thrust count of `ideal` rotors, or nothing.
+std::string negative_thrust_note(const SimResult& r, double dt) {
+  if (r.negative_thrust_steps == 0) return {};
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "ideal rotors were asked for a negative thrust in %ld control steps (%.4g s), applied as commanded",
+                r.negative_thrust_steps, r.negative_thrust_steps * dt);
+  return buf;
 }
 
 nlohmann::json optional_json(const std::optional<double>& v) {
@@ -54,7 +65,9 @@ int simulate_open_loop(const Case& c, const std::string& out_dir) {
     rows.push_back(std::move(row));
   });
   write_file_atomic(out_dir + "/trajectory.csv", format_csv(open_loop_columns(), rows));
-  write_file_atomic(out_dir + "/summary.json", summary_json(result, nlohmann::json::object()).dump(2) + "\n");
+  nlohmann::json summary = summary_json(result, nlohmann::json::object());
+  summary["plant"] = plant_description(c.vehicle);
+  write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
   if (result.status == SimStatus::diverged) {
     std::printf("%s: diverged at t = %.6g s (%s); trajectory up to then in %s/trajectory.csv\n", c.name.c_str(),
                 result.diverged_at, result.reason.c_str(), out_dir.c_str());
@@ -64,6 +77,7 @@ int simulate_open_loop(const Case& c, const std::string& out_dir) {
                 c.name.c_str(), result.steps, c.sim.dt_ctrl, last[1 + kX], last[1 + kY], last[1 + kZ], last[1 + kPhi],
                 last[1 + kTheta], last[1 + kPsi], result.saturated ? " (rotors saturated)" : "");
   }
+  if (const std::string note = negative_thrust_note(result, c.sim.dt_ctrl); !note.empty()) std::fprintf(stderr, "qcd: %s\n", note.c_str());
   return kExitOk;
 }
 
@@ -86,7 +100,8 @@ nlohmann::json metrics_json(const std::array<ChannelMetrics, kChannelCount>& met
                                          {"steady_state_error", optional_json(m.steady_state_error)},
                                          {"rmse", optional_json(m.rmse)},
                                          {"control_effort", optional_json(m.control_effort)},
-                                         {"chattering", optional_json(m.chattering)}};
+                                         {"chattering", optional_json(m.chattering)},
+                                         {"residual_oscillation", optional_json(m.residual_oscillation)}};
   }
   return j;
 }
@@ -94,15 +109,15 @@ nlohmann::json metrics_json(const std::array<ChannelMetrics, kChannelCount>& met
 std::string metrics_table(const std::array<ChannelMetrics, kChannelCount>& metrics) {
   std::string out;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-8s %10s %10s %10s %10s %10s %12s %12s\n", "channel", "rise_s", "overshoot",
-                "settle_s", "ss_error", "rmse", "effort", "chattering");
+  std::snprintf(buf, sizeof buf, "%-8s %10s %10s %10s %10s %10s %12s %12s %10s\n", "channel", "rise_s", "overshoot",
+                "settle_s", "ss_error", "rmse", "effort", "chattering", "resid_p2p");
   out += buf;
   for (int ch : {kChX, kChY, kChZ, kChPhi, kChTheta, kChPsi}) {
     const ChannelMetrics& m = metrics[ch];
-    std::snprintf(buf, sizeof buf, "%-8s %10s %10s %10s %10s %10s %12s %12s\n", std::string(kChannelNames[ch]).c_str(),
+    std::snprintf(buf, sizeof buf, "%-8s %10s %10s %10s %10s %10s %12s %12s %10s\n", std::string(kChannelNames[ch]).c_str(),
                   cell(m.rise_time).c_str(), cell(m.overshoot).c_str(), cell(m.settling_time).c_str(),
                   cell(m.steady_state_error).c_str(), cell(m.rmse).c_str(), cell(m.control_effort).c_str(),
-                  cell(m.chattering).c_str());
+                  cell(m.chattering).c_str(), cell(m.residual_oscillation).c_str());
     out += buf;
   }
   return out;
@@ -129,8 +144,11 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
   for (const auto& w : c.closed_loop->warnings) std::cerr << "qcd: " << w << "\n";
   const ClosedLoopOutcome run = run_closed_loop_case(c);
   write_file_atomic(out_dir + "/trajectory.csv", format_csv(closed_loop_columns(), closed_loop_rows(run.record)));
-  nlohmann::json summary = summary_json(run.result, metrics_json(run.metrics));
+  // A diverged run has no metrics (SPEC §10): every value null, never a number.
+  const bool diverged = run.result.status == SimStatus::diverged;
+  nlohmann::json summary = summary_json(run.result, metrics_json(diverged ? std::array<ChannelMetrics, kChannelCount>{} : run.metrics));
   summary["controller"] = std::string(to_string(c.closed_loop->controller.type));
+  summary["plant"] = plant_description(c.vehicle);
   summary["warnings"] = c.closed_loop->warnings;
   std::vector<std::string> notes;
   if (plots) {
@@ -141,15 +159,18 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
     summary["plots"] = list;
   }
   write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
-  if (run.result.status == SimStatus::diverged)
-    std::printf("%s (%s): diverged at t = %.6g s (%s); metrics up to then\n", c.name.c_str(),
-                std::string(to_string(c.closed_loop->controller.type)).c_str(), run.result.diverged_at,
-                run.result.reason.c_str());
-  else
+  if (diverged) {
+    std::printf("%s (%s): diverged at t = %.6g s (%s); no metrics (the trajectory up to then is in %s/trajectory.csv)\n",
+                c.name.c_str(), std::string(to_string(c.closed_loop->controller.type)).c_str(), run.result.diverged_at,
+                run.result.reason.c_str(), out_dir.c_str());
+  } else {
     std::printf("%s (%s): ok, %ld steps of %.6g s%s\n", c.name.c_str(),
                 std::string(to_string(c.closed_loop->controller.type)).c_str(), run.result.steps, c.sim.dt_ctrl,
                 run.result.saturated ? " (rotors saturated)" : "");
-  std::printf("%s", metrics_table(run.metrics).c_str());
+    std::printf("%s", metrics_table(run.metrics).c_str());
+  }
+  if (const std::string note = negative_thrust_note(run.result, c.sim.dt_ctrl); !note.empty())
+    std::fprintf(stderr, "qcd: %s\n", note.c_str());
   for (const auto& n : notes) std::cerr << "qcd: " << n << "\n";
   return kExitOk;
 }

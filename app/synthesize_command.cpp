@@ -171,7 +171,8 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
                 "tilt limit and anti-windup smoothed (a smooth saturation and gate instead of the clip and switch), " +
                 (o.weights.normalise_tracking ? "each scenario's mean squared error per channel divided by its RMSE at the start, " : "") +
                 "SOE tolerance " + num(o.fractional_tolerance) + ", " + std::to_string(o.samples) +
-                " residual samples per scenario. Before/after metrics are simulated at each scenario's own settings.");
+                " residual samples per scenario. Before/after metrics are simulated at each scenario's own settings. "
+                "Plant of every scenario (SPEC section 2): " + plant_description(o.scenarios.front().plant) + ".");
   if (s.partial) doc.paragraph("PARTIAL: interrupted by Ctrl-C; the gains are the best iterate reached.");
   doc.paragraph("Termination: " + s.termination + ". Cost " + num(s.initial_cost) + " → " + num(s.final_cost) +
                 ". Summed RMSE (all channels, all scenarios) " + num(before_sum) + " → " + num(after_sum) + " (" +
@@ -246,7 +247,8 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), j.dump(2) + "\n");
   reports::Document doc("Fit of gains and orders — " + c.name);
   doc.paragraph("Case " + c.path + ", data " + (data.empty() ? std::string("(fit.data)") : data) + ", " +
-                std::to_string(s.residuals) + " residuals, " + std::to_string(s.names.size()) + " free parameters.");
+                std::to_string(s.residuals) + " residuals, " + std::to_string(s.names.size()) +
+                " free parameters. Plant (SPEC section 2): " + plant_description(c.vehicle) + ".");
   if (s.partial) doc.paragraph("PARTIAL: interrupted by Ctrl-C; the values are the best iterate reached.");
   doc.paragraph("Termination: " + s.termination + ". RMS residual " + num(s.rms_residual) + " σ; covariance " +
                 (s.covariance_ok ? "computed" : "FAILED (rank-deficient)") + ", scaled by σ̂ = " + num(s.residual_scale) + ".");

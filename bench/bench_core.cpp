@@ -35,7 +35,8 @@ void BM_PlantRk4Step(benchmark::State& state) {
   s.tail<4>().setConstant(2.744);
   const qcd::Vec4<double> set_point(2.8, 2.7, 2.75, 2.74);
   const qcd::Vec6<double> d = qcd::Vec6<double>::Zero();
-  const auto f = [&](double, const qcd::PlantVec<double>& y) { return qcd::plant_derivative(p, y, set_point, d); };
+  const qcd::ActuatorHold<double> held = qcd::hold_actuator(p.actuator, set_point);
+  const auto f = [&](double, const qcd::PlantVec<double>& y) { return qcd::plant_derivative(p, y, held, d); };
   for (auto _ : state) {
     s = qcd::rk4_step(f, 0.0, s, 1e-6);  // tiny step: the state stays in range for any iteration count
     benchmark::DoNotOptimize(s);

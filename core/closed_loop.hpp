@@ -60,14 +60,19 @@ SimResult run_closed_loop(const QuadParamsTpl<T>& plant, const ControllerConfig<
     const Reference& ref;
     Disturbance& dist;
     Vec12<T>& measured;
+    Vec3<double> last_ref = Vec3<double>::Zero();
     Vec4<T> command(double t, const Vec12<T>& x, const T& omega_bar) {
       if constexpr (detail::Measures<Disturbance, Vec12<T>>) {
         measured = dist.measure(x);
       } else {
         measured = x;
       }
-      return c.command(ref(t), measured, omega_bar);
+      const FlightReference<T> r = ref(t);
+      for (int i = 0; i < 3; ++i) last_ref(i) = value_of(r.pos(i));
+      return c.command(r, measured, omega_bar);
     }
+    /// For simulate()'s position-error limit (SPEC §10).
+    Vec3<double> reference_position() const { return last_ref; }
   } adapter{controller, reference, disturbance, measured};
   return simulate(plant, opt, x0, adapter, disturbance, [&](const StepView<T>& s) {
     observe(ClosedLoopView<T>{s, controller.telemetry(), measured});

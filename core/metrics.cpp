@@ -132,6 +132,18 @@ ChannelMetrics channel_metrics(const std::vector<double>& t, const std::vector<d
   m.rmse = std::sqrt(integral_from(t, e2, t.front()) / duration);
   const double window_start = std::max(t.front(), t.back() - options.steady_window);
   m.steady_state_error = integral_from(t, e, window_start) / (t.back() - window_start);
+  // Residual oscillation: peak-to-peak of e over the last residual_window
+  // (a limit cycle shows as a large value where the mean error is small).
+  {
+    const double from = std::max(t.front(), t.back() - options.residual_window);
+    double lo = e(n - 1), hi = e(n - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      if (t[i] >= from) {
+        lo = std::min(lo, e(i));
+        hi = std::max(hi, e(i));
+      }
+    m.residual_oscillation = hi - lo;
+  }
 
   if (!input.empty()) {
     double effort = 0.0, variation = 0.0;

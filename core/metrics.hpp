@@ -28,7 +28,9 @@
 ///      analogue of 2 % of the step).
 ///    * tracking: anything else (the helix): rise, overshoot and settling null.
 ///  - For every kind: steady_state_error = time average of e over the last
-///    steady_window (signed); rmse = sqrt((1/T)∫e² dt) over the whole run
+///    steady_window (signed); residual_oscillation = max e − min e over the
+///    samples in the last residual_window (3 s), which makes a limit cycle
+///    visible where the mean error is small; rmse = sqrt((1/T)∫e² dt) over the whole run
 ///    (trapezoid rule); control_effort = ∫u² dt and chattering = Σ|u_{k+1} − u_k|
 ///    divided by the run's duration (total variation per second). The input is
 ///    the zero-order-hold command: u_k holds over [t_k, t_{k+1}), so the effort
@@ -44,6 +46,7 @@ enum class ReferenceKind { automatic, step, regulation, tracking };
 struct MetricOptions {
   double settle_band = 0.02;    ///< settling band, fraction of the step (SPEC §7: 2 %)
   double steady_window = 1.0;   ///< s, window of the steady-state error (SPEC §7: last 1 s)
+  double residual_window = 3.0; ///< s, window of the residual oscillation (peak-to-peak of e)
   double regulation_scale = 0.0;  ///< > 0: absolute scale S of a regulation channel's band; 0: its peak |e|
   double min_step = 1e-6;       ///< smallest |Δ| (channel units) that counts as a step in automatic mode
   ReferenceKind kind = ReferenceKind::automatic;
@@ -51,6 +54,7 @@ struct MetricOptions {
 
 struct ChannelMetrics {
   std::optional<double> rise_time, overshoot, settling_time, steady_state_error, rmse, control_effort, chattering;
+  std::optional<double> residual_oscillation;   ///< peak-to-peak of e over the last residual_window
   std::optional<double> peak_time;              ///< s, when the overshoot's peak occurs (step and regulation)
   std::optional<double> signed_peak_deviation;  ///< regulation: output − reference at the peak of |e|
   ReferenceKind kind = ReferenceKind::tracking;  ///< the kind the metrics were computed for

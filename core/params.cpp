@@ -42,7 +42,8 @@ bool is_valid(const QuadParams& p, std::string* error) {
   positive(p.Jzz, "Jzz");
   nonneg(p.Jr, "Jr");
   nonneg(p.km, "km");
-  nonneg(p.actuator.time_constant, "rotor time constant T_m");
+  nonneg(p.actuator.motor_lag, "motor lag T_m");
+  nonneg(p.actuator.speed_lag, "speed lag T_s");
   if (p.Jxx > 0 && p.Jyy > 0 && p.Jzz > 0) {
     // Principal moments of any rigid body satisfy the triangle inequality;
     // a small relative slack admits thin plates (J_a + J_b = J_c exactly).
@@ -101,7 +102,8 @@ QuadParams paper_params() {
   p.kf = 7.73213e-6;
   p.km = 7.5e-7;
   p.actuator.kind = ActuatorKind::ideal;
-  p.actuator.time_constant = 0.02;
+  p.actuator.speed_lag = 0.02;  // the seed's plant: thrust as commanded, Ω̄ from lagged speeds
+  p.actuator.motor_lag = 0.0;
   p.actuator.omega_max = 1200.0;  // hover needs 596 rad/s; not given by the seed
   refresh_plus_layout(&p);
   return p;
@@ -129,7 +131,8 @@ QuadParams crazyflie2_params() {
   p.kf = 3.16e-10 * rpm_to_rads_sq;
   p.km = 7.94e-12 * rpm_to_rads_sq;
   p.actuator.kind = ActuatorKind::command;
-  p.actuator.time_constant = 0.02;
+  p.actuator.motor_lag = 0.02;
+  p.actuator.speed_lag = 0.0;  // not used by `command`
   p.actuator.kf = p.kf;
   p.actuator.omega_max = 21702.0 * 2.0 * M_PI / 60.0;  // max rotor speed (rpm → rad/s)
   p.actuator.c0 = 0.0;
@@ -168,7 +171,8 @@ QuadParams hummingbird_params() {
   p.kf = 8.54858e-6;
   p.km = 0.016 * 8.54858e-6;
   p.actuator.kind = ActuatorKind::quadratic;
-  p.actuator.time_constant = 0.0125;
+  p.actuator.motor_lag = 0.0125;
+  p.actuator.speed_lag = 0.0;  // not used by `quadratic`
   p.actuator.omega_max = 838.0;
   refresh_plus_layout(&p);
   // RotorS: front and back rotors turn counter-clockwise, left and right clockwise.

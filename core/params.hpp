@@ -46,7 +46,7 @@ using QuadParams = QuadParamsTpl<double>;
 bool is_valid(const QuadParams& p, std::string* error);
 
 /// Seed Table 1 (SPEC §2, with km = 7.5e-7 per SPEC §9 item 4), "+" layout,
-/// ideal rotors with the default 0.02 s lag.
+/// ideal rotors: the seed's speed-lag plant (thrust as commanded, T_s = 0.02 s, no motor lag).
 QuadParams paper_params();
 /// Bitcraze Crazyflie 2.x (X layout, `command` actuator).
 QuadParams crazyflie2_params();

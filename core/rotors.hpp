@@ -1,7 +1,7 @@
 #pragma once
-/// Rotor layouts, actuator models, mixing and its inverse, and the rotor lag
-/// (SPEC §2). One code path serves the seed's Euler model and the rigid-body
-/// model.
+/// Rotor layouts, actuator models, mixing and its inverse, and the two lags
+/// of SPEC §2 (the speed lag of `ideal` rotors and the motor lag of physical
+/// ones). One code path serves the seed's Euler model and the rigid-body model.
 #include <array>
 #include <cmath>
 #include <string>
@@ -15,12 +15,16 @@
 namespace qcd {
 
 /// How a rotor's actuator state becomes thrust (SPEC §2).
-///  - ideal:     the actuator state is the rotor thrust f (N); commands are
-///               applied unclamped (the seed's reproduction).
+///  - ideal:     thrust applied unclamped. Without a motor lag (the seed's
+///               plant) the thrust is the command itself and the actuator
+///               state is the rotor speed Ω (rad/s) that enters Ω̄, lagged by
+///               the speed lag T_s; with a motor lag T_m > 0 the state is the
+///               lagged rotor thrust f (N) and Ω = sqrt(f/kf).
 ///  - quadratic: the state is the rotor speed Ω (rad/s), f = kf·Ω², Ω clamped
-///               to [0, Ωmax].
+///               to [0, Ωmax], lagged by the motor lag.
 ///  - command:   the state is the lagged normalised command ω ∈ [0, 1],
-///               f = c0 + c1·ω + c2·ω² (logged vehicles, e.g. the Crazyflie).
+///               f = c0 + c1·ω + c2·ω² (logged vehicles, e.g. the Crazyflie),
+///               lagged by the motor lag.
 enum class ActuatorKind { ideal, quadratic, command };
 
 std::string_view to_string(ActuatorKind kind);
@@ -36,14 +40,27 @@ struct RotorTpl {
 template <class T>
 struct ActuatorTpl {
   ActuatorKind kind = ActuatorKind::ideal;
-  T time_constant = T(0.02);  ///< T_m (s) of the first-order lag; 0 = instantaneous
+  /// T_m (s): the motor lag, each rotor's thrust follows its command through a
+  /// first-order lag (and Ω̄ comes from the lagged speeds); 0 = none. For
+  /// `quadratic` and `command` 0 means instantaneous.
+  T motor_lag = T(0);
+  /// T_s (s): the speed lag of `ideal` rotors without a motor lag: thrust and
+  /// torques act as commanded, only the rotor speeds that enter Ω̄ lag; 0 =
+  /// instantaneous. Not used by the other kinds, nor by `ideal` with T_m > 0.
+  T speed_lag = T(0.02);
   T kf = T(0);                ///< thrust coefficient (N·s²), quadratic and ideal (for Ω)
   T omega_max = T(0);         ///< maximum rotor speed (rad/s); for `command`, the speed at ω = 1
   T c0 = T(0), c1 = T(0), c2 = T(0);  ///< thrust polynomial of `command` (N)
 
+  /// Whether the thrust itself lags (motor lag) rather than the commanded
+  /// thrust acting at once (the speed-lag plant of `ideal` rotors).
+  bool thrust_lagged() const { return kind != ActuatorKind::ideal || value_of(motor_lag) > 0.0; }
+  /// The time constant the actuator state follows its set point with.
+  const T& lag() const { return thrust_lagged() ? motor_lag : speed_lag; }
+
   template <class U>
   ActuatorTpl<U> cast() const {
-    return {kind, U(time_constant), U(kf), U(omega_max), U(c0), U(c1), U(c2)};
+    return {kind, U(motor_lag), U(speed_lag), U(kf), U(omega_max), U(c0), U(c1), U(c2)};
   }
 };
 
@@ -106,7 +123,9 @@ Vec4<T> wrench_from_inputs(const Vec4<T>& u, const T& arm) {
   return Vec4<T>(u(0), u(1) * arm, u(2) * arm, u(3));
 }
 
-/// Per-rotor thrust (N) from the actuator state.
+/// Per-rotor thrust (N) from the state of a thrust-lagged actuator
+/// (thrust_lagged(); the speed-lag plant's thrust is its set point, see
+/// plant.hpp's rotor_output).
 template <class T>
 Vec4<T> rotor_thrusts(const ActuatorTpl<T>& act, const Vec4<T>& state) {
   Vec4<T> f;
@@ -121,11 +140,13 @@ Vec4<T> rotor_thrusts(const ActuatorTpl<T>& act, const Vec4<T>& state) {
   return f;
 }
 
-/// Rotor speeds Ω_i (rad/s) from the actuator state. For `ideal` the speed
-/// that would give the thrust, sqrt(max(f/kf, 0)); for `command`, ω·Ωmax.
+/// Rotor speeds Ω_i (rad/s) from the actuator state: for `ideal` with a motor
+/// lag the speed that gives the lagged thrust, sqrt(max(f/kf, 0)); for the
+/// speed-lag plant the state itself; for `command`, ω·Ωmax.
 template <class T>
 Vec4<T> rotor_speeds(const ActuatorTpl<T>& act, const Vec4<T>& state) {
-  Vec4<T> omega;
+  if (!act.thrust_lagged()) return state;
+  Vec4<T> omega = Vec4<T>::Zero();
   for (int i = 0; i < 4; ++i) {
     switch (act.kind) {
       case ActuatorKind::ideal: omega(i) = sqrt_nonneg(T(state(i) / act.kf)); break;
@@ -133,6 +154,16 @@ Vec4<T> rotor_speeds(const ActuatorTpl<T>& act, const Vec4<T>& state) {
       case ActuatorKind::command: omega(i) = state(i) * act.omega_max; break;
     }
   }
+  return omega;
+}
+
+/// What the actuator state follows: the set point itself, or for the
+/// speed-lag plant the speeds that give the commanded thrusts, sqrt(max(f/kf, 0)).
+template <class T>
+Vec4<T> lag_target(const ActuatorTpl<T>& act, const Vec4<T>& set_point) {
+  if (act.thrust_lagged()) return set_point;
+  Vec4<T> omega;
+  for (int i = 0; i < 4; ++i) omega(i) = sqrt_nonneg(T(set_point(i) / act.kf));
   return omega;
 }
 
@@ -189,11 +220,12 @@ ActuatorCommand<T> actuator_command(const RotorLayoutTpl<T>& layout, const Actua
   return out;
 }
 
-/// First-order rotor lag (SPEC §2): d/dt state = (set point − state)/T_m.
-/// With T_m = 0 the caller sets the state to the set point instead.
+/// The first-order lag of SPEC §2, d/dt state = (target − state)/lag(): the
+/// motor lag of the thrust, or the speed lag of `ideal` rotors' Ω.
+/// With lag() = 0 the caller sets the state to the target instead.
 template <class T>
 Vec4<T> actuator_rate(const ActuatorTpl<T>& act, const Vec4<T>& state, const Vec4<T>& set_point) {
-  return (set_point - state) / act.time_constant;
+  return (lag_target(act, set_point) - state) / act.lag();
 }
 
 }  // namespace qcd

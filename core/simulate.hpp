@@ -3,6 +3,8 @@
 /// dt_ctrl with zero-order hold, `substeps` RK4 steps of the plant per control
 /// period, divergence reported as a result.
 #include <cmath>
+#include <concepts>
+#include <cstdio>
 #include <numbers>
 #include <string>
 #include <type_traits>
@@ -16,6 +18,10 @@ struct SimOptions {
   double duration = 10.0;  ///< s
   double dt_ctrl = 1e-3;   ///< controller period (s)
   int substeps = 1;        ///< RK4 steps per control period
+  /// SPEC §10 `limits`: a run whose position error |p − p_ref| (open loop:
+  /// |p − p(0)|) or speed |v| exceeds these is `diverged` (a flyaway).
+  double max_position_error = 50.0;  ///< m
+  double max_speed = 30.0;           ///< m/s
 
   /// Number of control periods in the run.
   long steps() const { return std::lround(duration / dt_ctrl); }
@@ -30,6 +36,9 @@ struct SimResult {
   std::string reason;        ///< why it diverged ("non-finite state", "|theta| reached pi/2", …)
   bool saturated = false;    ///< some rotor command was clamped during the run
   long steps = 0;            ///< control periods completed
+  /// Control steps at which `ideal` rotors were asked for a negative thrust
+  /// (applied as commanded: the seed's plant has no actuator limits).
+  long negative_thrust_steps = 0;
 };
 
 /// What the observer sees at each control instant t_k (before the step).
@@ -41,16 +50,36 @@ struct StepView {
   const Vec4<T>& command;        ///< the controller's u at t_k (before mixing and clamping)
 };
 
-/// Why a state counts as diverged (SPEC §2); empty when it has not.
+/// Why a state counts as diverged (SPEC §2, §10); empty when it has not.
+/// `reference` is the position the run should be at (closed loop: the
+/// reference; open loop: where it started).
 template <class T>
-std::string divergence_reason(const PlantVec<T>& state) {
+std::string divergence_reason(const PlantVec<T>& state, const Vec3<double>& reference, const SimOptions& opt) {
   for (int i = 0; i < state.size(); ++i)
     if (!std::isfinite(value_of(state(i)))) return "non-finite state";
   constexpr double half_pi = std::numbers::pi / 2.0;
   if (std::abs(value_of(state(kPhi))) >= half_pi) return "|phi| reached pi/2";
   if (std::abs(value_of(state(kTheta))) >= half_pi) return "|theta| reached pi/2";
+  const Vec3<double> p(value_of(state(kX)), value_of(state(kY)), value_of(state(kZ)));
+  const Vec3<double> v(value_of(state(kXDot)), value_of(state(kYDot)), value_of(state(kZDot)));
+  char buf[96];
+  if (const double e = (p - reference).norm(); e > opt.max_position_error) {
+    std::snprintf(buf, sizeof buf, "position error %.4g m beyond the limit %.4g m", e, opt.max_position_error);
+    return buf;
+  }
+  if (const double speed = v.norm(); speed > opt.max_speed) {
+    std::snprintf(buf, sizeof buf, "speed %.4g m/s beyond the limit %.4g m/s", speed, opt.max_speed);
+    return buf;
+  }
   return {};
 }
+
+namespace detail {
+/// A controller that follows a reference says where it should be:
+/// `Vec3<double> reference_position() const`, the position of its last reference.
+template <class C>
+concept HasReferencePosition = requires(const C& c) { { c.reference_position() } -> std::convertible_to<Vec3<double>>; };
+}  // namespace detail
 
 /// Runs the closed (or open) loop.
 ///  - controller: `Vec4<T> command(double t, const Vec12<T>& x, const T& omega_bar)`,
@@ -68,30 +97,39 @@ SimResult simulate(const QuadParamsTpl<T>& p, const SimOptions& opt, const Vec12
   PlantVec<T> state;
   state.template head<12>() = x0;
   state.template tail<4>().setZero();
-  const bool lagged = value_of(p.actuator.time_constant) > 0.0;
+  const bool lagged = value_of(p.actuator.lag()) > 0.0;
+  const bool ideal = p.actuator.kind == ActuatorKind::ideal;
+  const Vec3<double> start(value_of(x0(kX)), value_of(x0(kY)), value_of(x0(kZ)));
   const long n = opt.steps();
   const double h = opt.dt_ctrl / opt.substeps;
+  Vec4<T> held = Vec4<T>::Zero();  // the set point of the previous period
   for (long k = 0;; ++k) {
     const double t = k * opt.dt_ctrl;
-    RotorOutput<T> rotors = rotor_output(p, Vec4<T>(state.template tail<4>()));
+    // The rotors as they are at t_k: the actuator state with last period's set point.
+    RotorOutput<T> rotors = rotor_output(p, Vec4<T>(state.template tail<4>()), held);
     const Vec12<T> x = state.template head<12>();
     const Vec4<T> u = controller.command(t, x, rotors.omega_bar);
     const ActuatorCommand<T> cmd = actuator_command(p.layout, p.actuator, wrench_from_inputs(u, p.l));
     result.saturated = result.saturated || cmd.saturated;
-    if (!lagged || k == 0) {
-      state.template tail<4>() = cmd.state;
-      rotors = rotor_output(p, cmd.state);
-    }
+    if (ideal && (value_of(cmd.state(0)) < 0.0 || value_of(cmd.state(1)) < 0.0 || value_of(cmd.state(2)) < 0.0 ||
+                  value_of(cmd.state(3)) < 0.0))
+      ++result.negative_thrust_steps;
+    held = cmd.state;
+    const ActuatorHold<T> hold = hold_actuator(p.actuator, cmd.state);
+    if (!lagged || k == 0) state.template tail<4>() = hold.target;
+    rotors = rotor_output(p, Vec4<T>(state.template tail<4>()), cmd.state);
     observe(StepView<T>{t, state, rotors, u});
     if (k == n) break;
     disturbance.begin_period(t);
     const auto f = [&](double tau, const PlantVec<T>& s) {
-      return plant_derivative(p, s, cmd.state, disturbance(tau, s));
+      return plant_derivative(p, s, hold, disturbance(tau, s));
     };
     for (int j = 0; j < opt.substeps; ++j) {
       state = rk4_step(f, t + j * h, state, h);
     }
-    const std::string why = divergence_reason(state);
+    Vec3<double> reference = start;
+    if constexpr (detail::HasReferencePosition<Controller>) reference = controller.reference_position();
+    const std::string why = divergence_reason(state, reference, opt);
     if (!why.empty()) {
       result.status = SimStatus::diverged;
       result.diverged_at = (k + 1) * opt.dt_ctrl;

@@ -108,7 +108,7 @@ bool IdentificationOptions::IsValid(std::string* error) const {
   }
   bool tm_free = false;
   for (const auto& f : free) tm_free = tm_free || f.id == IdentParam::T_m;
-  check(tm_free || vehicle.actuator.time_constant > 0.0, "the rotor lag T_m must be > 0 (or free)");
+  check(tm_free || vehicle.actuator.motor_lag > 0.0, "the rotor lag T_m must be > 0 (or free)");
   for (std::size_t w = 0; w < windows.size(); ++w)
     check(windows[w].first < windows[w].second, "window " + std::to_string(w + 1) + " must have t0 < t1");
   check(segment_length > 0.0 && std::isfinite(segment_length), "segment_length must be > 0");
@@ -217,7 +217,7 @@ void simulate_segment(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& terms, 
   }
   const Vec3<T> j(p.Jxx, p.Jyy, p.Jzz);
   const Vec3<T> j_inv(T(1) / p.Jxx, T(1) / p.Jyy, T(1) / p.Jzz);
-  const T inv_tm = T(1) / p.actuator.time_constant;
+  const T inv_tm = T(1) / p.actuator.motor_lag;
   const T inv_m = T(1) / p.m;
   struct Forces {
     Vec3<T> torque;
@@ -677,7 +677,7 @@ QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segme
   };
   // T_m by a log grid and a golden-section refinement of the thrust fit.
   auto search_tm = [&](double delay, int n_grid, int n_golden) {
-    double tm = p.actuator.time_constant;
+    double tm = p.actuator.motor_lag;
     Vec3<double> c;
     if (!tm_free) return tm;
     const FreeParameter* f = find_free(opt, IdentParam::T_m);
@@ -705,7 +705,7 @@ QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segme
     return tm;
   };
   auto set_thrust = [&](QuadParams* q, double tm, const Vec3<double>& c) {
-    if (tm_free) q->actuator.time_constant = clamp_to(opt, IdentParam::T_m, tm);
+    if (tm_free) q->actuator.motor_lag = clamp_to(opt, IdentParam::T_m, tm);
     for (int j : c_free) {
       const double v = clamp_to(opt, cs[j], c(j));
       if (j == 0) q->actuator.c0 = v;
@@ -764,7 +764,7 @@ QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segme
   auto fit_torque = [&](const QuadParams& pt, double delay, QVec* q_out) {
     *q_out = q0;
     if (rates.empty()) return 0.0;
-    const auto a = lag_for(pt.actuator.time_constant, delay);
+    const auto a = lag_for(pt.actuator.motor_lag, delay);
     QuadParams p_unit_yaw = pt;
     p_unit_yaw.layout.yaw_per_thrust = 1.0;
     const Mat4<double> mix = wrench_matrix(p_unit_yaw.layout);
@@ -907,7 +907,7 @@ double hover_command(const QuadParams& p) {
 
 double thrust_curve_rms(const FlightLog& log, const std::vector<Segment>& segments, const QuadParams& p,
                         double gap_factor, double delay) {
-  const auto a = lagged_commands(log, std::max(p.actuator.time_constant, 1e-6), gap_factor * median_step(log), delay);
+  const auto a = lagged_commands(log, std::max(p.actuator.motor_lag, 1e-6), gap_factor * median_step(log), delay);
   double s2 = 0.0;
   long n = 0;
   for (const auto& seg : segments)
@@ -1203,7 +1203,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   }
 
   // Segment states: measured rates and the lagged command at each segment's start.
-  const auto a0 = lagged_commands(log, p_init.actuator.time_constant, opt.gap_factor * sum.median_step, terms_init.delay);
+  const auto a0 = lagged_commands(log, p_init.actuator.motor_lag, opt.gap_factor * sum.median_step, terms_init.delay);
   std::vector<std::array<double, 7>> states(sum.segments.size());
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
     const std::size_t k = sum.segments[s].begin;

@@ -5,7 +5,8 @@
 ///
 /// The model is the rotational part of SPEC §2's rigid-body model
 /// (J ω̇ = τ − ω × Jω + Jr·ω × (0, 0, Ω̄)) with the `command` actuator
-/// (first-order lag T_m, f = c0 + c1·ω + c2·ω²); the measured signals are the
+/// (SPEC §2's motor lag T_m on the thrust, f = c0 + c1·ω + c2·ω², Ω̄ from the
+/// lagged commands; the speed lag of ideal rotors does not apply); the measured signals are the
 /// three body rates (gyro) and the body-z specific force (accelerometer z).
 #include <atomic>
 #include <cmath>
@@ -69,7 +70,7 @@ using ModelTerms = ModelTermsTpl<double>;
 template <class T>
 T get_param(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& m, IdentParam id) {
   switch (id) {
-    case IdentParam::T_m: return p.actuator.time_constant;
+    case IdentParam::T_m: return p.actuator.motor_lag;
     case IdentParam::c0: return p.actuator.c0;
     case IdentParam::c1: return p.actuator.c1;
     case IdentParam::c2: return p.actuator.c2;
@@ -94,7 +95,7 @@ T get_param(const QuadParamsTpl<T>& p, IdentParam id) {
 template <class T>
 void set_param(QuadParamsTpl<T>* p, ModelTermsTpl<T>* m, IdentParam id, const T& v) {
   switch (id) {
-    case IdentParam::T_m: p->actuator.time_constant = v; break;
+    case IdentParam::T_m: p->actuator.motor_lag = v; break;
     case IdentParam::c0: p->actuator.c0 = v; break;
     case IdentParam::c1: p->actuator.c1 = v; break;
     case IdentParam::c2: p->actuator.c2 = v; break;

@@ -133,7 +133,10 @@ class Parameterisation {
 /// One closed-loop run the cost is summed over.
 struct DesignScenario {
   std::string name;
-  QuadParams plant;  ///< the simulated vehicle (may differ from the controller's nominal one)
+  /// The simulated vehicle (may differ from the controller's nominal one), with
+  /// whichever of SPEC §2's lags it has: the `paper` preset is the seed's
+  /// speed-lag plant (thrust as commanded); `motor_lag` > 0 lags the thrust.
+  QuadParams plant;
   ReferenceTrajectory trajectory = StepTrajectory(Vec3<double>::Zero(), Vec3<double>::Zero(), 0.0);
   DisturbanceOptions disturbances;
   SimOptions sim;  ///< the run as evaluated (before/after metrics); design uses SynthesisOptions::dt_ctrl

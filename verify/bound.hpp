@@ -6,6 +6,11 @@
 ///
 ///   BoundSummary s = worst_case_bound(problem, options);
 ///
+/// The plant of these bounds is the Euler channel model of SPEC §2 with its
+/// inputs u as applied (no actuator state: the speed lag only shapes Ω̄, which
+/// the controller measures, and a motor lag is not part of d⁺; simulations
+/// that check the bound fly the case's plant with its lag).
+///
 /// Both signs are maximised (sup d_i and sup −d_i); d⁺_i is the larger.
 /// Ipopt solves run strictly one at a time (Ipopt 3.11 with MUMPS is not
 /// thread-safe); call worst_case_bound from one thread at a time.

@@ -2,13 +2,13 @@
 # Gains: seed Table 2 (table2_gains.csv); eta = gamma = 1, a = 0.8, b = 0.65, kf = kd (SPEC section 5).
 name: t1_pfoid_smc_bs_nominal_mass_minus20_sen1
 description: "Seed trajectory 1 (step to (1,1,1) m), PFOIDSMCBS, no wind, plant mass -20 % (controller keeps the nominal 1.12 kg), external disturbance scale s_en = 1"
-vehicle: {preset: paper, m: 0.896}   # the plant; the controller's model stays 'paper'
+vehicle: {preset: paper, m: 0.896, actuator: {kind: ideal, speed_lag: 0.02}}   # the plant (the seed's: thrust as commanded, speed lag 20 ms); the controller's model stays 'paper'
 duration: 15.0
 dt_ctrl: 0.001
 substeps: 1
 controller:
   type: pfoid_smc_bs
-  nominal_vehicle: paper
+  nominal_vehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}   # the seed's plant (SPEC section 2): thrust as commanded, only the rotor speeds in Omega-bar lag 20 ms
   switching: sign
   gains:
     x: {kp: 5.5, ki: 0.86, kd: 0.66, kf: 0.66, lambda: 2, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}

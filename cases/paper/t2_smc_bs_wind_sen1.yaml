@@ -2,13 +2,13 @@
 # Gains: seed Table 2 (table2_gains.csv); eta = gamma = 1, a = 0.8, b = 0.65, kf = kd (SPEC section 5).
 name: t2_smc_bs_wind_sen1
 description: "Seed trajectory 2 (helix, 0-50 s), SMCBS, 3 m/s gust from 25 s, external disturbance scale s_en = 1"
-vehicle: paper
+vehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}   # the seed's plant (SPEC section 2): thrust as commanded, only the rotor speeds in Omega-bar lag 20 ms
 duration: 50.0
 dt_ctrl: 0.001
 substeps: 1
 controller:
   type: smc_bs
-  nominal_vehicle: paper
+  nominal_vehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}   # the seed's plant (SPEC section 2): thrust as commanded, only the rotor speeds in Omega-bar lag 20 ms
   switching: sign
   gains:
     x: {lambda: 2, k: 20, eta: 1}

@@ -66,7 +66,15 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"csv_missing_column.yaml", "missing column 'u_psi'", "missing_column.csv"},
                       BadCase{"fractional_periods.yaml", "whole number of control periods"},
                       BadCase{"tilt_beyond.yaml", "below pi/2"},
-                      BadCase{"bad_actuator.yaml", "one of ideal, quadratic, command"}),
+                      BadCase{"bad_actuator.yaml", "one of ideal, quadratic, command"},
+                      // SPEC §2's two lags (issue 15)
+                      BadCase{"speed_lag_on_command.yaml", "key 'vehicle.actuator.speed_lag': no speed lag on a 'command' actuator"},
+                      BadCase{"both_lags_on_ideal.yaml", "key 'vehicle.actuator.speed_lag': only one of 'motor_lag' and 'speed_lag'"},
+                      BadCase{"negative_motor_lag.yaml", "key 'vehicle.actuator.motor_lag': expected a number >= 0, found '-0.01'"},
+                      BadCase{"old_time_constant.yaml", "key 'vehicle.actuator.time_constant': expected 'motor_lag'"},
+                      // SPEC §10's divergence limits
+                      BadCase{"zero_position_limit.yaml", "key 'limits.position_error': expected a positive number, found '0'"},
+                      BadCase{"negative_speed_limit.yaml", "key 'limits.speed': expected a positive number, found '-5'"}),
     [](const auto& info) {
       std::string n = info.param.file;
       return n.substr(0, n.find('.'));

@@ -360,7 +360,7 @@ TEST(Hardening, PitchTorqueReachesHalfPiAsANamedDivergenceAtTheClosedFormTime) {
   const double u = std::numbers::pi / (beta * 0.3004 * 0.3004);  // t* = 0.3004 s, away from the grid
   char text[512];
   std::snprintf(text, sizeof text,
-                "name: pitch_over\nvehicle: {preset: paper, Jr: 0, actuator: {time_constant: 0}}\nduration: 1.0\ndt_ctrl: %.17g\n"
+                "name: pitch_over\nvehicle: {preset: paper, Jr: 0, actuator: {speed_lag: 0}}\nduration: 1.0\ndt_ctrl: %.17g\n"
                 "controller: open_loop\ninputs:\n  constant: {u_z: %.17g, u_theta: %.17g}\n",
                 dt, p.m * p.g, u);
   const fs::path dir = scratch("pitch_over");
@@ -369,7 +369,7 @@ TEST(Hardening, PitchTorqueReachesHalfPiAsANamedDivergenceAtTheClosedFormTime) {
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(slurp(dir / "out/summary.json"));
   EXPECT_EQ(j["status"], "diverged");
-  EXPECT_EQ(j["reason"], "|theta| reached pi/2");
+  EXPECT_EQ(j["diverged_reason"], "|theta| reached pi/2");
   const double t_star = std::sqrt(std::numbers::pi / (beta * u));
   EXPECT_NEAR(j["diverged_at"].get<double>(), std::ceil(t_star / dt) * dt, 1e-12);
   const std::string csv = slurp(dir / "out/trajectory.csv");
@@ -396,7 +396,7 @@ void write_synthetic_identification(const fs::path& dir, const std::string& free
   std::ostringstream y;
   y.precision(17);
   y << "name: synthetic\nvehicle:\n  preset: crazyflie2\n  Jxx: " << truth.Jxx << "\n  Jyy: " << truth.Jyy
-    << "\n  Jzz: " << truth.Jzz << "\n  Jr: 0\n  actuator: {kind: command, time_constant: " << truth.actuator.time_constant
+    << "\n  Jzz: " << truth.Jzz << "\n  Jr: 0\n  actuator: {kind: command, motor_lag: " << truth.actuator.motor_lag
     << ", c0: " << truth.actuator.c0 << ", c1: " << truth.actuator.c1 << ", c2: " << truth.actuator.c2 << "}\n  rotors:\n";
   for (const auto& r : truth.layout.rotors)
     y << "    - {position: [" << r.position(0) << ", " << r.position(1) << ", 0], spin: " << r.spin << "}\n";

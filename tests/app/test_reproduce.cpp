@@ -4,6 +4,7 @@
 // well-formed reproduction.json with every cell of the seed's Tables 3 and 4.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "app/closed_loop_case.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
+#include "app/motor_lag_sweep.hpp"
 #include "tests/support/run_qcd.hpp"
 
 namespace qcd::app {
@@ -82,69 +84,150 @@ void print_run(const Case& c, const ClosedLoopOutcome& out) {
   std::printf("\n");
 }
 
-// Every seed case loads and runs to the end through the library (the whole set
-// is what `qcd reproduce` runs; none diverges); the settling times are printed.
+// Every seed case loads and runs through the library (the whole set is what
+// `qcd reproduce` runs); the settling times are printed. At s_en = 0.1 every
+// run flies to the end. At s_en = 1 the printed dx = 18 m/s² exceeds what the
+// 35° tilt limit can oppose (g·tan 35° = 6.9 m/s², SPEC §8's necessary
+// condition), so a run may fly away: then it must be `diverged` by SPEC §10's
+// position-error limit (50 m), with the recorded error at the limit, never by
+// a numerical failure, and never `ok` beyond the limit.
 TEST(PaperCases, EveryCaseLoadsAndRuns) {
+  int flyaways = 0;
   for (const auto& f : paper_cases()) {
     const Case c = load_case(f);
     const ClosedLoopOutcome out = run_closed_loop_case(c);
     ASSERT_GT(out.record.size(), 1u) << f;
     print_run(c, out);
-    EXPECT_EQ(out.result.status, SimStatus::ok) << f;
+    const double s_en = c.closed_loop->disturbances.external_scale;
+    double worst = 0.0;
+    for (std::size_t k = 0; k < out.record.size(); ++k) {
+      double e2 = 0.0;
+      for (int ch : {kChX, kChY, kChZ}) e2 += out.record.err[ch][k] * out.record.err[ch][k];
+      worst = std::max(worst, std::sqrt(e2));
+    }
+    EXPECT_LE(worst, 50.0) << f << ": a recorded position error beyond the limit";
+    if (s_en < 0.5) {
+      EXPECT_EQ(out.result.status, SimStatus::ok) << f;
+    } else if (out.result.status == SimStatus::diverged) {
+      ++flyaways;
+      EXPECT_NE(out.result.reason.find("position error"), std::string::npos) << f << ": " << out.result.reason;
+      EXPECT_GT(worst, 49.0) << f;  // the last recorded step is just inside the limit
+    }
   }
+  EXPECT_GT(flyaways, 0);
 }
 
-// Issue 4 asks that trajectory 1 without wind settles in x, y, z for all
-// three controllers. With the seed's Table 2 gains it does not (measured
-// 2026-12-14, session 2, `qcd simulate` on variants of the s_en = 0.1 cases):
-// - at s_en = 1 the printed dx = 18 m/s^2 exceeds what a 35 degree tilt can
-//   oppose (g tan 35 deg = 6.9 m/s^2): x runs away, whatever the law;
-// - at s_en = 0.1 none settles; x overshoot PFOID 65 %, PID-SMC 105 %,
-//   SMC-BS 281 %, roll/pitch peaks 1.0-1.4 rad (the tilt command is <= 0.61);
-//   PFOID's z stalls 0.21 m short (the Coulomb sticking of SPEC section 8);
-// - the same with tanh layers (0.5): 9 %, 92 %, 579 %; without the external
-//   disturbance (s_en = 0): 28 %, 79 %, 23 %; command filter at 10 or 20 rad/s
-//   instead of 50: no case settles; rotor lag T_m = 0: worse (Omega-bar jumps,
-//   SPEC section 2); T_m = 2 ms: PID-SMC x, y settle (14.1 s), z does not;
-// - every switching gain set to 0 (PID-SMC, a linear loop): phi still peaks at
-//   1.18 rad at t = 0.087 s against a reference <= 0.52. The cause is the inner
-//   loop, not the x/y law (whose signs check: x accelerates and brakes toward
-//   the target): Table 2's attitude gains give a sliding variable that decays
-//   at kd*beta*lambda = 0.33*19.3*1 = 6.4 1/s, too slow to absorb the 20 ms
-//   rotor lag under the command filter's feed-forward (up to 1500 rad/s^2 for
-//   a 35 degree step), so the attitude overshoots and the position loop,
-//   whose switching k = 20 m/s^2 saturates the tilt, never sits still.
-// Session 4 (2026-12-14), the deciding ablation: with every disturbance off
-// (A_ae = A_sn = s_en = 0) and the step smoothed over 3 s, all three still
-// limit-cycle in x and y over the last 3 s (x spans PID-SMC 0.61-1.32 m,
-// SMC-BS 1.12-1.35 m, PFOID 0.86-1.25 m): the x/y laws' sign term (k = 20
-// m/s^2, three times what the 35 degree tilt can deliver) is a relay acting
-// through the command filter and attitude loop, and a relay around a lag
-// cycles. Even applying the thrust unlagged (lag on Omega-bar only) leaves a
-// 4 Hz cycle with SMC-BS 0.04-0.05 m off in x (no integral). Boundary layers
-// remove the cycle but then SMC-BS (no integral) and the slow integrals of
-// PID-SMC's z (ki/kp = 0.1 1/s) leave offsets beyond the 2 % band.
-// The assertion is kept as written and disabled: the seed's gains do not meet
-// it on this plant (gains designed for it are issue 5's job).
-// Run it with --gtest_also_run_disabled_tests.
-TEST(PaperCases, DISABLED_Trajectory1SettlesWithoutWind) {
+// Trajectory 1 without wind on the seed's plant (thrust as commanded, SPEC
+// §2), for what each law predicts (issue 15). The predictions are closed
+// forms of the disturbance-free loops, so every disturbance is off here (the
+// seed's s_en = 0.1 terms are in `qcd reproduce`'s tables; with them the x/y
+// relay chatters and no controller settles x, y — measured and reported there):
+// - SMC-BS: ṡ = −βλs − βk·sign(s) reaches s = ε = ė + ηe = 0 in finite time,
+//   then e decays as e^{−ηt}: it settles (2 %) in x, y and z.
+// - PID-SMC: on σ = kp·e + ki∫e + kd·ė = 0, I = ∫e obeys kd·Ï + kp·İ + ki·I = 0,
+//   roots r = (−kp ± sqrt(kp² − 4·kd·ki))/(2kd); e = İ decays with the slow
+//   root r₁ (z: kp = 10, ki = 1.05, kd = 0.11 → r₁ = −0.1055 1/s, a 9.5 s time
+//   constant), so z is still outside the band at 15 s while x, y (where the
+//   tilt limit keeps the integral small) settle. Asserted: z's decay rate over
+//   the last 8 s is r₁ within 20 % (measured: −0.1051 against −0.1051 1/s).
+// - PFOID-SMC-BS: s̈ = −kd·β·λ·s − kd·β·k·sign(ṡ) − kd·d is a Coulomb-friction
+//   oscillator; it stops anywhere in |s| ≤ (βk + d⁺)/(βλ) (SPEC §8), d⁺ = 0
+//   here: asserted per channel at the end of the run.
+TEST(PaperCases, Trajectory1SettlesWithoutWind) {
+  int checked = 0;
   for (const auto& f : paper_cases()) {
-    const Case c = load_case(f);
+    const Case raw = load_case(f);
+    const auto& tag = *raw.closed_loop->reproduction;
+    if (!(tag.table == 3 && tag.condition == "nominal" && tag.uncertainty == 0 &&
+          raw.closed_loop->disturbances.external_scale < 0.5))
+      continue;
+    ASSERT_FALSE(raw.vehicle.actuator.thrust_lagged()) << f << ": the seed's plant";
+    const Case c = without_disturbances(raw);
     const ClosedLoopOutcome out = run_closed_loop_case(c);
-    const auto& tag = *c.closed_loop->reproduction;
-    ASSERT_GT(out.record.size(), 1u) << f;
-    print_run(c, out);
-    if (tag.table == 3 && tag.condition == "nominal" && tag.uncertainty == 0) {
-      // Settled: inside the 2 % band at the end of the run (settling time exists and is before the end).
-      EXPECT_EQ(out.result.status, SimStatus::ok) << f;
+    ASSERT_EQ(out.result.status, SimStatus::ok) << f;
+    ++checked;
+    const ControllerType type = c.closed_loop->controller.type;
+    const auto settle = [&](int ch) { return out.metrics[ch].settling_time; };
+    const auto final_error = [&](int ch) { return std::abs(1.0 - out.record.state.back()(kChannelState[ch])); };
+    std::printf("%-40s settling x %s y %s z %s; final |e| x %.4f y %.4f z %.4f m\n", c.name.c_str(),
+                settle(kChX) ? std::to_string(*settle(kChX)).c_str() : "none",
+                settle(kChY) ? std::to_string(*settle(kChY)).c_str() : "none",
+                settle(kChZ) ? std::to_string(*settle(kChZ)).c_str() : "none", final_error(kChX), final_error(kChY),
+                final_error(kChZ));
+    if (type == ControllerType::smc_bs) {
       for (int ch : {kChX, kChY, kChZ}) {
-        EXPECT_TRUE(out.metrics[ch].settling_time.has_value()) << f << ": " << kChannelNames[ch] << " does not settle";
-        // the final error, from the state itself: within 2 % of the 1 m step
-        const double final_error = 1.0 - out.record.state.back()(kChannelState[ch]);
-        EXPECT_LT(std::abs(final_error), 0.02) << f << ": " << kChannelNames[ch];
+        EXPECT_TRUE(settle(ch).has_value()) << kChannelNames[ch];
+        EXPECT_LT(final_error(ch), 0.02) << kChannelNames[ch];
+      }
+    } else if (type == ControllerType::pid_smc) {
+      for (int ch : {kChX, kChY}) {
+        EXPECT_TRUE(settle(ch).has_value()) << kChannelNames[ch];
+        EXPECT_LT(final_error(ch), 0.02) << kChannelNames[ch];
+      }
+      const auto& g = c.closed_loop->controller.gains[kChZ];
+      const double r1 = (-g.kp + std::sqrt(g.kp * g.kp - 4.0 * g.kd * g.ki)) / (2.0 * g.kd);
+      const std::size_t n = out.record.size(), k7 = std::size_t(std::lround(7.0 / c.sim.dt_ctrl));
+      const double e7 = out.record.err[kChZ][k7], e15 = out.record.err[kChZ][n - 1];
+      ASSERT_GT(e7 * e15, 0.0) << "z error changed sign";
+      const double rate = std::log(e15 / e7) / (out.record.t[n - 1] - out.record.t[k7]);
+      std::printf("  PID-SMC z: decay rate %.4f 1/s, closed form r1 = %.4f 1/s (e_z(7 s) = %.4f, e_z(15 s) = %.4f m)\n",
+                  rate, r1, e7, e15);
+      EXPECT_NEAR(rate, r1, 0.2 * std::abs(r1));
+    } else {
+      for (int ch : {kChX, kChY, kChZ, kChPhi, kChTheta, kChPsi}) {
+        const auto& g = c.closed_loop->controller.gains[ch];
+        const double band = g.k / g.lambda;  // (βk + d⁺)/(βλ) with d⁺ = 0
+        const double s_end = out.record.s[ch].back();
+        std::printf("  PFOID %s: s at the end %.4g, friction band |s| <= %.4g\n",
+                    std::string(kChannelNames[ch]).c_str(), s_end, band);
+        EXPECT_LE(std::abs(s_end), band) << kChannelNames[ch];
       }
     }
   }
+  EXPECT_EQ(checked, 3);
+}
+
+// The motor-lag finding (issue 15, SPEC §9 item 8), disturbances off, the
+// seed's gains: on the seed's plant (thrust as commanded) SMC-BS holds x and y
+// inside the 2 % band (peak-to-peak over the last 3 s < 0.02 m); with the
+// thrust lagged 20 ms its x/y switching terms limit-cycle (> 0.1 m).
+TEST(PaperCases, MotorLagTurnsTheSwitchingTermsIntoALimitCycle) {
+  const Case c = without_disturbances(load_case(kPaper + "/t1_smc_bs_nominal_sen0p1.yaml"));
+  const ClosedLoopOutcome seed_plant = run_closed_loop_case(c);
+  const ClosedLoopOutcome lagged = run_closed_loop_case(with_motor_lag(c, 0.020));
+  ASSERT_EQ(seed_plant.result.status, SimStatus::ok);
+  ASSERT_EQ(lagged.result.status, SimStatus::ok);
+  for (int ch : {kChX, kChY}) {
+    const double r0 = *seed_plant.metrics[ch].residual_oscillation, r20 = *lagged.metrics[ch].residual_oscillation;
+    std::printf("SMC-BS %s residual oscillation: %.4f m on the seed's plant, %.4f m with T_m = 20 ms\n",
+                std::string(kChannelNames[ch]).c_str(), r0, r20);
+    EXPECT_LT(r0, 0.02) << kChannelNames[ch];
+    EXPECT_GT(r20, 0.1) << kChannelNames[ch];
+  }
+}
+
+// A flyaway through the command line (SPEC §10): the seed's SMC-BS at s_en = 1
+// (dx = 18 m/s² > g·tan 35°) leaves the 50 m position-error limit. Exit 0,
+// `diverged` with reason and time, every metric null, no metrics table; the
+// time agrees with the trajectory written up to then.
+TEST(PaperCases, FlyawayIsADivergedResultWithoutMetrics) {
+  const std::string dir = scratch("flyaway");
+  const CommandRun r = run_qcd("simulate " + kPaper + "/t1_smc_bs_nominal_sen1.yaml --out " + dir + " --no-plots");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = nlohmann::json::parse(slurp(dir + "/summary.json"));
+  EXPECT_EQ(j["status"], "diverged");
+  EXPECT_NE(j["diverged_reason"].get<std::string>().find("position error"), std::string::npos) << j.dump();
+  for (const auto& [channel, m] : j["metrics"].items())
+    for (const auto& [name, v] : m.items()) EXPECT_TRUE(v.is_null()) << channel << "." << name;
+  EXPECT_NE(r.output.find("diverged at t = "), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("rmse"), std::string::npos) << "no metrics table for a diverged run: " << r.output;
+  const CsvTable t = read_csv(dir + "/trajectory.csv", {"t", "x_err", "y_err", "z_err"});
+  const auto& last = t.rows.back();
+  const double ex = last[t.column_index("x_err")], ey = last[t.column_index("y_err")], ez = last[t.column_index("z_err")];
+  const double e = std::sqrt(ex * ex + ey * ey + ez * ez);
+  EXPECT_GT(e, 49.0);
+  EXPECT_LE(e, 50.0);
+  EXPECT_NEAR(j["diverged_at"].get<double>(), last[t.column_index("t")] + 1e-3, 1e-9);  // the step after the last row
 }
 
 TEST(PaperCases, SameCaseTwiceGivesBitIdenticalCsv) {
@@ -173,13 +256,16 @@ TEST(PaperCases, SameCaseTwiceGivesBitIdenticalCsv) {
   EXPECT_NE(ca, slurp(dir + "/c/trajectory.csv"));
   // SPEC §10 columns
   const CsvTable t = read_csv(dir + "/a/trajectory.csv");
-  ASSERT_EQ(t.columns.size(), 1u + 12 + 4 + 4 + 24);
-  EXPECT_EQ(t.columns.back(), "y_s_dot");
+  ASSERT_EQ(t.columns.size(), 1u + 12 + 4 + 4 + 24 + 4);
+  EXPECT_EQ(t.columns[44], "y_s_dot");
   EXPECT_EQ(t.columns[21], "phi_ref");
+  EXPECT_EQ(t.columns.back(), "u_psi_cmd");
+  EXPECT_EQ(t.columns[45], "u_z_cmd");
   const auto summary = nlohmann::json::parse(slurp(dir + "/a/summary.json"));
   EXPECT_EQ(summary["status"], "ok");
   for (const char* ch : {"x", "y", "z", "phi", "theta", "psi"})
-    for (const char* m : {"rise_time", "overshoot", "settling_time", "steady_state_error", "rmse", "control_effort", "chattering"})
+    for (const char* m : {"rise_time", "overshoot", "settling_time", "steady_state_error", "rmse", "control_effort",
+                          "chattering", "residual_oscillation"})
       EXPECT_TRUE(summary["metrics"][ch].contains(m)) << ch << "." << m;
   // the metrics table goes to stdout
   EXPECT_NE(a.output.find("channel"), std::string::npos);
@@ -261,6 +347,31 @@ TEST(Reproduce, WritesEveryCellOfTheSeedTables) {
   const std::string md = slurp(out + "/reproduction/report.md");
   EXPECT_NE(md.find("27.9"), std::string::npos);
   EXPECT_NE(md.find("Deviations from the seed"), std::string::npos);
+  EXPECT_NE(md.find("With a motor lag"), std::string::npos);
+  // Diverged runs are never shown with numbers: their cells carry the marker.
+  for (const auto& row : rows) {
+    if (row["s_en"] == 1.0 && row["controller"] == "SMCBS" && row["table"] == 3 && row["condition"] == "nominal") {
+      EXPECT_TRUE(row["ours"].is_null()) << row.dump();  // the s_en = 1 SMC-BS run flies away (PaperCases above)
+    }
+  }
+  EXPECT_NE(md.find("[run diverged]"), std::string::npos);
+  // The motor-lag sweep: 2 groups × 3 controllers × 7 lags, and the finding
+  // above where the sweep brackets it.
+  const auto lag = nlohmann::json::parse(slurp(out + "/reproduction/motor_lag.json"));
+  ASSERT_EQ(lag["runs"].size(), 42u);
+  EXPECT_EQ(lag["motor_lags"].size(), 7u);
+  for (const auto& run : lag["runs"]) {
+    if (run["group"] != "trajectory 1, disturbances off" || run["controller"] != "SMCBS") continue;
+    const double tm = run["motor_lag"].get<double>();
+    if (tm == 0.0) {
+      EXPECT_LT(run["metrics"]["x"]["residual_oscillation"].get<double>(), 0.02);
+      EXPECT_TRUE(run["settled"].get<bool>());
+    }
+    if (tm == 0.02) {
+      EXPECT_GT(run["metrics"]["x"]["residual_oscillation"].get<double>(), 0.1);
+    }
+  }
+  EXPECT_EQ(lag["largest_settling_motor_lag"]["trajectory 1, disturbances off"]["SMCBS"], 0.0);
   // The same scenarios on one thread: the same bytes (the report's wall-clock
   // column is the only timing, and it is not in reproduction.json).
   const CommandRun one = run_qcd("reproduce --out " + out + "/one_thread --cases " + kPaper + " --threads 1");

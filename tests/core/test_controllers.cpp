@@ -79,7 +79,8 @@ typename FlightController<T, TestGlWithRate<T>>::OperatorFactory gl_factory(doub
 // the controller's f and the plant's; the ideal ODE holds only when they agree.
 QuadParams exact_vehicle() {
   QuadParams p = paper_params();
-  p.actuator.time_constant = 0.0;
+  p.actuator.motor_lag = 0.0;  // thrust as commanded (the seed's plant)
+  p.actuator.speed_lag = 0.0;  // and no lag on the speeds either
   p.Jr = 0.0;
   return p;
 }
@@ -320,7 +321,13 @@ TEST(PfoidSmcBs, IntegerOrdersEqualPidSmcBsWithPlainIntegral) {
     g.kf = 0.0;
   }
   cfg.fractional.method = FractionalMethod::gl;  // SOE realises orders in (−1, 2) only; I^1 is order −1
-  const QuadParams plant = paper_params();  // with rotor lag and Jr: the two controllers must agree anyway
+  // With a 20 ms motor lag and Jr: the two controllers must agree anyway. Not
+  // the seed's plant: there the seed's relays (thrust as commanded, negative
+  // rotor thrusts) make the loop so sensitive that one rounding difference in
+  // a sign() decision moves the trajectory (measured: 26 in φ̇ after 4 s);
+  // this test compares the controllers, not that sensitivity.
+  QuadParams plant = paper_params();
+  plant.actuator.motor_lag = 0.02;
   SimOptions opt;
   opt.duration = 4.0;
   opt.dt_ctrl = 1e-3;

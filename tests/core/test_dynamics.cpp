@@ -93,13 +93,13 @@ TEST(Dynamics, GyroscopicTermMatchesSpec) {
   QuadParams q = p;
   q.actuator.kind = ActuatorKind::quadratic;
   const Vec4<double> speeds(600.0, 590.0, 620.0, 585.0);
-  const RotorOutput<double> out = rotor_output(q, speeds);
+  const RotorOutput<double> out = rotor_output(q, speeds, speeds);
   EXPECT_DOUBLE_EQ(out.omega_bar, 600.0 - 590.0 + 620.0 - 585.0);
 }
 
 TEST(Dynamics, Rk4IsFourthOrder) {
   QuadParams p = paper_params();
-  p.actuator.time_constant = 0.0;
+  p.actuator.speed_lag = 0.0;  // no lag at all (paper: no motor lag)
   Vec12<double> x0 = Vec12<double>::Zero();
   x0(kPhiDot) = 1.5;
   x0(kThetaDot) = -1.0;
@@ -139,7 +139,7 @@ TEST(Rotors, InverseMixingRoundTrips) {
     const Vec4<double> wrench = wrench_from_inputs(u, p.l);
     const ActuatorCommand<double> cmd = actuator_command(p.layout, p.actuator, wrench);
     EXPECT_FALSE(cmd.saturated) << p.name;
-    const RotorOutput<double> out = rotor_output(p, cmd.state);
+    const RotorOutput<double> out = rotor_output(p, lag_target(p.actuator, cmd.state), cmd.state);
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(out.inputs(i), u(i), 1e-12 * hover) << p.name << " input " << i;
   }
 }
@@ -167,7 +167,7 @@ TEST(Rotors, PlusLayoutMatchesSpecMixing) {
   QuadParams p = paper_params();
   p.actuator.kind = ActuatorKind::quadratic;
   const Vec4<double> w(600, 610, 590, 605);
-  const RotorOutput<double> out = rotor_output(p, w);
+  const RotorOutput<double> out = rotor_output(p, w, w);
   const double s1 = w(0) * w(0), s2 = w(1) * w(1), s3 = w(2) * w(2), s4 = w(3) * w(3);
   EXPECT_NEAR(out.inputs(kUz), p.kf * (s1 + s2 + s3 + s4), 1e-12);
   EXPECT_NEAR(out.inputs(kUPhi), p.kf * (s2 - s4), 1e-12);
@@ -187,7 +187,7 @@ TEST(Models, EulerAndRigidBodyAgreeAtHover) {
     x(kXDot) = 1.0;
     const Vec4<double> u(p.m * p.g * 1.02, 0.003 * p.m * p.g, -0.002 * p.m * p.g, 1e-4);
     const ActuatorCommand<double> cmd = actuator_command(p.layout, p.actuator, wrench_from_inputs(u, p.l));
-    const RotorOutput<double> rotors = rotor_output(p, cmd.state);
+    const RotorOutput<double> rotors = rotor_output(p, lag_target(p.actuator, cmd.state), cmd.state);
     const Vec12<double> de = euler_derivative(p, x, rotors.inputs, rotors.omega_bar, kNoDisturbance);
     const RigidVec<double> s = rigid_from_euler(x);
     const RigidVec<double> ds = rigid_body_derivative(p, s, rotors, kZero3, kZero3);

@@ -200,3 +200,31 @@ TEST(Metrics, RejectsBadSignals) {
 
 }  // namespace
 }  // namespace qcd
+
+namespace qcd {
+namespace {
+
+// Residual oscillation (issue 15): peak-to-peak of e over the last 3 s. A
+// settled step with a 0.05 m, 2 Hz limit cycle on top gives 2·0.05 = 0.1 m
+// (the samples hit the sine's peaks at dt = 1e-3: 2 Hz has a period of 500
+// samples); a first-order step decaying with τ = 0.8 s gives
+// e(12 − 3) − e(12) = e^{−9/τ} − e^{−12/τ}.
+TEST(Metrics, ResidualOscillationIsPeakToPeakOverTheLastThreeSeconds) {
+  const Signals cyc = sample(15.0, 1e-3, [](double) { return 1.0; }, [](double t) {
+    return 1.0 - std::exp(-t) + 0.05 * std::sin(2.0 * std::numbers::pi * 2.0 * t);
+  });
+  const ChannelMetrics m = channel_metrics(cyc.t, cyc.ref, cyc.out, {});
+  ASSERT_TRUE(m.residual_oscillation.has_value());
+  // the exponential still moves by e^{−12} − e^{−15} ≈ 5.8e-6 over the window
+  EXPECT_NEAR(*m.residual_oscillation, 0.1, 1e-5);
+  // ±0.05 m never fits the 2 % band: the last exit is in the last period (0.5 s)
+  ASSERT_TRUE(m.settling_time.has_value());
+  EXPECT_GT(*m.settling_time, 14.5);
+  const double tau = 0.8;
+  const Signals dec = sample(12.0, 1e-3, [](double) { return 1.0; }, [&](double t) { return 1.0 - std::exp(-t / tau); });
+  const ChannelMetrics d = channel_metrics(dec.t, dec.ref, dec.out, {});
+  EXPECT_NEAR(*d.residual_oscillation, std::exp(-9.0 / tau) - std::exp(-12.0 / tau), 1e-15);
+}
+
+}  // namespace
+}  // namespace qcd

@@ -25,9 +25,9 @@ template Vec12<Jet16> euler_derivative<Jet16>(const QuadParamsTpl<Jet16>&, const
 template Vec12<Interval> euler_derivative<Interval>(const QuadParamsTpl<Interval>&, const Vec12<Interval>&,
                                                     const Vec4<Interval>&, const Interval&, const Vec6<Interval>&);
 template PlantVec<Jet16> plant_derivative<Jet16>(const QuadParamsTpl<Jet16>&, const PlantVec<Jet16>&,
-                                                 const Vec4<Jet16>&, const Vec6<Jet16>&);
+                                                 const ActuatorHold<Jet16>&, const Vec6<Jet16>&);
 template PlantVec<Interval> plant_derivative<Interval>(const QuadParamsTpl<Interval>&, const PlantVec<Interval>&,
-                                                       const Vec4<Interval>&, const Vec6<Interval>&);
+                                                       const ActuatorHold<Interval>&, const Vec6<Interval>&);
 template RigidVec<Jet16> rigid_body_derivative<Jet16>(const QuadParamsTpl<Jet16>&, const RigidVec<Jet16>&,
                                                       const RotorOutput<Jet16>&, const Vec3<Jet16>&,
                                                       const Vec3<Jet16>&);

@@ -145,7 +145,7 @@ TEST_F(RealLog, WritesALoadableVehicleAndAReport) {
   const YamlReader root = YamlReader::open(*out_ + "/vehicle.yaml");
   const QuadParams p = read_vehicle(root, "vehicle");
   EXPECT_EQ(p.actuator.kind, ActuatorKind::command);
-  EXPECT_DOUBLE_EQ(p.actuator.time_constant, value("T_m"));
+  EXPECT_DOUBLE_EQ(p.actuator.motor_lag, value("T_m"));
   EXPECT_DOUBLE_EQ(p.actuator.c2, value("c2"));
   EXPECT_DOUBLE_EQ(p.Jxx, value("Jxx"));
   EXPECT_DOUBLE_EQ(p.layout.yaw_per_thrust, value("K_tau"));
@@ -195,7 +195,7 @@ std::string synthetic_case(const std::string& free, const std::string& windows =
   std::ostringstream y;
   y.precision(17);
   y << "name: synthetic\nvehicle:\n  preset: crazyflie2\n  Jxx: " << p.Jxx << "\n  Jyy: " << p.Jyy << "\n  Jzz: " << p.Jzz
-    << "\n  Jr: 0\n  actuator: {kind: command, time_constant: " << p.actuator.time_constant << ", c0: " << p.actuator.c0
+    << "\n  Jr: 0\n  actuator: {kind: command, motor_lag: " << p.actuator.motor_lag << ", c0: " << p.actuator.c0
     << ", c1: " << p.actuator.c1 << ", c2: " << p.actuator.c2 << "}\n";
   y << "  rotors:\n";
   for (const auto& r : p.layout.rotors)

@@ -40,7 +40,7 @@ struct SyntheticOptions {
 /// The true vehicle of the synthetic tests (Crazyflie-like, c0 ≠ 0).
 inline QuadParams synthetic_truth() {
   QuadParams p = crazyflie2_params();
-  p.actuator.time_constant = 0.035;
+  p.actuator.motor_lag = 0.035;
   p.actuator.c0 = 2.0e-3;
   p.actuator.c1 = 0.07;
   p.actuator.c2 = 0.095;
@@ -80,7 +80,7 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
     for (double c : o.cutoffs)
       if (t >= c && t < c + 0.04) u.setZero();
     // Record the sample at t (before the step), as a logger would.
-    const RotorOutput<double> rot = rotor_output(p, a);
+    const RotorOutput<double> rot = rotor_output(p, a, a);  // `command`: the thrust follows the lagged state
     const Vec3<double> sf = specific_force(p, s, rot, Vec3<double>(Vec3<double>::Zero()));
     log.t.push_back(t);
     log.gyro.push_back(omega + o.sigma_gyro * Vec3<double>(gauss(rng), gauss(rng), gauss(rng)));
@@ -112,7 +112,7 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
       RigidVec<double> ys = y.head<13>();
       const Vec4<double> ya = y.tail<4>();
       Full d;
-      d.head<13>() = rigid_body_derivative(p, ys, rotor_output(p, ya), Vec3<double>(Vec3<double>::Zero()), o.torque_bias);
+      d.head<13>() = rigid_body_derivative(p, ys, rotor_output(p, ya, ya), Vec3<double>(Vec3<double>::Zero()), o.torque_bias);
       d.tail<4>() = actuator_rate(p.actuator, ya, u_plant);
       return d;
     };
