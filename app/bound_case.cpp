@@ -3,8 +3,6 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
-#include <set>
-#include <sstream>
 
 #include "app/case_file.hpp"
 #include "app/errors.hpp"
@@ -17,13 +15,6 @@ namespace {
 using verify::BoundProblem;
 using verify::BoundVar;
 
-std::string fmt(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
-}
-
 /// A number (fixed) or [lower, upper]; `nominal` enables {relative: r}.
 void read_range(const YamlReader& r, const std::string& key, BoundProblem* p, int var, const double* nominal = nullptr) {
   double lo, hi;
@@ -35,7 +26,7 @@ void read_range(const YamlReader& r, const std::string& key, BoundProblem* p, in
     if (!nominal) r.fail(key, "a number or [lower, upper]", "a mapping");
     const YamlReader m = r.map(key);
     const double rel = m.positive_number("relative", true);
-    if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", fmt(rel));
+    if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", exact_text(rel));
     m.finish();
     lo = *nominal * (1.0 - rel);
     hi = *nominal * (1.0 + rel);
@@ -43,7 +34,7 @@ void read_range(const YamlReader& r, const std::string& key, BoundProblem* p, in
     lo = hi = r.number(key);
   }
   if (lo > hi)
-    r.fail(key, "an interval [lower, upper] with lower <= upper", "an empty box [" + fmt(lo) + ", " + fmt(hi) + "]");
+    r.fail(key, "an interval [lower, upper] with lower <= upper", "an empty box [" + exact_text(lo) + ", " + exact_text(hi) + "]");
   p->set(BoundVar(var), lo, hi);
 }
 
@@ -65,23 +56,6 @@ void read_disturbances(const YamlReader& d, BoundProblem* p) {
     w.finish();
   }
   d.finish();
-}
-
-std::vector<Channel> read_channels(const YamlReader& b) {
-  const YAML::Node n = b.node("channels");
-  if (!n.IsSequence() || n.size() == 0) b.fail("channels", "a non-empty list of channel names", "something else");
-  std::vector<Channel> out;
-  std::set<int> seen;
-  for (std::size_t i = 0; i < n.size(); ++i) {
-    const std::string name = n[i].IsScalar() ? n[i].as<std::string>() : std::string("a non-scalar");
-    int found = -1;
-    for (int c = 0; c < kChannelCount; ++c)
-      if (name == kChannelNames[c]) found = c;
-    if (found < 0) b.fail("channels", "channel names among phi, theta, psi, z, x, y", "'" + name + "'");
-    if (!seen.insert(found).second) b.fail("channels", "each channel once", "'" + name + "' twice");
-    out.push_back(Channel(found));
-  }
-  return out;
 }
 
 void read_options(const YamlReader& o, verify::BoundOptions* opt) {
@@ -114,12 +88,12 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
   if (b.has("horizon")) horizon = b.number("horizon");
   if (std::isnan(horizon)) b.fail("horizon", "a horizon T > 0 (s), or a top-level 'duration'", "neither");
   if (!(horizon > 0.0)) {
-    if (b.has("horizon")) b.fail("horizon", "a horizon T > 0 (s)", fmt(horizon));
-    root.fail("duration", "a horizon T > 0 (s)", fmt(horizon));
+    if (b.has("horizon")) b.fail("horizon", "a horizon T > 0 (s)", exact_text(horizon));
+    root.fail("duration", "a horizon T > 0 (s)", exact_text(horizon));
   }
   c.problem = BoundProblem::with_nominal(nominal, horizon);
   BoundProblem& p = c.problem;
-  if (b.has("channels")) p.channels = read_channels(b);
+  if (b.has("channels")) p.channels = read_channel_list(b, "channels");
   if (b.has("disturbances")) read_disturbances(b.map("disturbances"), &p);
   if (b.has("states")) {
     const YamlReader s = b.map("states");
@@ -131,7 +105,7 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
     for (const char* key : {"phi", "theta"}) {
       const int v = verify::state_var(std::string(key) == "phi" ? kPhi : kTheta);
       if (std::max(std::abs(p.lower[v]), std::abs(p.upper[v])) >= std::numbers::pi / 2)
-        s.fail(key, "|angle| below pi/2 (rad)", "[" + fmt(p.lower[v]) + ", " + fmt(p.upper[v]) + "]");
+        s.fail(key, "|angle| below pi/2 (rad)", "[" + exact_text(p.lower[v]) + ", " + exact_text(p.upper[v]) + "]");
     }
   }
   if (b.has("inputs")) {
@@ -154,7 +128,7 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
       const bool jr = std::string(named[i].first) == "Jr";
       if (jr ? p.lower[vars[i]] < 0.0 : !(p.lower[vars[i]] > 0.0))
         q.fail(named[i].first, jr ? "a range with lower >= 0" : "a range with lower > 0",
-               "[" + fmt(p.lower[vars[i]]) + ", " + fmt(p.upper[vars[i]]) + "]");
+               "[" + exact_text(p.lower[vars[i]]) + ", " + exact_text(p.upper[vars[i]]) + "]");
     }
     for (const char* k : {"kf", "km"})
       if (q.has(k))

@@ -1,8 +1,6 @@
 #include "app/certify_case.hpp"
 
 #include <filesystem>
-#include <set>
-#include <sstream>
 
 #include "app/bound_case.hpp"
 #include "app/closed_loop_case.hpp"
@@ -16,34 +14,10 @@ namespace {
 using verify::kParamCount;
 using verify::kParamNames;
 
-std::string fmt(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
-}
-
 std::string param_list() {
   std::string s;
   for (auto n : kParamNames) s += (s.empty() ? "" : ", ") + std::string(n);
   return s;
-}
-
-std::vector<Channel> read_channels(const YamlReader& r, const std::string& key) {
-  const YAML::Node n = r.node(key);
-  if (!n.IsSequence() || n.size() == 0) r.fail(key, "a non-empty list of channel names", "something else");
-  std::vector<Channel> out;
-  std::set<int> seen;
-  for (std::size_t i = 0; i < n.size(); ++i) {
-    const std::string name = n[i].IsScalar() ? n[i].as<std::string>() : std::string("a non-scalar");
-    int found = -1;
-    for (int c = 0; c < kChannelCount; ++c)
-      if (name == kChannelNames[c]) found = c;
-    if (found < 0) r.fail(key, "channel names among phi, theta, psi, z, x, y", "'" + name + "'");
-    if (!seen.insert(found).second) r.fail(key, "each channel once", "'" + name + "' twice");
-    out.push_back(Channel(found));
-  }
-  return out;
 }
 
 }  // namespace
@@ -66,7 +40,7 @@ CertifyCase load_certify_case(const std::string& path) {
   o.bound = b.options;
 
   const YamlReader s = case_section(c, "certify");
-  o.channels = s.has("channels") ? read_channels(s, "channels") : b.problem.channels;
+  o.channels = s.has("channels") ? read_channel_list(s, "channels") : b.problem.channels;
   // Gains: the controller section; with an explicit gains mapping every certified channel must be there.
   const YAML::Node ctl = c.document["controller"];
   if (ctl.IsMap() && ctl["gains"] && ctl["gains"].IsMap()) {
@@ -97,7 +71,7 @@ CertifyCase load_certify_case(const std::string& path) {
       } else if (q.is_map(key)) {
         const YamlReader m = q.map(key);
         const double rel = m.positive_number("relative", true);
-        if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", fmt(rel));
+        if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", exact_text(rel));
         m.finish();
         lo = nominal[j] * (1.0 - rel);
         hi = nominal[j] * (1.0 + rel);
@@ -105,7 +79,7 @@ CertifyCase load_certify_case(const std::string& path) {
         lo = hi = q.number(key);
       }
       if (!(lo <= hi))
-        q.fail(key, "a range [lower, upper] with lower <= upper", "[" + fmt(lo) + ", " + fmt(hi) + "]");
+        q.fail(key, "a range [lower, upper] with lower <= upper", "[" + exact_text(lo) + ", " + exact_text(hi) + "]");
       o.box.lower[j] = lo;
       o.box.upper[j] = hi;
     }
@@ -123,7 +97,7 @@ CertifyCase load_certify_case(const std::string& path) {
     }
   }
   o.width_limit = s.positive_number("width_limit", o.width_limit);
-  if (o.width_limit > 1.0) s.fail("width_limit", "a relative width in (0, 1]", fmt(o.width_limit));
+  if (o.width_limit > 1.0) s.fail("width_limit", "a relative width in (0, 1]", exact_text(o.width_limit));
   o.max_boxes = s.integer("max_boxes", o.max_boxes, 1, 100'000'000L);
   o.time_limit = s.positive_number("time_limit", o.time_limit);
   std::vector<int> uncertain;
@@ -135,7 +109,7 @@ CertifyCase load_certify_case(const std::string& path) {
     cc.margins = m.boolean("enabled", true);
     cc.margin_tolerance = m.positive_number("tolerance", cc.margin_tolerance);
     cc.margin_max = m.positive_number("max", cc.margin_max);
-    if (cc.margin_max >= 1.0) m.fail("max", "a relative half-width below 1", fmt(cc.margin_max));
+    if (cc.margin_max >= 1.0) m.fail("max", "a relative half-width below 1", exact_text(cc.margin_max));
     if (m.has("parameters")) {
       cc.margin_parameters.clear();
       const YAML::Node n = m.node("parameters");

@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -22,6 +21,7 @@
 #include "app/commands.hpp"
 #include "app/interrupt.hpp"
 #include "app/csv.hpp"
+#include "core/parallel.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
 
@@ -263,25 +263,17 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     // index, so the runs (and the certificate) do not depend on the thread
     // count. No Ipopt here: the closed loop is thread-safe (qcd reproduce).
     std::vector<std::optional<FalsificationRun>> slots(pts.size());
-    std::atomic<std::size_t> next{0};
     std::mutex io;
     std::size_t finished = 0;
-    auto worker = [&] {
-      for (;;) {
-        const std::size_t i = next++;
-        if (i >= pts.size() || g_interrupt.load()) return;
-        FalsificationRun r = simulate_point(cc, pts[i].second, pts[i].first);
-        std::lock_guard<std::mutex> lock(io);
-        slots[i] = std::move(r);
-        std::fprintf(stderr, "certify: falsification run %zu/%zu done (%s)\n", ++finished, pts.size(),
-                     pts[i].first.c_str());
-      }
-    };
-    const int threads = std::max(1, std::min<int>(cc.falsification_threads, int(pts.size())));
-    std::vector<std::thread> pool;
-    for (int k = 1; k < threads; ++k) pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool) t.join();
+    parallel_for(int(pts.size()), std::max(1, cc.falsification_threads), [&](int k) {
+      const std::size_t i = std::size_t(k);
+      if (g_interrupt.load()) return;
+      FalsificationRun r = simulate_point(cc, pts[i].second, pts[i].first);
+      std::lock_guard<std::mutex> lock(io);
+      slots[i] = std::move(r);
+      std::fprintf(stderr, "certify: falsification run %zu/%zu done (%s)\n", ++finished, pts.size(),
+                   pts[i].first.c_str());
+    });
     for (auto& r : slots)
       if (r) runs.push_back(std::move(*r));
   }
@@ -534,26 +526,12 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     std::error_code ec;
     const bool have_t5 = fs::exists(t5, ec);
     if (have_t5) {
-      // A text column (channel) beside numbers: read the few lines directly.
-      std::ifstream in(t5);
-      std::string line;
-      std::vector<std::string> header;
-      while (std::getline(in, line)) {
-        if (line.empty() || line[0] == '#') continue;
-        std::vector<std::string> cells;
-        std::stringstream ls(line);
-        for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
-        if (header.empty()) {
-          header = cells;
-          continue;
-        }
-        auto col = [&](const std::string& name) {
-          for (std::size_t k = 0; k < header.size() && k < cells.size(); ++k)
-            if (header[k] == name) return std::strtod(cells[k].c_str(), nullptr);
-          return std::nan("");
-        };
+      // A text column (channel) beside numbers.
+      const TextCsv csv = read_text_csv(t5.string());
+      for (const TextCsv::Row& row : csv.rows) {
+        auto col = [&](const std::string& name) { return std::strtod(row.fields[csv.column_index(name)].c_str(), nullptr); };
         for (int k = 0; k < kChannelCount; ++k)
-          if (!cells.empty() && cells[0] == kChannelNames[k])
+          if (row.fields[0] == kChannelNames[k])
             seed[k] = {col("lambda"), col("k"), col("lambda_bound_1_over_b_kd"), col("k_bound_dplus_over_b")};
       }
     }

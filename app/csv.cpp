@@ -30,14 +30,77 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+std::string missing_column(const std::string& path, const std::string& name, const std::vector<std::string>& columns) {
+  std::string present;
+  for (const auto& c : columns) present += (present.empty() ? "" : ", ") + c;
+  return path + ": missing column '" + name + "' (columns present: " + present + ")";
+}
+
+/// The one CSV tokenizer: comment and blank lines skipped, the first other
+/// line the header (no empty names), every later line split into trimmed
+/// fields and checked against the header's count, then handed to on_row in
+/// file order. Throws InputError naming origin and line.
+template <class OnRow>
+std::vector<std::string> tokenize_csv(const std::string& text, const std::string& origin, OnRow&& on_row) {
+  std::istringstream in(text);
+  std::string line;
+  long line_no = 0;
+  bool have_header = false;
+  std::vector<std::string> columns;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    std::vector<std::string> fields = split(t);
+    if (!have_header) {
+      columns = fields;
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        if (fields[i].empty())
+          throw InputError(origin + ":" + std::to_string(line_no) + ": header has an empty column name (column " +
+                           std::to_string(i + 1) + ")");
+      }
+      have_header = true;
+      continue;
+    }
+    if (fields.size() != columns.size())
+      throw InputError(origin + ":" + std::to_string(line_no) + ": expected " + std::to_string(columns.size()) +
+                       " fields as in the header, found " + std::to_string(fields.size()));
+    on_row(line_no, columns, std::move(fields));
+  }
+  if (!have_header) throw InputError(origin + ": empty file, expected a header row and data rows");
+  return columns;
+}
+
+std::string slurp_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open file for reading");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
 }  // namespace
+
+std::size_t TextCsv::column_index(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return i;
+  throw InputError(missing_column(path, name, columns));
+}
+
+TextCsv read_text_csv(const std::string& path) {
+  TextCsv table;
+  table.path = path;
+  table.columns = tokenize_csv(slurp_file(path), path, [&](long line, const std::vector<std::string>&,
+                                                           std::vector<std::string> fields) {
+    table.rows.push_back({line, std::move(fields)});
+  });
+  return table;
+}
 
 std::size_t CsvTable::column_index(const std::string& name) const {
   for (std::size_t i = 0; i < columns.size(); ++i)
     if (columns[i] == name) return i;
-  std::string present;
-  for (const auto& c : columns) present += (present.empty() ? "" : ", ") + c;
-  throw InputError(path + ": missing column '" + name + "' (columns present: " + present + ")");
+  throw InputError(missing_column(path, name, columns));
 }
 
 std::vector<double> CsvTable::column(const std::string& name) const {
@@ -51,55 +114,30 @@ std::vector<double> CsvTable::column(const std::string& name) const {
 CsvTable parse_csv(const std::string& text, const std::string& origin, const std::vector<std::string>& required) {
   CsvTable table;
   table.path = origin;
-  std::istringstream in(text);
-  std::string line;
-  long line_no = 0;
-  bool have_header = false;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string t = trim(line);
-    if (t.empty() || t[0] == '#') continue;
-    std::vector<std::string> fields = split(t);
-    if (!have_header) {
-      table.columns = fields;
-      for (std::size_t i = 0; i < fields.size(); ++i) {
-        if (fields[i].empty())
-          throw InputError(origin + ":" + std::to_string(line_no) + ": header has an empty column name (column " +
-                           std::to_string(i + 1) + ")");
-      }
-      have_header = true;
-      continue;
-    }
-    if (fields.size() != table.columns.size())
-      throw InputError(origin + ":" + std::to_string(line_no) + ": expected " + std::to_string(table.columns.size()) +
-                       " fields as in the header, found " + std::to_string(fields.size()));
+  table.columns = tokenize_csv(text, origin, [&](long line_no, const std::vector<std::string>& columns,
+                                                 std::vector<std::string> fields) {
     std::vector<double> row(fields.size());
     for (std::size_t i = 0; i < fields.size(); ++i) {
       const std::string& f = fields[i];
       double v = 0.0;
       const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
       if (f.empty() || ec != std::errc() || ptr != f.data() + f.size())
-        throw InputError(origin + ":" + std::to_string(line_no) + ": column '" + table.columns[i] +
+        throw InputError(origin + ":" + std::to_string(line_no) + ": column '" + columns[i] +
                          "': expected a number, found '" + f + "'");
       if (!std::isfinite(v))
-        throw InputError(origin + ":" + std::to_string(line_no) + ": column '" + table.columns[i] +
+        throw InputError(origin + ":" + std::to_string(line_no) + ": column '" + columns[i] +
                          "': expected a finite number, found '" + f + "'");
       row[i] = v;
     }
     table.rows.push_back(std::move(row));
-  }
-  if (!have_header) throw InputError(origin + ": empty file, expected a header row and data rows");
+  });
   for (const auto& name : required) table.column_index(name);
   if (table.rows.empty()) throw InputError(origin + ": no data rows after the header");
   return table;
 }
 
 CsvTable read_csv(const std::string& path, const std::vector<std::string>& required) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open file for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return parse_csv(buffer.str(), path, required);
+  return parse_csv(slurp_file(path), path, required);
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

@@ -17,6 +17,28 @@ struct CsvTable {
   std::vector<double> column(const std::string& name) const;
 };
 
+/// A CSV whose fields may be text (the seed's tables): the header and every
+/// data row's trimmed fields with the line they came from.
+struct TextCsv {
+  struct Row {
+    long line = 0;
+    std::vector<std::string> fields;
+  };
+  std::string path;
+  std::vector<std::string> columns;
+  std::vector<Row> rows;
+
+  /// Index of a column; throws InputError naming the file and the columns present.
+  std::size_t column_index(const std::string& name) const;
+  /// "path:line" of a row, for messages.
+  std::string where(const Row& row) const { return path + ":" + std::to_string(row.line); }
+};
+
+/// Reads a CSV with one header row, fields kept as text; '#' lines are
+/// comments; a row with another field count than the header, or a file
+/// without a header, throws InputError naming the file and line.
+TextCsv read_text_csv(const std::string& path);
+
 /// Reads a CSV with one header row; '#' lines are comments. Every field must
 /// parse as a finite number; a row with too few or too many fields, a NaN, an
 /// empty file or a header without the `required` columns throws InputError

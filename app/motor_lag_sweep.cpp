@@ -10,8 +10,9 @@
 
 #include "app/closed_loop_case.hpp"
 #include "app/interrupt.hpp"
-#include "design/parallel.hpp"
+#include "core/parallel.hpp"
 #include "reports/gnuplot.hpp"
+#include "core/timing.hpp"
 
 namespace qcd::app {
 
@@ -103,7 +104,7 @@ LagSweep run_motor_lag_sweep(const std::vector<LagSweepGroup>& groups, const std
   std::mutex io;
   std::size_t finished = 0;
   const auto start = std::chrono::steady_clock::now();
-  design::detail::parallel_for(int(jobs.size()), threads, [&](int i) {
+  parallel_for(int(jobs.size()), threads, [&](int i) {
     if (interrupted.load()) return;
     Job& j = jobs[std::size_t(i)];
     const ClosedLoopOutcome out = run_closed_loop_case(with_motor_lag(*j.c, j.run.motor_lag));
@@ -111,7 +112,7 @@ LagSweep run_motor_lag_sweep(const std::vector<LagSweepGroup>& groups, const std
     if (out.result.status == SimStatus::ok) j.run.metrics = out.metrics;
     j.run.done = true;
     std::lock_guard<std::mutex> lock(io);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double elapsed = seconds_since(start);
     std::fprintf(stderr, "qcd reproduce: motor lag [%zu/%zu] %s, %s, T_m = %s: %s (%.1f s elapsed)\n", ++finished,
                  jobs.size(), j.run.group.c_str(), j.run.controller.c_str(), ms(j.run.motor_lag).c_str(),
                  status_text(j.run).c_str(), elapsed);

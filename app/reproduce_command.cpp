@@ -13,7 +13,6 @@
 #include <map>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -22,11 +21,13 @@
 #include "app/commands.hpp"
 #include "app/interrupt.hpp"
 #include "app/motor_lag_sweep.hpp"
+#include "core/parallel.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "reports/closed_loop_plots.hpp"
 #include "reports/document.hpp"
 #include "reports/index_page.hpp"
+#include "core/timing.hpp"
 
 namespace qcd::app {
 
@@ -49,14 +50,6 @@ struct SeedRow {
   std::array<double, 6> values{};  // x, y, z, phi, theta, psi
 };
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, ',')) out.push_back(f);
-  return out;
-}
-
 double parse_number(const std::string& text, const std::string& where) {
   try {
     std::size_t used = 0;
@@ -70,25 +63,15 @@ double parse_number(const std::string& text, const std::string& where) {
 
 // The seed's tables as copied into cases/paper (comment lines start with '#').
 std::vector<SeedRow> read_seed_table(const std::string& path, int table) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open file (the seed's table; copy it from the paper's CSVs)");
-  std::vector<SeedRow> rows;
-  std::string line;
-  int line_no = 0;
-  bool header = false;
+  if (!fs::exists(path)) throw InputError(path + ": cannot open file (the seed's table; copy it from the paper's CSVs)");
+  const TextCsv csv = read_text_csv(path);
   const std::size_t fields = table == 3 ? 10 : 7;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#') continue;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto f = split(line);
-    const std::string where = path + ":" + std::to_string(line_no);
-    if (f.size() != fields)
-      throw InputError(where + ": expected " + std::to_string(fields) + " fields, found " + std::to_string(f.size()));
-    if (!header) {
-      header = true;
-      continue;
-    }
+  if (csv.columns.size() != fields)
+    throw InputError(path + ": expected " + std::to_string(fields) + " columns, found " + std::to_string(csv.columns.size()));
+  std::vector<SeedRow> rows;
+  for (const TextCsv::Row& line : csv.rows) {
+    const auto& f = line.fields;
+    const std::string where = csv.where(line);
     SeedRow r;
     r.table = table;
     std::size_t first = 1;
@@ -177,44 +160,36 @@ std::optional<double> position_rmse(const Scenario* s) {
 }
 
 void run_all(std::vector<Scenario>* scenarios, int threads) {
-  std::atomic<std::size_t> next{0};
   std::mutex io;
   std::size_t finished = 0;
   const auto start = std::chrono::steady_clock::now();
-  auto worker = [&] {
-    for (;;) {
-      if (g_interrupted.load()) return;
-      const std::size_t i = next.fetch_add(1);
-      if (i >= scenarios->size()) return;
-      Scenario& s = (*scenarios)[i];
-      const auto t0 = std::chrono::steady_clock::now();
-      ClosedLoopOutcome out = run_closed_loop_case(s.c);
-      s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      s.result = out.result;
-      s.metrics = out.metrics;
-      s.signals = run_signals(out.record, s.controller);
-      // keep the figures light: every 10th sample
-      reports::RunSignals light;
-      light.label = s.signals.label;
-      for (std::size_t k = 0; k < s.signals.t.size(); k += 10) {
-        light.t.push_back(s.signals.t[k]);
-        for (int c = 0; c < 6; ++c) {
-          light.output[c].push_back(s.signals.output[c][k]);
-          light.reference[c].push_back(s.signals.reference[c][k]);
-        }
+  parallel_for(int(scenarios->size()), threads, [&](int i) {
+    if (g_interrupted.load()) return;
+    Scenario& s = (*scenarios)[std::size_t(i)];
+    const auto t0 = std::chrono::steady_clock::now();
+    ClosedLoopOutcome out = run_closed_loop_case(s.c);
+    s.seconds = seconds_since(t0);
+    s.result = out.result;
+    s.metrics = out.metrics;
+    s.signals = run_signals(out.record, s.controller);
+    // keep the figures light: every 10th sample
+    reports::RunSignals light;
+    light.label = s.signals.label;
+    for (std::size_t k = 0; k < s.signals.t.size(); k += 10) {
+      light.t.push_back(s.signals.t[k]);
+      for (int c = 0; c < 6; ++c) {
+        light.output[c].push_back(s.signals.output[c][k]);
+        light.reference[c].push_back(s.signals.reference[c][k]);
       }
-      s.signals = std::move(light);
-      s.done = true;
-      std::lock_guard<std::mutex> lock(io);
-      ++finished;
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "qcd reproduce: [%zu/%zu] %s: %s (%.2f s; %.1f s elapsed)\n", finished, scenarios->size(),
-                   s.c.name.c_str(), status_text(s).c_str(), s.seconds, elapsed);
     }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < threads; ++k) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+    s.signals = std::move(light);
+    s.done = true;
+    std::lock_guard<std::mutex> lock(io);
+    ++finished;
+    const double elapsed = seconds_since(start);
+    std::fprintf(stderr, "qcd reproduce: [%zu/%zu] %s: %s (%.2f s; %.1f s elapsed)\n", finished, scenarios->size(),
+                 s.c.name.c_str(), status_text(s).c_str(), s.seconds, elapsed);
+  });
 }
 
 std::vector<std::string> deviations() {
@@ -295,7 +270,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   }
   const LagSweep sweep = g_interrupted.load() ? LagSweep{} : run_motor_lag_sweep(groups, kMotorLagGrid, threads);
   sigint.reset();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = seconds_since(t0);
   const bool interrupted = g_interrupted.load();
 
   // reproduction.json: one row per seed cell and per s_en (SPEC §10).

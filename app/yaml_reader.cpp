@@ -167,4 +167,28 @@ void YamlReader::finish() const {
   }
 }
 
+std::string exact_text(double v) {
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+
+std::vector<Channel> read_channel_list(const YamlReader& r, const std::string& key) {
+  const YAML::Node n = r.node(key);
+  if (!n.IsSequence() || n.size() == 0) r.fail(key, "a non-empty list of channel names", "something else");
+  std::vector<Channel> out;
+  std::set<int> seen;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string name = n[i].IsScalar() ? n[i].as<std::string>() : std::string("a non-scalar");
+    int found = -1;
+    for (int c = 0; c < kChannelCount; ++c)
+      if (name == kChannelNames[c]) found = c;
+    if (found < 0) r.fail(key, "channel names among phi, theta, psi, z, x, y", "'" + name + "'");
+    if (!seen.insert(found).second) r.fail(key, "each channel once", "'" + name + "' twice");
+    out.push_back(Channel(found));
+  }
+  return out;
+}
+
 }  // namespace qcd::app

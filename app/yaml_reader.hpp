@@ -8,6 +8,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "core/state.hpp"
+
 namespace qcd::app {
 
 class YamlReader {
@@ -67,5 +69,11 @@ class YamlReader {
   std::string path_;
   mutable std::set<std::string> used_;
 };
+
+/// A number with all 17 significant digits, for messages that quote a value.
+std::string exact_text(double v);
+
+/// `key` as a non-empty list of distinct channel names (phi, theta, psi, z, x, y).
+std::vector<Channel> read_channel_list(const YamlReader& r, const std::string& key);
 
 }  // namespace qcd::app

@@ -3,6 +3,7 @@ add_library(qcd_core
   simulate.cpp
   trajectories.cpp
   metrics.cpp
+  parallel.cpp
   disturbance_model.cpp
   dryden.cpp
   controllers/controller.cpp
@@ -17,6 +18,7 @@ endif()
 target_include_directories(qcd_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/qcd>)
-target_link_libraries(qcd_core PUBLIC Eigen3::Eigen)
+find_package(Threads REQUIRED)
+target_link_libraries(qcd_core PUBLIC Eigen3::Eigen Threads::Threads)
 target_compile_features(qcd_core PUBLIC cxx_std_20)
 qcd_warnings(qcd_core)

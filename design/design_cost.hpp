@@ -19,8 +19,9 @@
 #include "core/disturbance_model.hpp"
 #include "core/trajectories.hpp"
 #include "design/flatten.hpp"
-#include "design/parallel.hpp"
+#include "core/parallel.hpp"
 #include "design/synthesize.hpp"
+#include "core/timing.hpp"
 
 namespace qcd::design::detail {
 
@@ -222,15 +223,26 @@ std::unique_ptr<ceres::CostFunction> make_fit_cost(const Parameterisation* p, co
 std::unique_ptr<ceres::CostFunction> scenario_cost(const Parameterisation* p, const ScenarioResiduals* m);
 std::unique_ptr<ceres::CostFunction> fit_cost(const Parameterisation* p, const FitResiduals* m);
 
-double seconds_since(std::chrono::steady_clock::time_point t0);
-
 /// Central differences of every cost in `costs` against their Jacobians at x0.
 GradientCheck check_jacobian(const std::vector<const ceres::CostFunction*>& costs, const std::vector<std::string>& names,
                              const std::vector<double>& x0, const std::vector<double>& lower,
                              const std::vector<double>& upper, int threads);
 
 /// Levenberg–Marquardt, dense QR, `threads` threads, state updated every iteration.
-ceres::Solver::Options solver_options(int max_iterations, double function_tolerance, int threads);
+/// What fit and synthesize take from one bounded Levenberg–Marquardt solve.
+struct SolveOutcome {
+  double initial_cost = 0.0, final_cost = 0.0;
+  bool usable = false;
+  std::string termination;  ///< "CONVERGENCE: …" (Ceres' type and message)
+  std::string full_report;
+};
+
+/// The solve both fit and synthesize run: the finite entries of lo and hi as
+/// bounds on x's coordinates, dense-QR Levenberg–Marquardt with `callback`
+/// (progress, history, Ctrl-C), silent.
+SolveOutcome solve_bounded(ceres::Problem* problem, std::vector<double>* x, const std::vector<double>& lo,
+                           const std::vector<double>& hi, int max_iterations, double function_tolerance, int threads,
+                           ceres::IterationCallback* callback);
 
 /// Progress, history and Ctrl-C for Ceres.
 class Progress final : public ceres::IterationCallback {

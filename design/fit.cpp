@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "design/design_cost.hpp"
+#include "core/timing.hpp"
 
 namespace qcd::design {
 
@@ -77,26 +78,20 @@ FitSummary fit(const FitOptions& options) {
   ceres::Problem problem;
   ceres::CostFunction* cost = detail::fit_cost(&param, &model).release();
   problem.AddResidualBlock(cost, nullptr, x.data());
-  for (int i = 0; i < param.size(); ++i) {
-    if (std::isfinite(lo[std::size_t(i)])) problem.SetParameterLowerBound(x.data(), i, lo[std::size_t(i)]);
-    if (std::isfinite(hi[std::size_t(i)])) problem.SetParameterUpperBound(x.data(), i, hi[std::size_t(i)]);
-  }
   if (options.check_gradient) {
     out.gradient_check = detail::check_jacobian({cost}, out.names, x, lo, hi, options.num_threads);
     if (options.progress)
       std::fprintf(stderr, "fit: Jacobian vs central differences at the first iterate: worst relative difference %.3g (%s)\n",
                    out.gradient_check.worst_relative_difference, out.gradient_check.worst_parameter.c_str());
   }
-  ceres::Solver::Options so = detail::solver_options(options.max_iterations, options.function_tolerance, options.num_threads);
   detail::Progress progress(&out.iterations, options.progress, options.interrupt, &out.partial, "fit:");
-  so.callbacks.push_back(&progress);
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  const detail::SolveOutcome summary = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
+                                                             options.function_tolerance, options.num_threads, &progress);
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
-  out.usable = summary.IsSolutionUsable();
-  out.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " + summary.message;
-  out.full_report = summary.FullReport();
+  out.usable = summary.usable;
+  out.termination = summary.termination;
+  out.full_report = summary.full_report;
   out.values = param.values(x.data());
   out.final = param.config<double>(x.data());
   out.residuals = cost->num_residuals();
@@ -122,7 +117,7 @@ FitSummary fit(const FitOptions& options) {
     for (int i = 0; i < n; ++i) out.std[std::size_t(i)] = std::sqrt(std::max(0.0, cv(i, i)));
     out.covariance_ok = true;
   }
-  out.seconds = detail::seconds_since(t0);
+  out.seconds = seconds_since(t0);
   return out;
 }
 

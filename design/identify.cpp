@@ -15,8 +15,10 @@
 #include "core/integrate.hpp"
 #include "core/rigid_body_model.hpp"
 #include "core/rotors.hpp"
+#include "core/timing.hpp"
 #include "design/flatten.hpp"
-#include "design/parallel.hpp"
+#include "core/parallel.hpp"
+#include "design/robust_stats.hpp"
 
 
 namespace qcd::design {
@@ -182,13 +184,7 @@ double estimate_noise_sigma(const std::vector<std::vector<double>>& pieces) {
   for (const auto& x : pieces)
     for (std::size_t k = 1; k + 1 < x.size(); ++k) d2.push_back(x[k + 1] - 2.0 * x[k] + x[k - 1]);
   if (d2.empty()) return 0.0;
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  const double med = median(d2);
-  for (double& v : d2) v = std::abs(v - med);
-  return 1.4826 * median(d2) / std::sqrt(6.0);
+  return detail::normal_mad(&d2) / std::sqrt(6.0);
 }
 
 // ---------------------------------------------------------------- the model
@@ -434,7 +430,7 @@ class SegmentCache final : public ceres::EvaluationCallback {
 
   void PrepareForEvaluation(bool jacobians, bool new_point) override {
     if (!new_point && valid_ && (!jacobians || with_jacobians_)) return;
-    detail::parallel_for(int(costs_.size()), threads_, [&](int s) { fill(std::size_t(s), jacobians); });
+    parallel_for(int(costs_.size()), threads_, [&](int s) { fill(std::size_t(s), jacobians); });
     valid_ = true;
     with_jacobians_ = jacobians;
   }
@@ -661,16 +657,7 @@ QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segme
       std::vector<double> res(rows.size());
       for (std::size_t r = 0; r < rows.size(); ++r)
         res[r] = rows[r][3] - (c(0) * rows[r][0] + c(1) * rows[r][1] + c(2) * rows[r][2]);
-      std::vector<double> absr(res.size());
-      for (std::size_t r = 0; r < res.size(); ++r) absr[r] = std::abs(res[r]);
-      std::nth_element(absr.begin(), absr.begin() + absr.size() / 2, absr.end());
-      const double cut = 3.0 * 1.4826 * std::max(absr[absr.size() / 2], 1e-300);
-      sse = 0.0;
-      for (std::size_t r = 0; r < res.size(); ++r) {
-        const double e = std::abs(res[r]);
-        w[r] = e <= cut ? 1.0 : cut / e;
-        sse += e <= cut ? e * e : 2.0 * cut * e - cut * cut;
-      }
+      sse = detail::huber_reweight(res, &w);
     }
     *c_out = c;
     return sse;
@@ -830,19 +817,9 @@ QuadParams equation_error_estimate(const FlightLog& log, const std::vector<Segme
         q = q0;
         for (long u = 0; u < nq; ++u) q(q_free[std::size_t(u)]) += delta(u) * qscale(q_free[std::size_t(u)]);
       }
-      std::vector<double> res(rows.size()), absr(rows.size());
-      for (std::size_t r = 0; r < rows.size(); ++r) {
-        res[r] = wgt(rows[r].axis) * (rows[r].rhs - rows[r].coef.dot(q));
-        absr[r] = std::abs(res[r]);
-      }
-      std::nth_element(absr.begin(), absr.begin() + long(absr.size() / 2), absr.end());
-      const double cut = 3.0 * 1.4826 * std::max(absr[absr.size() / 2], 1e-300);
-      sse = 0.0;
-      for (std::size_t r = 0; r < rows.size(); ++r) {
-        const double e = std::abs(res[r]);
-        wr[r] = e <= cut ? 1.0 : cut / e;
-        sse += e <= cut ? e * e : 2.0 * cut * e - cut * cut;
-      }
+      std::vector<double> res(rows.size());
+      for (std::size_t r = 0; r < rows.size(); ++r) res[r] = wgt(rows[r].axis) * (rows[r].rhs - rows[r].coef.dot(q));
+      sse = detail::huber_reweight(res, &wr);
     }
     *q_out = q;
     return sse;
@@ -1333,11 +1310,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     for (int sig = 0; sig < 4; ++sig) {
       auto& r = res[std::size_t(sig)];
       if (!std::isnan(opt.noise_sigma(sig)) || r.empty()) continue;
-      std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
-      const double med = r[r.size() / 2];
-      for (double& v : r) v = std::abs(v - med);
-      std::nth_element(r.begin(), r.begin() + long(r.size() / 2), r.end());
-      ctx.sigma(sig) = std::max(1.4826 * r[r.size() / 2], ctx.sigma(sig));
+      ctx.sigma(sig) = std::max(detail::normal_mad(&r), ctx.sigma(sig));
     }
     cache.invalidate();
     sum.noise_method = "1.4826 MAD of the residuals after a first solve of " +
@@ -1531,8 +1504,8 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       e.ci_high = e.value + 1.959963984540054 * e.std;
     }
   }
-  sum.covariance_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - cov_start).count();
-  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  sum.covariance_seconds = seconds_since(cov_start);
+  sum.seconds = seconds_since(start);
   return sum;
 }
 

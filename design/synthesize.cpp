@@ -10,6 +10,7 @@
 
 #include "core/closed_loop.hpp"
 #include "design/design_cost.hpp"
+#include "core/timing.hpp"
 
 namespace qcd::design {
 
@@ -340,26 +341,6 @@ ScenarioEvaluation evaluate_scenario(const ControllerConfig<double>& config, con
 
 namespace detail {
 
-/// Runs f(i) for i in [0, n) on up to `threads` threads.
-void parallel_for(int n, int threads, const std::function<void(int)>& f) {
-  threads = std::max(1, std::min(threads, n));
-  if (threads == 1) {
-    for (int i = 0; i < n; ++i) f(i);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&] {
-      for (int i = next++; i < n; i = next++) f(i);
-    });
-  for (auto& th : pool) th.join();
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 
 std::unique_ptr<ceres::CostFunction> scenario_cost(const Parameterisation* p, const ScenarioResiduals* m) {
   switch (jet_size_for(p->size())) {
@@ -461,7 +442,13 @@ bool ScenarioResiduals::tracking_rms(const ControllerConfig<double>& cfg, Vec6<d
   return true;
 }
 
-ceres::Solver::Options solver_options(int max_iterations, double function_tolerance, int threads) {
+SolveOutcome solve_bounded(ceres::Problem* problem, std::vector<double>* x, const std::vector<double>& lo,
+                           const std::vector<double>& hi, int max_iterations, double function_tolerance, int threads,
+                           ceres::IterationCallback* callback) {
+  for (std::size_t i = 0; i < x->size(); ++i) {
+    if (std::isfinite(lo[i])) problem->SetParameterLowerBound(x->data(), int(i), lo[i]);
+    if (std::isfinite(hi[i])) problem->SetParameterUpperBound(x->data(), int(i), hi[i]);
+  }
   ceres::Solver::Options o;
   o.minimizer_type = ceres::TRUST_REGION;
   o.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -474,7 +461,16 @@ ceres::Solver::Options solver_options(int max_iterations, double function_tolera
   o.update_state_every_iteration = true;
   o.minimizer_progress_to_stdout = false;
   o.logging_type = ceres::SILENT;
-  return o;
+  o.callbacks.push_back(callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, problem, &summary);
+  SolveOutcome out;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.usable = summary.IsSolutionUsable();
+  out.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " + summary.message;
+  out.full_report = summary.FullReport();
+  return out;
 }
 
 }  // namespace detail
@@ -523,7 +519,7 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
   if (options.weights.normalise_tracking) {
     const ControllerConfig<double> start = param.config<double>(x.data());
     std::vector<Vec6<double>> rms(models.size(), Vec6<double>::Zero());
-    detail::parallel_for(int(models.size()), options.num_threads, [&](int s) {
+    parallel_for(int(models.size()), options.num_threads, [&](int s) {
       if (!models[std::size_t(s)].tracking_rms(start, &rms[std::size_t(s)])) rms[std::size_t(s)].setZero();
     });
     // Channels far below the largest RMSE add nothing to the summed RMSE;
@@ -556,11 +552,6 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
     costs.push_back(cost);
     problem.AddResidualBlock(cost, nullptr, x.data());
   }
-  for (int i = 0; i < param.size(); ++i) {
-    if (std::isfinite(lo[std::size_t(i)])) problem.SetParameterLowerBound(x.data(), i, lo[std::size_t(i)]);
-    if (std::isfinite(hi[std::size_t(i)])) problem.SetParameterUpperBound(x.data(), i, hi[std::size_t(i)]);
-  }
-
   if (options.check_gradient) {
     out.gradient_check = detail::check_jacobian(costs, out.names, x, lo, hi, options.num_threads);
     if (options.progress)
@@ -569,16 +560,14 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
                    out.gradient_check.seconds);
   }
 
-  ceres::Solver::Options so = detail::solver_options(options.max_iterations, options.function_tolerance, options.num_threads);
   detail::Progress progress(&out.iterations, options.progress, options.interrupt, &out.partial, "synthesize:");
-  so.callbacks.push_back(&progress);
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  out.initial_cost = summary.initial_cost;
-  out.final_cost = summary.final_cost;
-  out.usable = summary.IsSolutionUsable();
-  out.termination = std::string(ceres::TerminationTypeToString(summary.termination_type)) + ": " + summary.message;
-  out.full_report = summary.FullReport();
+  const detail::SolveOutcome solved = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
+                                                            options.function_tolerance, options.num_threads, &progress);
+  out.initial_cost = solved.initial_cost;
+  out.final_cost = solved.final_cost;
+  out.usable = solved.usable;
+  out.termination = solved.termination;
+  out.full_report = solved.full_report;
   out.final_values = param.values(x.data());
 
   // Evaluate with the case's own switching and dt.
@@ -589,14 +578,14 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
   const int ns = int(options.scenarios.size());
   out.before.resize(std::size_t(ns));
   out.after.resize(std::size_t(ns));
-  detail::parallel_for(2 * ns, options.num_threads, [&](int i) {
+  parallel_for(2 * ns, options.num_threads, [&](int i) {
     const DesignScenario& sc = options.scenarios[std::size_t(i % ns)];
     if (i < ns) out.before[std::size_t(i)] = evaluate_scenario(out.initial, sc);
     else out.after[std::size_t(i - ns)] = evaluate_scenario(out.final, sc);
   });
   out.inequalities_before = nominal_inequalities(out.initial, options.space.d_plus);
   out.inequalities_after = nominal_inequalities(out.final, options.space.d_plus);
-  out.seconds = detail::seconds_since(t0);
+  out.seconds = seconds_since(t0);
   return out;
 }
 

@@ -15,6 +15,7 @@
 #include "verify/branch_and_bound.hpp"
 #include "verify/dual.hpp"
 #include "verify/worst_case_nlp.hpp"
+#include "core/timing.hpp"
 
 namespace qcd::verify {
 
@@ -24,7 +25,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxActive = 16;  // the most coordinates any channel's d_i has (φ, θ: 16)
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 Coordinates<double> midpoint(const BoundProblem& p) {
   Coordinates<double> z;

@@ -52,13 +52,14 @@
 
 #include <boost/random/sobol.hpp>
 
+#include "core/timing.hpp"
+
 namespace qcd::verify {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// The physical parameters' coordinates in the bound's box (kf has none).
 constexpr std::array<int, kParamCount> kParamVar = {kVarM, kVarJxx, kVarJyy, kVarJzz, kVarL, kVarJr, -1,
@@ -218,11 +219,13 @@ struct DplusCache::Impl {
   }
 };
 
-DplusCache::DplusCache() : impl(std::make_unique<Impl>()) {}
+DplusCache::DplusCache() : impl_(std::make_unique<Impl>()) {}
+
+DplusCache::Impl& cache_impl(DplusCache& cache) { return *cache.impl_; }
 DplusCache::~DplusCache() = default;
-long DplusCache::entries() const { return long(impl->entries.size()); }
-long DplusCache::boxes() const { return impl->total_boxes(); }
-long DplusCache::checks() const { return impl->checks; }
+long DplusCache::entries() const { return long(impl_->entries.size()); }
+long DplusCache::boxes() const { return impl_->total_boxes(); }
+long DplusCache::checks() const { return impl_->checks; }
 
 namespace {
 
@@ -406,9 +409,9 @@ KDecision refine_k(const CertifyOptions& o, Channel ch, const ParamBox& box, Dpl
 }  // namespace
 
 DplusBracket dplus_on_box(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache& cache) {
-  cache.impl->check_envelope(o);
-  cache.impl->ensure_relevance(o);
-  const KDecision d = refine_k(o, ch, box, *cache.impl, DplusMode::tight, kInf);
+  cache_impl(cache).check_envelope(o);
+  cache_impl(cache).ensure_relevance(o);
+  const KDecision d = refine_k(o, ch, box, cache_impl(cache), DplusMode::tight, kInf);
   DplusBracket b;
   b.lower = d.lower;
   b.upper = d.upper;
@@ -530,8 +533,8 @@ bool CertifyOptions::is_valid(std::string* error) const {
 
 CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vector<std::array<bool, 2>>& proved,
                   DplusCache& cache, DplusMode mode) {
-  cache.impl->check_envelope(o);
-  cache.impl->ensure_relevance(o);
+  cache_impl(cache).check_envelope(o);
+  cache_impl(cache).ensure_relevance(o);
   CertBox out;
   out.box = box;
   const std::size_t n = o.channels.size();
@@ -567,7 +570,7 @@ CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vecto
       c.k.skipped = true;
       continue;
     }
-    const KDecision d = refine_k(o, ch, box, *cache.impl, mode, c.k.lhs);
+    const KDecision d = refine_k(o, ch, box, cache_impl(cache), mode, c.k.lhs);
     c.dplus_lower = d.lower;
     c.dplus_upper = d.upper;
     c.k.rhs = d.upper;
@@ -651,10 +654,10 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   }
   DplusCache local;
   DplusCache& cache = shared ? *shared : local;
-  cache.impl->check_envelope(o);
+  cache_impl(cache).check_envelope(o);
   const long entries0 = cache.entries(), boxes0 = cache.boxes(), checks0 = cache.checks();
-  cache.impl->deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.time_limit));
-  cache.impl->cut_short = false;
+  cache_impl(cache).deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.time_limit));
+  cache_impl(cache).cut_short = false;
   struct Pending {
     ParamBox box;
     std::vector<std::array<bool, 2>> proved;
@@ -726,8 +729,8 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
     b.depth = item.depth;
     cert.boxes.push_back(std::move(b));
   }
-  if (cache.impl->cut_short && !stop_requested(o)) cert.timed_out = true;
-  cert.partial = (stopped && !queue.empty()) || cache.impl->cut_short;
+  if (cache_impl(cache).cut_short && !stop_requested(o)) cert.timed_out = true;
+  cert.partial = (stopped && !queue.empty()) || cache_impl(cache).cut_short;
   for (const CertBox& b : cert.boxes) {
     const double v = b.box.volume_fraction(o.box);
     cert.volume[0][int(b.form_label[0])] += v;

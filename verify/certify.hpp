@@ -145,8 +145,12 @@ class DplusCache {
   long entries() const;  ///< sub-searches (channel, term, sign, vertex) created
   long boxes() const;    ///< branch-and-bound boxes evaluated over all of them
   long checks() const;   ///< d⁺ brackets assembled (one per channel and box checked)
+
   struct Impl;
-  std::unique_ptr<Impl> impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+  friend Impl& cache_impl(DplusCache& cache);  // verify/certify.cpp
 };
 
 struct CertifyProgress {

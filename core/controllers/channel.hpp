@@ -29,4 +29,23 @@ struct ChannelOutput {
   T s_dot = T(0);  ///< its rate
 };
 
+/// The rate the first-order laws report for their sliding variable: the
+/// backward difference (s_k − s_{k−1})/h, 0 at the first step.
+template <class T>
+class BackwardRate {
+ public:
+  explicit BackwardRate(double h) : h_(h) {}
+  T operator()(const T& s) {
+    const T rate = started_ ? T((s - previous_) / h_) : T(0.0);
+    previous_ = s;
+    started_ = true;
+    return rate;
+  }
+
+ private:
+  double h_;
+  T previous_ = T(0.0);
+  bool started_ = false;
+};
+
 }  // namespace qcd

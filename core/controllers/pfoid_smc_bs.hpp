@@ -21,7 +21,7 @@ class PfoidSmcBsChannel {
   PfoidSmcBsChannel(const ChannelGains<T>& g, Switching sw, const T& boundary_layer, Reaching reaching, double h,
                     Op integral, Op caputo)
       : g_(g), sw_(sw), phi_(boundary_layer), reaching_(reaching), h_(h),
-        integral_(std::move(integral)), caputo_(std::move(caputo)) {}
+        integral_(std::move(integral)), caputo_(std::move(caputo)), rate_(h) {}
 
   ChannelOutput<T> step(const ChannelInput<T>& in) {
     // SPEC §5: σ = kp e + ki I^a e + kd ε + kf D^b e, ε = ė + η e.
@@ -44,10 +44,8 @@ class PfoidSmcBsChannel {
     } else {
       out.u = known / bkd + g_.lambda * sigma + g_.k * switching_function(sw_, sigma, phi_);
       out.s = sigma;
-      out.s_dot = started_ ? T((sigma - sigma_prev_) / h_) : T(0.0);
-      sigma_prev_ = sigma;
+      out.s_dot = rate_(sigma);
     }
-    started_ = true;
     return out;
   }
 
@@ -58,8 +56,8 @@ class PfoidSmcBsChannel {
   Reaching reaching_;
   double h_;
   Op integral_, caputo_;
-  T s_ = T(0.0), sigma_prev_ = T(0.0);
-  bool started_ = false;
+  BackwardRate<T> rate_;
+  T s_ = T(0.0);
 };
 
 }  // namespace qcd

@@ -12,7 +12,7 @@ template <class T>
 class PidSmcChannel {
  public:
   PidSmcChannel(const ChannelGains<T>& g, Switching sw, const T& boundary_layer, double h)
-      : g_(g), sw_(sw), phi_(boundary_layer), h_(h) {}
+      : g_(g), sw_(sw), phi_(boundary_layer), h_(h), rate_(h) {}
 
   ChannelOutput<T> step(const ChannelInput<T>& in) {
     const T de = in.integrand(in.e);  // d/dt ∫e
@@ -22,9 +22,7 @@ class PidSmcChannel {
     out.u = (g_.kp * in.e_dot + g_.ki * de + g_.kd * (in.ref_acc - in.f)) / (in.beta * g_.kd) + g_.lambda * sigma +
             g_.k * switching_function(sw_, sigma, phi_);
     out.s = sigma;
-    out.s_dot = started_ ? T((sigma - sigma_prev_) / h_) : T(0.0);
-    sigma_prev_ = sigma;
-    started_ = true;
+    out.s_dot = rate_(sigma);
     return out;
   }
 
@@ -33,8 +31,8 @@ class PidSmcChannel {
   Switching sw_;
   T phi_;
   double h_;
-  T integral_ = T(0.0), sigma_prev_ = T(0.0);
-  bool started_ = false;
+  BackwardRate<T> rate_;
+  T integral_ = T(0.0);
 };
 
 }  // namespace qcd

@@ -10,16 +10,14 @@ template <class T>
 class SmcBsChannel {
  public:
   SmcBsChannel(const ChannelGains<T>& g, Switching sw, const T& boundary_layer, double h)
-      : g_(g), sw_(sw), phi_(boundary_layer), h_(h) {}
+      : g_(g), sw_(sw), phi_(boundary_layer), rate_(h) {}
 
   ChannelOutput<T> step(const ChannelInput<T>& in) {
     const T s = in.e_dot + g_.eta * in.e;
     ChannelOutput<T> out;
     out.u = (in.ref_acc - in.f + g_.eta * in.e_dot) / in.beta + g_.lambda * s + g_.k * switching_function(sw_, s, phi_);
     out.s = s;
-    out.s_dot = started_ ? T((s - s_prev_) / h_) : T(0.0);
-    s_prev_ = s;
-    started_ = true;
+    out.s_dot = rate_(s);
     return out;
   }
 
@@ -27,9 +25,7 @@ class SmcBsChannel {
   ChannelGains<T> g_;
   Switching sw_;
   T phi_;
-  double h_;
-  T s_prev_ = T(0.0);
-  bool started_ = false;
+  BackwardRate<T> rate_;
 };
 
 }  // namespace qcd

@@ -46,34 +46,34 @@ struct SoeDesign {
   Eigen::MatrixXd small_inverse;       ///< L⁻¹, L(k,i) = P̃_k(w_i)
 };
 
+/// P_m(z) and its derivative P_m'(z) = m (z P_m − P_{m−1})/(z² − 1), by the
+/// three-term recurrence (k P_k = (2k − 1) z P_{k−1} − (k − 1) P_{k−2}).
+inline void legendre_with_derivative(int m, double z, double* p, double* dp) {
+  double p0 = 1.0, p1 = z;
+  for (int k = 2; k <= m; ++k) {
+    const double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+    p0 = p1;
+    p1 = p2;
+  }
+  if (m == 1) p0 = 1.0;
+  *p = p1;
+  *dp = m * (z * p1 - p0) / (z * z - 1.0);
+}
+
 /// Gauss–Legendre nodes and weights on [−1, 1] (Newton on the recurrence).
 inline void gauss_legendre(int m, std::vector<double>* x, std::vector<double>* w) {
   x->assign(std::size_t(m), 0.0);
   w->assign(std::size_t(m), 0.0);
   for (int i = 0; i < m; ++i) {
     double z = std::cos(M_PI * (i + 0.75) / (m + 0.5));
-    double dp = 1.0;
+    double p = 0.0, dp = 1.0;
     for (int it = 0; it < 100; ++it) {
-      double p0 = 1.0, p1 = z;
-      for (int k = 2; k <= m; ++k) {
-        const double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      if (m == 1) p0 = 1.0;
-      dp = m * (z * p1 - p0) / (z * z - 1.0);
-      const double dz = p1 / dp;
+      legendre_with_derivative(m, z, &p, &dp);
+      const double dz = p / dp;
       z -= dz;
       if (std::fabs(dz) < 1e-15) break;
     }
-    double p0 = 1.0, p1 = z;
-    for (int k = 2; k <= m; ++k) {
-      const double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
-      p0 = p1;
-      p1 = p2;
-    }
-    if (m == 1) p0 = 1.0;
-    dp = m * (z * p1 - p0) / (z * z - 1.0);
+    legendre_with_derivative(m, z, &p, &dp);
     (*x)[std::size_t(i)] = z;
     (*w)[std::size_t(i)] = 2.0 / ((1.0 - z * z) * dp * dp);
   }
