@@ -1,6 +1,11 @@
 # qcd::design: gain synthesis, fitting and identification with Ceres.
 add_library(qcd_design STATIC
-  identify.cpp
+  identify/flight_log.cpp
+  identify/parameters.cpp
+  identify/segment_cost.cpp
+  identify/equation_error.cpp
+  identify/identifiability.cpp
+  identify/identify.cpp
   synthesize.cpp
   fit.cpp
   design_cost_4.cpp

@@ -1,0 +1,134 @@
+// Identifiability (issue 6): the information matrix with the segment states
+// eliminated, which parameters it informs and which it cannot separate, and
+// the combination a non-separable pair is known as.
+#include <cmath>
+#include <sstream>
+
+#include "design/identify/internal.hpp"
+
+namespace qcd::design::identify_detail {
+
+Eigen::MatrixXd reduced_information(SegmentCache* cache, const std::vector<std::unique_ptr<SegmentCost>>& evaluators,
+                                    std::vector<std::array<double, 7>>* states, std::vector<double>* theta) {
+  const std::size_t nfree = theta->size();
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(long(nfree), long(nfree));
+  cache->PrepareForEvaluation(true, true);
+  for (std::size_t s = 0; s < evaluators.size(); ++s) {
+    const int rows = evaluators[s]->num_residuals();
+    std::vector<double> res(static_cast<std::size_t>(rows));
+    Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor> js(rows, 7);
+    Eigen::MatrixXd jp(rows, long(nfree));
+    std::vector<std::vector<double>> jcols(nfree, std::vector<double>(std::size_t(rows)));
+    std::vector<const double*> params(1 + nfree);
+    std::vector<double*> jacs(1 + nfree);
+    params[0] = (*states)[s].data();
+    jacs[0] = js.data();
+    for (std::size_t i = 0; i < nfree; ++i) { params[1 + i] = &(*theta)[i]; jacs[1 + i] = jcols[i].data(); }
+    if (!cache->lookup(s, params.data(), res.data(), jacs.data()))
+      evaluators[s]->Evaluate(params.data(), res.data(), jacs.data());
+    for (std::size_t i = 0; i < nfree; ++i)
+      for (int r = 0; r < rows; ++r) jp(r, long(i)) = jcols[i][std::size_t(r)];
+    const Eigen::Matrix<double, 7, 7> hss = js.transpose() * js;
+    const Eigen::Matrix<double, 7, Eigen::Dynamic> hsp = js.transpose() * jp;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 7, 7>> eig(hss);
+    const double lmax = std::max(eig.eigenvalues().maxCoeff(), 1e-300);
+    Eigen::Matrix<double, 7, 7> hss_pinv = Eigen::Matrix<double, 7, 7>::Zero();
+    for (int i = 0; i < 7; ++i)
+      if (eig.eigenvalues()(i) > 1e-14 * lmax)
+        hss_pinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / eig.eigenvalues()(i);
+    info += jp.transpose() * jp - hsp.transpose() * hss_pinv * hsp;
+  }
+  return 0.5 * (info + info.transpose());
+}
+
+Identifiability analyse_identifiability(const Eigen::MatrixXd& info, const std::vector<long>& considered,
+                                        const std::vector<double>& theta, const std::vector<std::string>& names,
+                                        double variance, const IdentificationOptions& opt) {
+  Identifiability out;
+  out.identifiable.assign(theta.size(), false);
+  // Relative to the value, or for a parameter whose bounds admit zero (a
+  // bias, a delay, a polynomial coefficient) to the larger of the value and
+  // its scale (θ = 1).
+  const auto reference = [&](long i) {
+    const double v = std::abs(theta[std::size_t(i)]);
+    return opt.free[std::size_t(i)].lower > 0.0 ? std::max(v, 1e-300) : std::max(v, 1.0);
+  };
+  const double sigma = std::sqrt(std::max(variance, 0.0));
+  for (long i : considered) {
+    const double ii = info(i, i);
+    const double rel = ii > 0.0 ? sigma / std::sqrt(ii) / reference(i)
+                                : std::numeric_limits<double>::infinity();
+    if (rel < opt.max_relative_std) {
+      out.rest.push_back(i);
+      out.identifiable[std::size_t(i)] = true;
+      continue;
+    }
+    Unidentifiable u;
+    u.names = {names[std::size_t(i)]};
+    u.null_direction = {1.0};
+    u.reason = names[std::size_t(i)] + " is not informed by the data (conditional relative standard error " +
+               (std::isfinite(rel) ? std::to_string(rel) : std::string("infinite")) + ")";
+    out.groups.push_back(u);
+  }
+  const long nr = long(out.rest.size());
+  Eigen::MatrixXd c(nr, nr);
+  out.dinv.resize(nr);
+  for (long a = 0; a < nr; ++a) out.dinv(a) = 1.0 / std::sqrt(info(out.rest[a], out.rest[a]));
+  for (long a = 0; a < nr; ++a)
+    for (long b = 0; b < nr; ++b) c(a, b) = info(out.rest[a], out.rest[b]) * out.dinv(a) * out.dinv(b);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+  out.c_pinv = Eigen::MatrixXd::Zero(nr, nr);
+  for (long k = 0; k < nr; ++k) {
+    const double l = eig.eigenvalues()(k);
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    // Relative change of each parameter at one standard error along v.
+    Eigen::VectorXd rel(nr);
+    for (long a = 0; a < nr; ++a)
+      rel(a) = sigma * v(a) * out.dinv(a) / reference(out.rest[a]);
+    const double move = l > 0.0 ? rel.cwiseAbs().maxCoeff() / std::sqrt(l) : std::numeric_limits<double>::infinity();
+    if (l >= opt.rank_tolerance && move <= opt.max_relative_std) {
+      out.c_pinv += v * v.transpose() / l;
+      continue;
+    }
+    // Null direction in log-parameters: δ log p_a ∝ rel_a (sign of θ_a kept).
+    Unidentifiable u;
+    Eigen::VectorXd dlog(nr);
+    for (long a = 0; a < nr; ++a) dlog(a) = rel(a) * (theta[std::size_t(out.rest[a])] < 0 ? -1.0 : 1.0);
+    if (dlog.norm() > 0.0) dlog.normalize();
+    const double vmax = dlog.cwiseAbs().maxCoeff();
+    for (long a = 0; a < nr; ++a) {
+      if (!(std::abs(dlog(a)) > 0.05 * vmax)) continue;
+      u.names.push_back(names[std::size_t(out.rest[a])]);
+      u.null_direction.push_back(dlog(a));
+      out.identifiable[std::size_t(out.rest[a])] = false;
+    }
+    std::string list;
+    for (std::size_t i = 0; i < u.names.size(); ++i)
+      list += (i == 0 ? "" : (i + 1 == u.names.size() ? " and " : ", ")) + u.names[i];
+    std::ostringstream why_not;
+    why_not << list << " cannot be separated by these data (normalised information eigenvalue " << l;
+    if (std::isfinite(move)) why_not << "; one standard error along this direction changes them by up to " << 100.0 * move << " %";
+    why_not << ")";
+    u.reason = why_not.str();
+    out.groups.push_back(u);
+  }
+  return out;
+}
+
+double name_combination(Unidentifiable* u) {
+  double e = -u->null_direction[0] / u->null_direction[1];
+  if (std::abs(e + 1.0) < 0.05) {
+    u->combination = u->names[0] + "/" + u->names[1];
+    return -1.0;
+  }
+  if (std::abs(e - 1.0) < 0.05) {
+    u->combination = u->names[0] + "*" + u->names[1];
+    return 1.0;
+  }
+  std::ostringstream o;
+  o << u->names[0] << "*" << u->names[1] << "^" << e;
+  u->combination = o.str();
+  return e;
+}
+
+}  // namespace qcd::design::identify_detail

@@ -1,0 +1,438 @@
+// identify(): the stages in order — segments and noise, start point,
+// multiple-shooting problem, identifiability at the start, the solve (two
+// stages when the noise comes from the residuals), identifiability at the
+// solution, covariance and the summary.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <sstream>
+
+#include "core/timing.hpp"
+#include "design/identify/internal.hpp"
+#include "design/robust_stats.hpp"
+
+namespace qcd::design {
+
+using namespace identify_detail;
+
+namespace {
+
+constexpr const char* kSignalNames[4] = {"gyro_x", "gyro_y", "gyro_z", "specific_force_z"};
+constexpr const char* kSignalUnits[4] = {"rad/s", "rad/s", "rad/s", "m/s^2"};
+
+}  // namespace
+
+std::string IdentificationSummary::BriefReport() const {
+  std::ostringstream s;
+  if (!ok) {
+    s << "identification did not run: " << message;
+    return s.str();
+  }
+  s << "identification " << (partial ? "interrupted (best iterate kept)" : termination) << ": " << iterations
+    << " iterations, " << linear_solver << ", " << segments.size() << " segments, cost " << initial_cost << " -> "
+    << final_cost << ", rms whitened residual " << rms_residual << ", " << seconds << " s (solver " << solver_seconds
+    << " s of which Jacobians " << jacobian_seconds << " s, linear solver " << linear_solver_seconds
+    << " s; covariance " << covariance_seconds << " s)\n";
+  for (const auto& e : parameters) {
+    s << "  " << e.name << " = " << e.value;
+    if (e.identifiable && std::isfinite(e.std)) s << " +- " << e.std << " (95% CI [" << e.ci_low << ", " << e.ci_high << "])";
+    if (!e.identifiable) s << " (not identifiable)";
+    if (e.at_bound) s << " (at a bound)";
+    s << "\n";
+  }
+  for (const auto& u : unidentifiable) {
+    s << "  not separable: " << u.reason;
+    if (!u.combination.empty()) s << "; identifiable combination " << u.combination << " = " << u.value << " +- " << u.std;
+    s << "\n";
+  }
+  return s.str();
+}
+
+IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  IdentificationSummary sum;
+  std::string why;
+  if (!log.is_valid(&why)) { sum.message = "invalid log: " + why; return sum; }
+  if (!opt.IsValid(&why)) { sum.message = "invalid options: " + why; return sum; }
+  sum.median_step = median_step(log);
+  sum.segments = cut_segments(log, opt);
+  if (sum.segments.empty()) {
+    sum.message = "no usable data: the windows hold no run of at least " + std::to_string(opt.min_segment_samples) +
+                  " samples with motors on";
+    return sum;
+  }
+  const std::size_t nfree = opt.free.size();
+
+  // Noise levels for whitening (SPEC-free choice: robust second differences).
+  ModelContext ctx;
+  ctx.log = &log;
+  for (int sig = 0; sig < 4; ++sig) {
+    if (!std::isnan(opt.noise_sigma(sig))) { ctx.sigma(sig) = opt.noise_sigma(sig); continue; }
+    std::vector<std::vector<double>> pieces;
+    double ms = 0.0;
+    long n = 0;
+    for (const auto& s : sum.segments) {
+      std::vector<double> x;
+      for (std::size_t k = s.begin; k < s.end; ++k) {
+        const double v = sig < 3 ? log.gyro[k](sig) : log.specific_force_z[k];
+        x.push_back(v);
+        ms += v * v;
+        ++n;
+      }
+      pieces.push_back(std::move(x));
+    }
+    const double floor = 1e-9 * std::sqrt(ms / double(std::max(n, 1L))) + 1e-12;
+    ctx.sigma(sig) = std::max(estimate_noise_sigma(pieces), floor);
+  }
+  ctx.loss = opt.loss;
+  ctx.loss_scale = opt.loss_scale;
+
+  // Start values: the case's, then the equation-error estimate.
+  const QuadParams p_start = start_vehicle(opt);
+  const ModelTerms terms_start = start_terms(opt);
+  ModelTerms terms_init = terms_start;
+  const QuadParams p_init =
+      opt.equation_error_guess ? equation_error_estimate(log, sum.segments, opt, &terms_init) : p_start;
+  ctx.base = p_init;
+  ctx.base_terms = terms_init;
+  ctx.delayed = terms_init.delay > 0.0 || is_free(opt, IdentParam::delay);
+  std::vector<double> theta(nfree);
+  for (std::size_t i = 0; i < nfree; ++i) {
+    ctx.free.push_back(opt.free[i].id);
+    ctx.scale.push_back(scale_for(opt.free[i], get_param(p_start, terms_start, opt.free[i].id), p_start));
+    theta[i] = get_param(p_init, terms_init, opt.free[i].id) / ctx.scale[i];
+  }
+
+  // Segment states: measured rates and the lagged command at each segment's start.
+  const auto a0 = lagged_commands(log, p_init.actuator.motor_lag, opt.gap_factor * sum.median_step, terms_init.delay);
+  std::vector<std::array<double, 7>> states(sum.segments.size());
+  for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+    const std::size_t k = sum.segments[s].begin;
+    for (int i = 0; i < 3; ++i) states[s][i] = log.gyro[k](i);
+    for (int i = 0; i < 4; ++i) states[s][3 + i] = std::clamp(a0[k](i), 0.0, 1.0);
+  }
+  const auto states_start = states;
+  const std::vector<double> theta_start = theta;
+
+  std::vector<std::unique_ptr<SegmentCost>> evaluators;
+  std::vector<const SegmentCost*> costs;
+  std::vector<std::vector<const double*>> cost_params;
+  for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+    evaluators.push_back(std::make_unique<SegmentCost>(&ctx, sum.segments[s]));
+    costs.push_back(evaluators.back().get());
+    cost_params.push_back({states[s].data()});
+    for (std::size_t i = 0; i < nfree; ++i) cost_params.back().push_back(&theta[i]);
+  }
+  SegmentCache cache(costs, cost_params, opt.num_threads);
+  ceres::Problem::Options popt;
+  popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  popt.evaluation_callback = &cache;
+  ceres::Problem problem(popt);
+  std::vector<double*> blocks(1 + nfree);
+  for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+    blocks[0] = states[s].data();
+    for (std::size_t i = 0; i < nfree; ++i) blocks[1 + i] = &theta[i];
+    problem.AddResidualBlock(new CachedSegmentCost(&cache, s, evaluators[s].get()), nullptr, blocks);
+    for (int i = 3; i < 7; ++i) {
+      problem.SetParameterLowerBound(states[s].data(), i, 0.0);
+      problem.SetParameterUpperBound(states[s].data(), i, 1.0);
+    }
+    sum.residuals += long(4 * (sum.segments[s].end - sum.segments[s].begin));
+  }
+  for (std::size_t i = 0; i < nfree; ++i) {
+    const FreeParameter& f = opt.free[i];
+    const double lower = f.id == IdentParam::delay ? std::max(f.lower, 0.0) : f.lower;
+    if (std::isfinite(lower)) problem.SetParameterLowerBound(&theta[i], 0, lower / ctx.scale[i]);
+    if (std::isfinite(f.upper)) problem.SetParameterUpperBound(&theta[i], 0, f.upper / ctx.scale[i]);
+    if (f.prior_std > 0.0) problem.AddResidualBlock(new PriorCost(ctx.scale[i], f.prior_mean, f.prior_std), nullptr, &theta[i]);
+  }
+
+  ceres::Solver::Options sopt;
+  sopt.minimizer_type = ceres::TRUST_REGION;
+  sopt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  sopt.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  sopt.linear_solver_type = opt.linear_solver == LinearSolver::sparse_schur && nfree > 0 ? ceres::SPARSE_SCHUR
+                                                                                         : ceres::SPARSE_NORMAL_CHOLESKY;
+  if (sopt.linear_solver_type == ceres::SPARSE_SCHUR) {
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (auto& st : states) ordering->AddElementToGroup(st.data(), 0);
+    for (auto& th : theta) ordering->AddElementToGroup(&th, 1);
+    sopt.linear_solver_ordering = ordering;
+  }
+  sopt.max_num_iterations = opt.max_iterations;
+  sopt.use_nonmonotonic_steps = opt.nonmonotonic_steps;
+  sopt.function_tolerance = opt.function_tolerance;
+  sopt.parameter_tolerance = opt.parameter_tolerance;
+  sopt.gradient_tolerance = opt.gradient_tolerance;
+  sopt.num_threads = 1;  // the segments are evaluated on opt.num_threads threads by `cache`
+  sopt.logging_type = ceres::SILENT;
+  sopt.minimizer_progress_to_stdout = false;
+  ProgressCallback progress(opt.progress, opt.interrupt, &sum.partial);
+  sopt.callbacks.push_back(&progress);
+
+  // Identifiability at the start, at the noise level (whitened residual
+  // variance 1): a parameter the data do not inform is held at its start
+  // value, and of a set they cannot separate only the first (in the case's
+  // order) stays free, so the fit does not wander along directions the data
+  // do not see (on noisy data it would otherwise fit the noise there).
+  std::vector<bool> held(nfree, false);
+  std::vector<Unidentifiable> held_groups;
+  std::vector<std::string> free_names;
+  for (const auto& f : opt.free) free_names.push_back(std::string(param_name(f.id)));
+  const auto free_index = [&](const std::string& name) {
+    return std::size_t(std::find(free_names.begin(), free_names.end(), name) - free_names.begin());
+  };
+  const auto not_held = [&] {
+    std::vector<long> v;
+    for (std::size_t i = 0; i < nfree; ++i)
+      if (!held[i]) v.push_back(long(i));
+    return v;
+  };
+  // Holds the members of `groups` (all but the first of a set) at their start values.
+  const auto hold = [&](std::vector<Unidentifiable> groups, const std::string& when) {
+    for (auto& u : groups) {
+      for (std::size_t m = u.names.size() == 1 ? 0 : 1; m < u.names.size(); ++m) {
+        const std::size_t i = free_index(u.names[m]);
+        held[i] = true;
+        theta[i] = theta_start[i];
+        problem.SetParameterBlockConstant(&theta[i]);
+      }
+      u.reason += "; found " + when + ": " +
+                  (u.names.size() == 1 ? "held at its start value" : "all but " + u.names[0] + " held at their start values");
+      if (opt.progress) std::fprintf(stderr, "identify: %s\n", u.reason.c_str());
+      held_groups.push_back(u);
+    }
+  };
+  if (nfree > 0 && opt.max_iterations > 0) {
+    const Eigen::MatrixXd info0 = reduced_information(&cache, evaluators, &states, &theta);
+    hold(analyse_identifiability(info0, not_held(), theta, free_names, 1.0, opt).groups, "at the start");
+  }
+  ceres::Solver::Summary cs;
+  double first_stage_initial_cost = -1.0;
+  sum.noise_method = "robust second differences of each signal (sensor noise)";
+  for (int sig = 0; sig < 4; ++sig)
+    if (!std::isnan(opt.noise_sigma(sig))) sum.noise_method = "given in the options";
+  if (opt.noise_from_residuals && opt.max_iterations > 0) {
+    // First solve with the sensor-noise levels, then whiten by the spread of
+    // the residuals of that fit (1.4826·MAD per signal) and solve again.
+    ceres::Solver::Options first = sopt;
+    first.max_num_iterations = std::min(opt.first_stage_iterations, opt.max_iterations);
+    ceres::Solver::Summary cs1;
+    ceres::Solve(first, &problem, &cs1);
+    sum.first_stage_iterations = int(cs1.iterations.size()) - 1;
+    first_stage_initial_cost = cs1.initial_cost;
+    std::vector<std::vector<double>> res(4);
+    for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+      std::vector<Vec4<double>> pred;
+      evaluators[s]->predict(states[s].data(), theta, &pred);
+      for (std::size_t k = sum.segments[s].begin; k < sum.segments[s].end; ++k) {
+        const Vec4<double>& y = pred[k - sum.segments[s].begin];
+        for (int a = 0; a < 3; ++a) res[std::size_t(a)].push_back(y(a) - log.gyro[k](a));
+        res[3].push_back(y(3) - log.specific_force_z[k]);
+      }
+    }
+    for (int sig = 0; sig < 4; ++sig) {
+      auto& r = res[std::size_t(sig)];
+      if (!std::isnan(opt.noise_sigma(sig)) || r.empty()) continue;
+      ctx.sigma(sig) = std::max(detail::normal_mad(&r), ctx.sigma(sig));
+    }
+    cache.invalidate();
+    sum.noise_method = "1.4826 MAD of the residuals after a first solve of " +
+                       std::to_string(sum.first_stage_iterations) + " iterations (model error included)";
+    sopt.max_num_iterations = std::max(opt.max_iterations - sum.first_stage_iterations, 0);
+    if (sum.partial) sopt.max_num_iterations = 0;
+  }
+  ceres::Solve(sopt, &problem, &cs);
+  int resolve_iterations = 0;
+  std::optional<Eigen::MatrixXd> final_info;  // at the solution, when no second solve moved it
+  if (nfree > 0 && !sum.partial && opt.max_iterations > 0 && cs.num_successful_steps > 0) {
+    // Sets the fit shows the data cannot separate (on noisy data the start
+    // point can hide them): hold them as above and solve again, so that the
+    // held values are the start values, not wherever the fit wandered.
+    const std::vector<long> considered = not_held();
+    const long unknowns = long(considered.size()) + 7L * long(sum.segments.size());
+    const double variance = 2.0 * cs.final_cost / double(std::max(sum.residuals - unknowns, 1L));
+    final_info = reduced_information(&cache, evaluators, &states, &theta);
+    auto found = analyse_identifiability(*final_info, considered, theta, free_names, variance, opt).groups;
+    if (!found.empty()) {
+      final_info.reset();
+      hold(found, "after the fit");
+      resolve_iterations = int(cs.iterations.size()) - 1;
+      ceres::Solver::Options again = sopt;
+      again.max_num_iterations = std::max(sopt.max_num_iterations - resolve_iterations, 1);
+      ceres::Solver::Summary cs2;
+      ceres::Solve(again, &problem, &cs2);
+      cs2.initial_cost = cs.initial_cost;
+      cs = cs2;
+    }
+  }
+
+  sum.ok = cs.termination_type != ceres::FAILURE || cs.num_successful_steps > 0;
+  sum.converged = cs.termination_type == ceres::CONVERGENCE;
+  sum.termination = ceres::TerminationTypeToString(cs.termination_type);
+  sum.message = cs.message;
+  sum.linear_solver = std::string(ceres::LinearSolverTypeToString(cs.linear_solver_type_used)) + " (" +
+                      ceres::SparseLinearAlgebraLibraryTypeToString(cs.sparse_linear_algebra_library_type) + ")";
+  sum.iterations = int(cs.iterations.size()) - 1 + sum.first_stage_iterations + resolve_iterations;
+  sum.initial_cost = first_stage_initial_cost >= 0.0 ? first_stage_initial_cost : cs.initial_cost;
+  sum.solver_seconds = cs.total_time_in_seconds;
+  sum.jacobian_seconds = cs.jacobian_evaluation_time_in_seconds + cs.residual_evaluation_time_in_seconds;
+  sum.linear_solver_seconds = cs.linear_solver_time_in_seconds;
+  sum.final_cost = cs.final_cost;
+  const long unknowns = long(nfree) + 7L * long(sum.segments.size());
+  sum.dof = std::max(sum.residuals - unknowns, 1L);
+  sum.residual_variance = 2.0 * cs.final_cost / double(sum.dof);
+  sum.rms_residual = std::sqrt(2.0 * cs.final_cost / double(std::max(sum.residuals, 1L)));
+
+  QuadParams fitted = p_init;
+  ModelTerms fitted_terms = terms_init;
+  for (std::size_t i = 0; i < nfree; ++i) set_param(&fitted, &fitted_terms, opt.free[i].id, theta[i] * ctx.scale[i]);
+  sum.fitted = fitted;
+  sum.fitted_terms = fitted_terms;
+
+  // Per-sample predictions and residual statistics per signal.
+  std::vector<Vec4<double>> pred_start;
+  for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+    evaluators[s]->predict(states[s].data(), theta, &sum.predicted);
+    evaluators[s]->predict(states_start[s].data(), theta_start, &pred_start);
+    for (std::size_t k = sum.segments[s].begin; k < sum.segments[s].end; ++k) {
+      sum.t.push_back(log.t[k]);
+      sum.window_of_sample.push_back(sum.segments[s].window);
+      sum.measured.emplace_back(log.gyro[k](0), log.gyro[k](1), log.gyro[k](2), log.specific_force_z[k]);
+    }
+  }
+  for (int sig = 0; sig < 4; ++sig) {
+    SignalStats st;
+    st.name = kSignalNames[sig];
+    st.unit = kSignalUnits[sig];
+    st.sigma = ctx.sigma(sig);
+    double s2 = 0.0, s2i = 0.0, s1 = 0.0;
+    for (std::size_t k = 0; k < sum.t.size(); ++k) {
+      const double e = sum.predicted[k](sig) - sum.measured[k](sig);
+      const double ei = pred_start[k](sig) - sum.measured[k](sig);
+      s2 += e * e;
+      s2i += ei * ei;
+      s1 += e;
+    }
+    st.samples = long(sum.t.size());
+    st.rms = std::sqrt(s2 / double(st.samples));
+    st.rms_initial = std::sqrt(s2i / double(st.samples));
+    st.mean = s1 / double(st.samples);
+    sum.signals.push_back(st);
+  }
+
+  // Estimates (identifiability and standard errors below).
+  for (std::size_t i = 0; i < nfree; ++i) {
+    ParameterEstimate e;
+    e.id = opt.free[i].id;
+    e.name = std::string(param_name(e.id));
+    e.initial = get_param(p_start, terms_start, e.id);
+    e.equation_error = get_param(p_init, terms_init, e.id);
+    e.value = theta[i] * ctx.scale[i];
+    const double tol = 1e-6 * ctx.scale[i];
+    e.at_bound = (std::isfinite(opt.free[i].lower) && e.value - opt.free[i].lower < tol) ||
+                 (std::isfinite(opt.free[i].upper) && opt.free[i].upper - e.value < tol);
+    sum.parameters.push_back(e);
+  }
+
+  const auto cov_start = std::chrono::steady_clock::now();
+  if (nfree > 0 && sum.ok) {
+    const Eigen::MatrixXd info = final_info ? *final_info : reduced_information(&cache, evaluators, &states, &theta);
+    Identifiability post = analyse_identifiability(info, not_held(), theta, free_names, sum.residual_variance, opt);
+    // The sets found at the start (their other members held there) come first.
+    std::vector<bool> identifiable = post.identifiable;
+    for (const auto& u : held_groups)
+      for (const auto& n : u.names) identifiable[free_index(n)] = false;
+    for (auto& u : post.groups)
+      if (u.names.size() == 2) {
+        // Var(log combination) = gᵀ S⁺ g with g = (1/θ_a, e/θ_b) in θ coordinates.
+        const double e = name_combination(&u);
+        const long nr = long(post.rest.size());
+        long ia = -1, ib = -1;
+        for (long a = 0; a < nr; ++a) {
+          if (free_names[std::size_t(post.rest[a])] == u.names[0]) ia = a;
+          if (free_names[std::size_t(post.rest[a])] == u.names[1]) ib = a;
+        }
+        if (ia < 0 || ib < 0) continue;
+        const double va = sum.parameters[std::size_t(post.rest[ia])].value;
+        const double vb = sum.parameters[std::size_t(post.rest[ib])].value;
+        u.value = va * std::pow(vb, e);
+        Eigen::VectorXd g = Eigen::VectorXd::Zero(nr);
+        g(ia) = 1.0 / theta[std::size_t(post.rest[ia])] * post.dinv(ia);
+        g(ib) = e / theta[std::size_t(post.rest[ib])] * post.dinv(ib);
+        const double var_log = sum.residual_variance * g.dot(post.c_pinv * g);
+        u.std = std::abs(u.value) * std::sqrt(std::max(var_log, 0.0));
+      }
+    sum.unidentifiable = held_groups;
+    sum.unidentifiable.insert(sum.unidentifiable.end(), post.groups.begin(), post.groups.end());
+
+    // Standard errors: ceres::Covariance (SuiteSparse QR) with the
+    // non-identifiable parameters held, scaled by the residual variance. The
+    // free member of a set held at the start is included: its standard error
+    // (the others known) is that of the set's combination.
+    std::vector<bool> in_covariance = post.identifiable;
+    std::vector<const double*> cov_blocks;
+    for (std::size_t i = 0; i < nfree; ++i) {
+      if (in_covariance[i]) cov_blocks.push_back(&theta[i]);
+      else if (!held[i]) problem.SetParameterBlockConstant(&theta[i]);
+    }
+    std::vector<double> var_theta(nfree, kNaN);
+    if (!cov_blocks.empty()) {
+      ceres::Covariance::Options copt;
+      copt.algorithm_type = ceres::SPARSE_QR;
+      copt.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+      copt.num_threads = opt.num_threads;
+      ceres::Covariance cov(copt);
+      std::vector<std::pair<const double*, const double*>> pairs;
+      for (const double* b : cov_blocks) pairs.emplace_back(b, b);
+      if (cov.Compute(pairs, &problem)) {
+        sum.covariance_ok = true;
+        sum.covariance_message = "ceres::Covariance, SPARSE_QR (SuiteSparse), scaled by the residual variance";
+        for (std::size_t i = 0; i < nfree; ++i) {
+          if (!in_covariance[i]) continue;
+          double v = 0.0;
+          cov.GetCovarianceBlock(&theta[i], &theta[i], &v);
+          var_theta[i] = v * sum.residual_variance;
+        }
+      } else {
+        // Fall back to the Schur-complement information (the same quantity by a second route).
+        sum.covariance_message =
+            "ceres::Covariance failed (Jacobian numerically rank deficient); standard errors from the "
+            "pseudo-inverse of the reduced information matrix";
+        const long nr = long(post.rest.size());
+        for (long a = 0; a < nr; ++a) {
+          const std::size_t i = std::size_t(post.rest[a]);
+          if (in_covariance[i]) var_theta[i] = post.c_pinv(a, a) * post.dinv(a) * post.dinv(a) * sum.residual_variance;
+        }
+      }
+    }
+    for (std::size_t i = 0; i < nfree; ++i) {
+      auto& e = sum.parameters[i];
+      e.held = held[i];
+      e.identifiable = identifiable[i];
+      if (!in_covariance[i] || !std::isfinite(var_theta[i])) continue;
+      const double sd = std::sqrt(std::max(var_theta[i], 0.0)) * ctx.scale[i];
+      if (!identifiable[i]) {
+        // The free member of a set held at the start: the combination's error.
+        for (std::size_t g = 0; g < held_groups.size(); ++g) {
+          auto& u = sum.unidentifiable[g];
+          if (u.names.size() != 2 || u.names[0] != e.name) continue;
+          const double ex = name_combination(&u);
+          u.value = e.value * std::pow(sum.parameters[free_index(u.names[1])].value, ex);
+          u.std = std::abs(u.value) * sd / std::max(std::abs(e.value), 1e-300);
+        }
+        continue;
+      }
+      e.std = sd;
+      e.ci_low = e.value - 1.959963984540054 * e.std;
+      e.ci_high = e.value + 1.959963984540054 * e.std;
+    }
+  }
+  sum.covariance_seconds = seconds_since(cov_start);
+  sum.seconds = seconds_since(start);
+  return sum;
+}
+
+}  // namespace qcd::design
