@@ -50,23 +50,71 @@ std::string IdentificationSummary::BriefReport() const {
   return s.str();
 }
 
-IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& opt) {
-  const auto start = std::chrono::steady_clock::now();
-  IdentificationSummary sum;
-  std::string why;
-  if (!log.is_valid(&why)) { sum.message = "invalid log: " + why; return sum; }
-  if (!opt.IsValid(&why)) { sum.message = "invalid options: " + why; return sum; }
-  sum.median_step = median_step(log);
-  sum.segments = cut_segments(log, opt);
-  if (sum.segments.empty()) {
-    sum.message = "no usable data: the windows hold no run of at least " + std::to_string(opt.min_segment_samples) +
-                  " samples with motors on";
-    return sum;
-  }
-  const std::size_t nfree = opt.free.size();
+namespace {
 
-  // Noise levels for whitening (SPEC-free choice: robust second differences).
+/// The state identify() carries from one stage to the next; each method is
+/// one stage, run in the order identify() calls them.
+struct Identification {
+  Identification(const FlightLog& l, const IdentificationOptions& o, IdentificationSummary* s)
+      : log(l), opt(o), sum(*s), nfree(o.free.size()) {
+    ctx.log = &log;
+    held.assign(nfree, false);
+    for (const auto& f : opt.free) free_names.push_back(std::string(param_name(f.id)));
+  }
+
+  /// Noise levels for whitening (SPEC-free choice: robust second differences).
+  void estimate_noise();
+  /// Start values: the case's, then the equation-error estimate.
+  void choose_start();
+  /// The multiple-shooting problem: segment states, costs, cache, bounds, priors.
+  void build_problem();
+  void configure_solver();
+  /// Identifiability at the start (held sets, see the comment inside).
+  void hold_unidentifiable_at_start();
+  /// The solve: optionally a first stage and whitening by its residuals, then
+  /// a second solve when the fit shows sets the data cannot separate.
+  void solve();
+  /// Fitted vehicle, predictions, per-signal statistics, the estimates.
+  void summarise_fit();
+  /// Identifiability at the solution, combinations, standard errors.
+  void standard_errors();
+
+  std::size_t free_index(const std::string& name) const {
+    return std::size_t(std::find(free_names.begin(), free_names.end(), name) - free_names.begin());
+  }
+  std::vector<long> not_held() const {
+    std::vector<long> v;
+    for (std::size_t i = 0; i < nfree; ++i)
+      if (!held[i]) v.push_back(long(i));
+    return v;
+  }
+  /// Holds the members of `groups` (all but the first of a set) at their start values.
+  void hold(std::vector<Unidentifiable> groups, const std::string& when);
+
+  const FlightLog& log;
+  const IdentificationOptions& opt;
+  IdentificationSummary& sum;
+  const std::size_t nfree;
   ModelContext ctx;
+  QuadParams p_start, p_init;
+  ModelTerms terms_start, terms_init;
+  std::vector<double> theta, theta_start;
+  std::vector<std::array<double, 7>> states, states_start;
+  std::vector<std::unique_ptr<SegmentCost>> evaluators;
+  std::unique_ptr<SegmentCache> cache;
+  std::unique_ptr<ceres::Problem> problem;
+  ceres::Solver::Options solver_options;
+  std::unique_ptr<ProgressCallback> progress;
+  std::vector<bool> held;
+  std::vector<Unidentifiable> held_groups;
+  std::vector<std::string> free_names;
+  ceres::Solver::Summary solved;
+  double first_stage_initial_cost = -1.0;
+  int resolve_iterations = 0;
+  std::optional<Eigen::MatrixXd> final_info;  // at the solution, when no second solve moved it
+};
+
+void Identification::estimate_noise() {
   ctx.log = &log;
   for (int sig = 0; sig < 4; ++sig) {
     if (!std::isnan(opt.noise_sigma(sig))) { ctx.sigma(sig) = opt.noise_sigma(sig); continue; }
@@ -88,35 +136,37 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   }
   ctx.loss = opt.loss;
   ctx.loss_scale = opt.loss_scale;
+}
 
-  // Start values: the case's, then the equation-error estimate.
-  const QuadParams p_start = start_vehicle(opt);
-  const ModelTerms terms_start = start_terms(opt);
-  ModelTerms terms_init = terms_start;
-  const QuadParams p_init =
+void Identification::choose_start() {
+  p_start = start_vehicle(opt);
+  terms_start = start_terms(opt);
+  terms_init = terms_start;
+  p_init =
       opt.equation_error_guess ? equation_error_estimate(log, sum.segments, opt, &terms_init) : p_start;
   ctx.base = p_init;
   ctx.base_terms = terms_init;
   ctx.delayed = terms_init.delay > 0.0 || is_free(opt, IdentParam::delay);
-  std::vector<double> theta(nfree);
+  theta.assign(nfree, 0.0);
   for (std::size_t i = 0; i < nfree; ++i) {
     ctx.free.push_back(opt.free[i].id);
     ctx.scale.push_back(scale_for(opt.free[i], get_param(p_start, terms_start, opt.free[i].id), p_start));
     theta[i] = get_param(p_init, terms_init, opt.free[i].id) / ctx.scale[i];
   }
+}
 
+void Identification::build_problem() {
   // Segment states: measured rates and the lagged command at each segment's start.
   const auto a0 = lagged_commands(log, p_init.actuator.motor_lag, opt.gap_factor * sum.median_step, terms_init.delay);
-  std::vector<std::array<double, 7>> states(sum.segments.size());
+  states.assign(sum.segments.size(), {});
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
     const std::size_t k = sum.segments[s].begin;
     for (int i = 0; i < 3; ++i) states[s][i] = log.gyro[k](i);
     for (int i = 0; i < 4; ++i) states[s][3 + i] = std::clamp(a0[k](i), 0.0, 1.0);
   }
-  const auto states_start = states;
-  const std::vector<double> theta_start = theta;
+  states_start = states;
+  theta_start = theta;
 
-  std::vector<std::unique_ptr<SegmentCost>> evaluators;
   std::vector<const SegmentCost*> costs;
   std::vector<std::vector<const double*>> cost_params;
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
@@ -125,104 +175,95 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     cost_params.push_back({states[s].data()});
     for (std::size_t i = 0; i < nfree; ++i) cost_params.back().push_back(&theta[i]);
   }
-  SegmentCache cache(costs, cost_params, opt.num_threads);
-  ceres::Problem::Options popt;
-  popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  popt.evaluation_callback = &cache;
-  ceres::Problem problem(popt);
+  cache = std::make_unique<SegmentCache>(costs, cost_params, opt.num_threads);
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_options.evaluation_callback = cache.get();
+  problem = std::make_unique<ceres::Problem>(problem_options);
   std::vector<double*> blocks(1 + nfree);
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
     blocks[0] = states[s].data();
     for (std::size_t i = 0; i < nfree; ++i) blocks[1 + i] = &theta[i];
-    problem.AddResidualBlock(new CachedSegmentCost(&cache, s, evaluators[s].get()), nullptr, blocks);
+    problem->AddResidualBlock(new CachedSegmentCost(cache.get(), s, evaluators[s].get()), nullptr, blocks);
     for (int i = 3; i < 7; ++i) {
-      problem.SetParameterLowerBound(states[s].data(), i, 0.0);
-      problem.SetParameterUpperBound(states[s].data(), i, 1.0);
+      problem->SetParameterLowerBound(states[s].data(), i, 0.0);
+      problem->SetParameterUpperBound(states[s].data(), i, 1.0);
     }
     sum.residuals += long(4 * (sum.segments[s].end - sum.segments[s].begin));
   }
   for (std::size_t i = 0; i < nfree; ++i) {
     const FreeParameter& f = opt.free[i];
     const double lower = f.id == IdentParam::delay ? std::max(f.lower, 0.0) : f.lower;
-    if (std::isfinite(lower)) problem.SetParameterLowerBound(&theta[i], 0, lower / ctx.scale[i]);
-    if (std::isfinite(f.upper)) problem.SetParameterUpperBound(&theta[i], 0, f.upper / ctx.scale[i]);
-    if (f.prior_std > 0.0) problem.AddResidualBlock(new PriorCost(ctx.scale[i], f.prior_mean, f.prior_std), nullptr, &theta[i]);
+    if (std::isfinite(lower)) problem->SetParameterLowerBound(&theta[i], 0, lower / ctx.scale[i]);
+    if (std::isfinite(f.upper)) problem->SetParameterUpperBound(&theta[i], 0, f.upper / ctx.scale[i]);
+    if (f.prior_std > 0.0) problem->AddResidualBlock(new PriorCost(ctx.scale[i], f.prior_mean, f.prior_std), nullptr, &theta[i]);
   }
+}
 
-  ceres::Solver::Options sopt;
-  sopt.minimizer_type = ceres::TRUST_REGION;
-  sopt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  sopt.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-  sopt.linear_solver_type = opt.linear_solver == LinearSolver::sparse_schur && nfree > 0 ? ceres::SPARSE_SCHUR
+void Identification::configure_solver() {
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  solver_options.linear_solver_type = opt.linear_solver == LinearSolver::sparse_schur && nfree > 0 ? ceres::SPARSE_SCHUR
                                                                                          : ceres::SPARSE_NORMAL_CHOLESKY;
-  if (sopt.linear_solver_type == ceres::SPARSE_SCHUR) {
+  if (solver_options.linear_solver_type == ceres::SPARSE_SCHUR) {
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     for (auto& st : states) ordering->AddElementToGroup(st.data(), 0);
     for (auto& th : theta) ordering->AddElementToGroup(&th, 1);
-    sopt.linear_solver_ordering = ordering;
+    solver_options.linear_solver_ordering = ordering;
   }
-  sopt.max_num_iterations = opt.max_iterations;
-  sopt.use_nonmonotonic_steps = opt.nonmonotonic_steps;
-  sopt.function_tolerance = opt.function_tolerance;
-  sopt.parameter_tolerance = opt.parameter_tolerance;
-  sopt.gradient_tolerance = opt.gradient_tolerance;
-  sopt.num_threads = 1;  // the segments are evaluated on opt.num_threads threads by `cache`
-  sopt.logging_type = ceres::SILENT;
-  sopt.minimizer_progress_to_stdout = false;
-  ProgressCallback progress(opt.progress, opt.interrupt, &sum.partial);
-  sopt.callbacks.push_back(&progress);
+  solver_options.max_num_iterations = opt.max_iterations;
+  solver_options.use_nonmonotonic_steps = opt.nonmonotonic_steps;
+  solver_options.function_tolerance = opt.function_tolerance;
+  solver_options.parameter_tolerance = opt.parameter_tolerance;
+  solver_options.gradient_tolerance = opt.gradient_tolerance;
+  solver_options.num_threads = 1;  // the segments are evaluated on opt.num_threads threads by `cache`
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  progress = std::make_unique<ProgressCallback>(opt.progress, opt.interrupt, &sum.partial);
+  solver_options.callbacks.push_back(progress.get());
+}
 
+void Identification::hold(std::vector<Unidentifiable> groups, const std::string& when) {
+  for (auto& u : groups) {
+    for (std::size_t m = u.names.size() == 1 ? 0 : 1; m < u.names.size(); ++m) {
+      const std::size_t i = free_index(u.names[m]);
+      held[i] = true;
+      theta[i] = theta_start[i];
+      problem->SetParameterBlockConstant(&theta[i]);
+    }
+    u.reason += "; found " + when + ": " +
+                (u.names.size() == 1 ? "held at its start value" : "all but " + u.names[0] + " held at their start values");
+    if (opt.progress) std::fprintf(stderr, "identify: %s\n", u.reason.c_str());
+    held_groups.push_back(u);
+  }
+}
+
+void Identification::hold_unidentifiable_at_start() {
   // Identifiability at the start, at the noise level (whitened residual
   // variance 1): a parameter the data do not inform is held at its start
   // value, and of a set they cannot separate only the first (in the case's
   // order) stays free, so the fit does not wander along directions the data
   // do not see (on noisy data it would otherwise fit the noise there).
-  std::vector<bool> held(nfree, false);
-  std::vector<Unidentifiable> held_groups;
-  std::vector<std::string> free_names;
-  for (const auto& f : opt.free) free_names.push_back(std::string(param_name(f.id)));
-  const auto free_index = [&](const std::string& name) {
-    return std::size_t(std::find(free_names.begin(), free_names.end(), name) - free_names.begin());
-  };
-  const auto not_held = [&] {
-    std::vector<long> v;
-    for (std::size_t i = 0; i < nfree; ++i)
-      if (!held[i]) v.push_back(long(i));
-    return v;
-  };
-  // Holds the members of `groups` (all but the first of a set) at their start values.
-  const auto hold = [&](std::vector<Unidentifiable> groups, const std::string& when) {
-    for (auto& u : groups) {
-      for (std::size_t m = u.names.size() == 1 ? 0 : 1; m < u.names.size(); ++m) {
-        const std::size_t i = free_index(u.names[m]);
-        held[i] = true;
-        theta[i] = theta_start[i];
-        problem.SetParameterBlockConstant(&theta[i]);
-      }
-      u.reason += "; found " + when + ": " +
-                  (u.names.size() == 1 ? "held at its start value" : "all but " + u.names[0] + " held at their start values");
-      if (opt.progress) std::fprintf(stderr, "identify: %s\n", u.reason.c_str());
-      held_groups.push_back(u);
-    }
-  };
   if (nfree > 0 && opt.max_iterations > 0) {
-    const Eigen::MatrixXd info0 = reduced_information(&cache, evaluators, &states, &theta);
+    const Eigen::MatrixXd info0 = reduced_information(cache.get(), evaluators, &states, &theta);
     hold(analyse_identifiability(info0, not_held(), theta, free_names, 1.0, opt).groups, "at the start");
   }
-  ceres::Solver::Summary cs;
-  double first_stage_initial_cost = -1.0;
+}
+
+void Identification::solve() {
   sum.noise_method = "robust second differences of each signal (sensor noise)";
   for (int sig = 0; sig < 4; ++sig)
     if (!std::isnan(opt.noise_sigma(sig))) sum.noise_method = "given in the options";
   if (opt.noise_from_residuals && opt.max_iterations > 0) {
     // First solve with the sensor-noise levels, then whiten by the spread of
     // the residuals of that fit (1.4826·MAD per signal) and solve again.
-    ceres::Solver::Options first = sopt;
-    first.max_num_iterations = std::min(opt.first_stage_iterations, opt.max_iterations);
-    ceres::Solver::Summary cs1;
-    ceres::Solve(first, &problem, &cs1);
-    sum.first_stage_iterations = int(cs1.iterations.size()) - 1;
-    first_stage_initial_cost = cs1.initial_cost;
+    ceres::Solver::Options first_stage_options = solver_options;
+    first_stage_options.max_num_iterations = std::min(opt.first_stage_iterations, opt.max_iterations);
+    ceres::Solver::Summary first_stage_summary;
+    ceres::Solve(first_stage_options, problem.get(), &first_stage_summary);
+    sum.first_stage_iterations = int(first_stage_summary.iterations.size()) - 1;
+    first_stage_initial_cost = first_stage_summary.initial_cost;
     std::vector<std::vector<double>> res(4);
     for (std::size_t s = 0; s < sum.segments.size(); ++s) {
       std::vector<Vec4<double>> pred;
@@ -238,54 +279,54 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       if (!std::isnan(opt.noise_sigma(sig)) || r.empty()) continue;
       ctx.sigma(sig) = std::max(detail::normal_mad(&r), ctx.sigma(sig));
     }
-    cache.invalidate();
+    cache->invalidate();
     sum.noise_method = "1.4826 MAD of the residuals after a first solve of " +
                        std::to_string(sum.first_stage_iterations) + " iterations (model error included)";
-    sopt.max_num_iterations = std::max(opt.max_iterations - sum.first_stage_iterations, 0);
-    if (sum.partial) sopt.max_num_iterations = 0;
+    solver_options.max_num_iterations = std::max(opt.max_iterations - sum.first_stage_iterations, 0);
+    if (sum.partial) solver_options.max_num_iterations = 0;
   }
-  ceres::Solve(sopt, &problem, &cs);
-  int resolve_iterations = 0;
-  std::optional<Eigen::MatrixXd> final_info;  // at the solution, when no second solve moved it
-  if (nfree > 0 && !sum.partial && opt.max_iterations > 0 && cs.num_successful_steps > 0) {
+  ceres::Solve(solver_options, problem.get(), &solved);
+  if (nfree > 0 && !sum.partial && opt.max_iterations > 0 && solved.num_successful_steps > 0) {
     // Sets the fit shows the data cannot separate (on noisy data the start
     // point can hide them): hold them as above and solve again, so that the
     // held values are the start values, not wherever the fit wandered.
     const std::vector<long> considered = not_held();
     const long unknowns = long(considered.size()) + 7L * long(sum.segments.size());
-    const double variance = 2.0 * cs.final_cost / double(std::max(sum.residuals - unknowns, 1L));
-    final_info = reduced_information(&cache, evaluators, &states, &theta);
+    const double variance = 2.0 * solved.final_cost / double(std::max(sum.residuals - unknowns, 1L));
+    final_info = reduced_information(cache.get(), evaluators, &states, &theta);
     auto found = analyse_identifiability(*final_info, considered, theta, free_names, variance, opt).groups;
     if (!found.empty()) {
       final_info.reset();
       hold(found, "after the fit");
-      resolve_iterations = int(cs.iterations.size()) - 1;
-      ceres::Solver::Options again = sopt;
-      again.max_num_iterations = std::max(sopt.max_num_iterations - resolve_iterations, 1);
-      ceres::Solver::Summary cs2;
-      ceres::Solve(again, &problem, &cs2);
-      cs2.initial_cost = cs.initial_cost;
-      cs = cs2;
+      resolve_iterations = int(solved.iterations.size()) - 1;
+      ceres::Solver::Options resolve_options = solver_options;
+      resolve_options.max_num_iterations = std::max(solver_options.max_num_iterations - resolve_iterations, 1);
+      ceres::Solver::Summary resolve_summary;
+      ceres::Solve(resolve_options, problem.get(), &resolve_summary);
+      resolve_summary.initial_cost = solved.initial_cost;
+      solved = resolve_summary;
     }
   }
 
-  sum.ok = cs.termination_type != ceres::FAILURE || cs.num_successful_steps > 0;
-  sum.converged = cs.termination_type == ceres::CONVERGENCE;
-  sum.termination = ceres::TerminationTypeToString(cs.termination_type);
-  sum.message = cs.message;
-  sum.linear_solver = std::string(ceres::LinearSolverTypeToString(cs.linear_solver_type_used)) + " (" +
-                      ceres::SparseLinearAlgebraLibraryTypeToString(cs.sparse_linear_algebra_library_type) + ")";
-  sum.iterations = int(cs.iterations.size()) - 1 + sum.first_stage_iterations + resolve_iterations;
-  sum.initial_cost = first_stage_initial_cost >= 0.0 ? first_stage_initial_cost : cs.initial_cost;
-  sum.solver_seconds = cs.total_time_in_seconds;
-  sum.jacobian_seconds = cs.jacobian_evaluation_time_in_seconds + cs.residual_evaluation_time_in_seconds;
-  sum.linear_solver_seconds = cs.linear_solver_time_in_seconds;
-  sum.final_cost = cs.final_cost;
+  sum.ok = solved.termination_type != ceres::FAILURE || solved.num_successful_steps > 0;
+  sum.converged = solved.termination_type == ceres::CONVERGENCE;
+  sum.termination = ceres::TerminationTypeToString(solved.termination_type);
+  sum.message = solved.message;
+  sum.linear_solver = std::string(ceres::LinearSolverTypeToString(solved.linear_solver_type_used)) + " (" +
+                      ceres::SparseLinearAlgebraLibraryTypeToString(solved.sparse_linear_algebra_library_type) + ")";
+  sum.iterations = int(solved.iterations.size()) - 1 + sum.first_stage_iterations + resolve_iterations;
+  sum.initial_cost = first_stage_initial_cost >= 0.0 ? first_stage_initial_cost : solved.initial_cost;
+  sum.solver_seconds = solved.total_time_in_seconds;
+  sum.jacobian_seconds = solved.jacobian_evaluation_time_in_seconds + solved.residual_evaluation_time_in_seconds;
+  sum.linear_solver_seconds = solved.linear_solver_time_in_seconds;
+  sum.final_cost = solved.final_cost;
   const long unknowns = long(nfree) + 7L * long(sum.segments.size());
   sum.dof = std::max(sum.residuals - unknowns, 1L);
-  sum.residual_variance = 2.0 * cs.final_cost / double(sum.dof);
-  sum.rms_residual = std::sqrt(2.0 * cs.final_cost / double(std::max(sum.residuals, 1L)));
+  sum.residual_variance = 2.0 * solved.final_cost / double(sum.dof);
+  sum.rms_residual = std::sqrt(2.0 * solved.final_cost / double(std::max(sum.residuals, 1L)));
+}
 
+void Identification::summarise_fit() {
   QuadParams fitted = p_init;
   ModelTerms fitted_terms = terms_init;
   for (std::size_t i = 0; i < nfree; ++i) set_param(&fitted, &fitted_terms, opt.free[i].id, theta[i] * ctx.scale[i]);
@@ -336,10 +377,11 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
                  (std::isfinite(opt.free[i].upper) && opt.free[i].upper - e.value < tol);
     sum.parameters.push_back(e);
   }
+}
 
-  const auto cov_start = std::chrono::steady_clock::now();
+void Identification::standard_errors() {
   if (nfree > 0 && sum.ok) {
-    const Eigen::MatrixXd info = final_info ? *final_info : reduced_information(&cache, evaluators, &states, &theta);
+    const Eigen::MatrixXd info = final_info ? *final_info : reduced_information(cache.get(), evaluators, &states, &theta);
     Identifiability post = analyse_identifiability(info, not_held(), theta, free_names, sum.residual_variance, opt);
     // The sets found at the start (their other members held there) come first.
     std::vector<bool> identifiable = post.identifiable;
@@ -376,7 +418,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
     std::vector<const double*> cov_blocks;
     for (std::size_t i = 0; i < nfree; ++i) {
       if (in_covariance[i]) cov_blocks.push_back(&theta[i]);
-      else if (!held[i]) problem.SetParameterBlockConstant(&theta[i]);
+      else if (!held[i]) problem->SetParameterBlockConstant(&theta[i]);
     }
     std::vector<double> var_theta(nfree, kNaN);
     if (!cov_blocks.empty()) {
@@ -387,7 +429,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       ceres::Covariance cov(copt);
       std::vector<std::pair<const double*, const double*>> pairs;
       for (const double* b : cov_blocks) pairs.emplace_back(b, b);
-      if (cov.Compute(pairs, &problem)) {
+      if (cov.Compute(pairs, problem.get())) {
         sum.covariance_ok = true;
         sum.covariance_message = "ceres::Covariance, SPARSE_QR (SuiteSparse), scaled by the residual variance";
         for (std::size_t i = 0; i < nfree; ++i) {
@@ -430,6 +472,33 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
       e.ci_high = e.value + 1.959963984540054 * e.std;
     }
   }
+}
+
+}  // namespace
+
+IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  IdentificationSummary sum;
+  std::string why;
+  if (!log.is_valid(&why)) { sum.message = "invalid log: " + why; return sum; }
+  if (!opt.IsValid(&why)) { sum.message = "invalid options: " + why; return sum; }
+  sum.median_step = median_step(log);
+  sum.segments = cut_segments(log, opt);
+  if (sum.segments.empty()) {
+    sum.message = "no usable data: the windows hold no run of at least " + std::to_string(opt.min_segment_samples) +
+                  " samples with motors on";
+    return sum;
+  }
+  Identification id(log, opt, &sum);
+  id.estimate_noise();
+  id.choose_start();
+  id.build_problem();
+  id.configure_solver();
+  id.hold_unidentifiable_at_start();
+  id.solve();
+  id.summarise_fit();
+  const auto cov_start = std::chrono::steady_clock::now();
+  id.standard_errors();
   sum.covariance_seconds = seconds_since(cov_start);
   sum.seconds = seconds_since(start);
   return sum;
