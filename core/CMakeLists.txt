@@ -4,6 +4,7 @@ add_library(qcd_core
   trajectories.cpp
   metrics.cpp
   parallel.cpp
+  requirements.cpp
   disturbance_model.cpp
   dryden.cpp
   controllers/controller.cpp

@@ -10,3 +10,4 @@ target_compile_definitions(test_fractional_cli PRIVATE QCD_EXE="$<TARGET_FILE:qc
 add_dependencies(test_fractional_cli qcd)
 qcd_add_test(test_guards LABEL core SOURCES test_guards.cpp LIBS qcd::core qcd::verify Ceres::ceres)
 qcd_add_test(test_plant_lags LABEL core SOURCES test_plant_lags.cpp LIBS qcd::core)
+qcd_add_test(test_requirements LABEL core SOURCES test_requirements.cpp LIBS qcd::core Ceres::ceres)
