@@ -7,6 +7,7 @@ add_library(qcd_app
   certify_command.cpp
   closed_loop_case.cpp
   motor_lag_sweep.cpp
+  requirements_case.cpp
   reproduce_command.cpp
   csv.cpp
   interrupt.cpp

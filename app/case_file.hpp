@@ -47,7 +47,7 @@ struct Case {
 /// gains a section). A key that is neither is an error.
 inline const std::vector<std::string> kSectionKeys = {
     "trajectory", "disturbances", "gains", "scenarios", "synthesis", "fit",
-    "identification", "bound", "certify", "falsification", "seed", "reproduction"};
+    "identification", "bound", "certify", "falsification", "seed", "reproduction", "requirements"};
 
 /// A reader for one section of a loaded case (throws when it is missing).
 YamlReader case_section(const Case& c, const std::string& key);

@@ -7,6 +7,7 @@
 #include "app/case_file.hpp"
 #include "app/closed_loop_case.hpp"
 #include "app/commands.hpp"
+#include "app/requirements_case.hpp"
 #include "app/csv.hpp"
 #include "core/open_loop.hpp"
 #include "core/simulate.hpp"
@@ -140,6 +141,7 @@ reports::RunSignals run_signals(const ClosedLoopRecord& r, const std::string& la
 
 int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots) {
   const Case c = load_case(case_path);
+  const std::vector<CaseRequirement> requirements = read_requirements(c);  // validated before any output
   if (!c.closed_loop) return simulate_open_loop(c, out_dir);
   for (const auto& w : c.closed_loop->warnings) std::cerr << "qcd: " << w << "\n";
   const ClosedLoopOutcome run = run_closed_loop_case(c);
@@ -149,6 +151,11 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
   nlohmann::json summary = summary_json(run.result, metrics_json(diverged ? std::array<ChannelMetrics, kChannelCount>{} : run.metrics));
   summary["controller"] = std::string(to_string(c.closed_loop->controller.type));
   summary["plant"] = plant_description(c.vehicle);
+  nlohmann::json req;
+  if (!requirements.empty()) {
+    req = requirements_json(requirements, requirement_table(run.record, case_envelope(c)), run.result);
+    summary["requirements"] = req;
+  }
   summary["warnings"] = c.closed_loop->warnings;
   std::vector<std::string> notes;
   if (plots) {
@@ -168,6 +175,13 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
                 std::string(to_string(c.closed_loop->controller.type)).c_str(), run.result.steps, c.sim.dt_ctrl,
                 run.result.saturated ? " (rotors saturated)" : "");
     std::printf("%s", metrics_table(run.metrics).c_str());
+  }
+  for (const auto& q : requirements) {
+    const nlohmann::json& j = req[q.name];
+    std::printf("requirement %s (%s): robustness %s, %s\n", q.name.c_str(), q.formula.text().c_str(),
+                j["robustness"].is_null() ? j["robustness_text"].get<std::string>().c_str()
+                                          : cell(j["robustness"].get<double>()).c_str(),
+                j["satisfied"].get<bool>() ? "satisfied" : "violated");
   }
   if (const std::string note = negative_thrust_note(run.result, c.sim.dt_ctrl); !note.empty())
     std::fprintf(stderr, "qcd: %s\n", note.c_str());
