@@ -342,8 +342,16 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                     {"max_tilt", r.diverged ? json(nullptr) : json(r.max_tilt)},
                     {"left_envelope_at", num(r.left_envelope_at)},
                     {"left_envelope_state", r.left_state.empty() ? json(nullptr) : json(r.left_state)}});
-  json doc = {{"verdict", label_name(cert.verdict)},
-              {"verdict_by_form", {{"seed", label_name(cert.form_verdict[0])}, {"energy", label_name(cert.form_verdict[1])}}},
+  // SPEC §8: the certificate is about the closed loop only while the states
+  // stay in X; a `holds` whose envelope a simulated run left says so.
+  std::size_t runs_leaving = 0;
+  for (const auto& r : runs) runs_leaving += !std::isnan(r.left_envelope_at);
+  const auto verdict_text = [&](Label l) {
+    return std::string(label_name(l)) + (l == Label::holds && runs_leaving > 0 ? ", envelope violated" : "");
+  };
+  json doc = {{"verdict", verdict_text(cert.verdict)},
+              {"verdict_by_form", {{"seed", verdict_text(cert.form_verdict[0])}, {"energy", verdict_text(cert.form_verdict[1])}}},
+              {"envelope", {{"falsification_runs", runs.size()}, {"runs_leaving", runs_leaving}}},
               {"channels", channels},
               {"boxes", boxes},
               {"margin", margin},
@@ -418,9 +426,12 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                             g(w.rhs) + " at " + box_range_text(ParamBox{w.point, w.point}, o.box));
   }
   std::ostringstream verdict;
-  verdict << "Verdict: " << label_name(cert.verdict);
+  verdict << "Verdict: " << verdict_text(cert.verdict);
   if (cert.verdict == Label::holds) {
     verdict << " — every selected inequality is proved by interval arithmetic on all of P";
+    if (runs_leaving > 0)
+      verdict << ", but " << runs_leaving << " of " << runs.size()
+              << " simulated runs leave the state envelope X that d⁺ assumes, so the proof does not cover them";
   } else if (!reasons.empty()) {
     verdict << " — " << where << " ";
     for (std::size_t i = 0; i < reasons.size(); ++i)
@@ -583,6 +594,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   const fs::path root = fs::path(out_dir).lexically_normal().parent_path();
   if (fs::exists(root / "reproduction" / "index.html")) write_top_index(root);
   std::printf("%s", cert.BriefReport().c_str());
+  if (cert.verdict == Label::holds && runs_leaving > 0)
+    std::printf("verdict: holds, envelope violated (%zu of %zu falsification runs leave X)\n", runs_leaving, runs.size());
   for (const auto& [name, m] : margins)
     std::printf("margin (%s): delta %.6g — %s\n", name.c_str(), m.all.delta, box_range_text(m.all.box, o.box).c_str());
   return kExitOk;

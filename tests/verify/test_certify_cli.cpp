@@ -141,6 +141,26 @@ void expect_html_renders(const fs::path& dir) {
   }
 }
 
+// SPEC §8: a certificate whose envelope X a simulated run leaves is never
+// plain `holds`. The small case holds (see below); with X narrowed to
+// |φ̇| <= 0.01 rad/s (d⁺ only shrinks, so it still holds) the step of
+// trajectory 1 takes φ̇ out of X at once.
+TEST(CertifyCli, HoldsWithTheEnvelopeLeftSaysSo) {
+  const fs::path dir = scratch("envelope_left"), file = dir / "left.yaml", out = dir / "out";
+  std::string text = small_case("{Jxx: {relative: 0.2}, s_en: [0.5, 1.0]}", kPsiGains);
+  text.replace(text.find("  inputs:"), 9, "  states: {phi_dot: [-0.01, 0.01]}\n  inputs:");
+  write(file, text);
+  const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(read(out / "certificate.json"));
+  EXPECT_EQ(j["verdict"], "holds, envelope violated");
+  EXPECT_GT(j["envelope"]["runs_leaving"].get<int>(), 0);
+  for (const auto& f : j["falsification"]) EXPECT_EQ(f["left_envelope_state"], "phi_dot");
+  for (const auto& b : j["boxes"]) EXPECT_EQ(b["label"], "holds");  // the proof itself stands
+  EXPECT_NE(read(out / "report.md").find("Verdict: holds, envelope violated"), std::string::npos);
+  EXPECT_NE(r.output.find("verdict: holds, envelope violated"), std::string::npos) << r.output;
+}
+
 TEST(CertifyCli, SmallCaseWritesTheCertificateAndARenderableReport) {
   const fs::path dir = scratch("small"), file = dir / "small.yaml", out = dir / "out";
   write(file, small_case("{Jxx: {relative: 0.2}, s_en: [0.5, 1.0]}", kPsiGains));
