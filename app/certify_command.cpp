@@ -151,7 +151,7 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     // label among them (violated, then undecided, then holds); rectangles are
     // drawn holds first, then undecided, then violated, so the projection
     // shows the worst label wherever rectangles overlap.
-    auto rank = [](Label l) { return l == Label::violated ? 2 : l == Label::undecided ? 1 : 0; };
+    auto rank = [](Label l) { return l == Label::violated ? 2 : l == Label::undecided ? 1 : l == Label::holds ? 0 : -1; };
     std::map<std::array<double, 4>, Label> rects;
     for (const CertBox& b : cert.boxes) {
       const std::array<double, 4> r = {b.box.lower[px], b.box.upper[px], py >= 0 ? b.box.lower[py] : 0.0,
@@ -159,10 +159,13 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
       const auto [it, inserted] = rects.emplace(r, label_of(b));
       if (!inserted && rank(label_of(b)) > rank(it->second)) it->second = label_of(b);
     }
-    for (Label order : {Label::holds, Label::undecided, Label::violated}) {
+    for (Label order : {Label::infeasible, Label::holds, Label::undecided, Label::violated}) {
       for (const auto& [r, l] : rects) {
         if (l != order) continue;
-        const char* color = l == Label::holds ? "#2ca02c" : l == Label::violated ? "#d62728" : "#999999";
+        const char* color = l == Label::holds        ? "#2ca02c"
+                            : l == Label::violated   ? "#d62728"
+                            : l == Label::infeasible ? "#ffffff"
+                                                     : "#999999";
         ex << "set object " << id++ << " rectangle from " << r[0] << "," << r[2] << " to " << r[1] << "," << r[3]
            << " fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";
       }
@@ -356,7 +359,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
               {"boxes", boxes},
               {"margin", margin},
               {"volume", {{"holds", cert.volume[2][0]}, {"violated", cert.volume[2][1]}, {"undecided", cert.volume[2][2]},
-                          {"unresolved", cert.volume_unresolved}}},
+                          {"unresolved", cert.volume_unresolved},
+                          {"infeasible_fraction_of_box", cert.volume_infeasible}}},
               {"volume_by_form",
                {{"seed", {{"holds", cert.volume[0][0]}, {"violated", cert.volume[0][1]}, {"undecided", cert.volume[0][2]}}},
                 {"energy",

@@ -430,8 +430,35 @@ std::string_view label_name(Label l) {
   switch (l) {
     case Label::holds: return "holds";
     case Label::violated: return "violated";
+    case Label::infeasible: return "infeasible";
     default: return "undecided";
   }
+}
+
+namespace {
+// The three triangle inequalities a + b ≥ c of principal inertias, as
+// (a, b, c) parameter indices; the slack is params.cpp's (thin plates).
+constexpr int kTriangle[3][3] = {{kPJxx, kPJyy, kPJzz}, {kPJyy, kPJzz, kPJxx}, {kPJzz, kPJxx, kPJyy}};
+double triangle_slack(const ParamPoint& hi) { return 1e-9 * (hi[kPJxx] + hi[kPJyy] + hi[kPJzz]); }
+}  // namespace
+
+Feasibility inertia_feasibility(const ParamBox& box) {
+  const double slack = triangle_slack(box.upper);
+  bool whole = true;
+  for (const auto& t : kTriangle) {
+    const double best = box.upper[t[0]] + box.upper[t[1]] - box.lower[t[2]];   // the most any point has
+    const double worst = box.lower[t[0]] + box.lower[t[1]] - box.upper[t[2]];  // the least
+    if (best + slack < 0.0) return Feasibility::none;
+    if (worst + slack < 0.0) whole = false;
+  }
+  return whole ? Feasibility::whole : Feasibility::partial;
+}
+
+bool inertia_feasible(const ParamPoint& p) {
+  const double slack = triangle_slack(p);
+  for (const auto& t : kTriangle)
+    if (p[t[0]] + p[t[1]] + slack < p[t[2]]) return false;
+  return true;
 }
 
 double ParamBox::volume_fraction(const ParamBox& root) const {
@@ -500,6 +527,9 @@ ParamPoint CertifyOptions::nominal() const {
 
 bool CertifyOptions::is_valid(std::string* error) const {
   std::ostringstream why;
+  if (inertia_feasibility(box) == Feasibility::none)
+    why << "box: holds no physical vehicle (an inertia triangle inequality Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx or "
+           "Jzz + Jxx >= Jyy fails on all of it); ";
   for (int j = 0; j < kParamCount; ++j) {
     const std::string name(kParamNames[j]);
     if (!std::isfinite(box.lower[j]) || !std::isfinite(box.upper[j]))
@@ -634,6 +664,27 @@ CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vecto
   return out;
 }
 
+/// On a box that is only partly physical: a witness at a vehicle that cannot
+/// exist proves nothing (SPEC §8), so it is dropped, and a form violated only
+/// by such witnesses, and not on the whole box, is undecided (the paving
+/// splits it further).
+static void drop_infeasible_witnesses(const CertifyOptions& o, CertBox* b) {
+  std::vector<Witness> kept;
+  for (const Witness& w : b->witnesses)
+    if (inertia_feasible(w.point)) kept.push_back(w);
+  if (kept.size() == b->witnesses.size()) return;
+  b->witnesses = std::move(kept);
+  for (int f = 0; f < kFormCount; ++f) {
+    if (b->form_label[std::size_t(f)] != Label::violated || b->form_wholly_violated[std::size_t(f)]) continue;
+    bool witnessed = false;
+    for (const Witness& w : b->witnesses) witnessed = witnessed || w.form == f;
+    if (!witnessed) b->form_label[std::size_t(f)] = Label::undecided;
+  }
+  b->label = Label::holds;
+  if (o.seed_form) combine(&b->label, b->form_label[kFormSeed]);
+  if (o.energy_form) combine(&b->label, b->form_label[kFormEnergy]);
+}
+
 bool CertBox::unresolved(bool seed_form, bool energy_form) const {
   for (int f = 0; f < kFormCount; ++f) {
     if (!(f == kFormSeed ? seed_form : energy_form)) continue;
@@ -684,9 +735,21 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
     }
     Pending item = std::move(queue.front());
     queue.pop_front();
+    const Feasibility feasibility = inertia_feasibility(item.box);
+    if (feasibility == Feasibility::none) {  // no vehicle here: no check, no split
+      CertBox b;
+      b.box = item.box;
+      b.depth = item.depth;
+      b.label = Label::infeasible;
+      b.form_label = {Label::infeasible, Label::infeasible};
+      cert.boxes.push_back(std::move(b));
+      ++cert.boxes_examined;
+      continue;
+    }
     CertBox b = check_box(o, item.box, item.proved, cache);
     b.depth = item.depth;
     ++cert.boxes_examined;
+    if (feasibility == Feasibility::partial) drop_infeasible_witnesses(o, &b);
     // Split when a selected form is unresolved and the box is wider than the limit.
     int split = -1;
     double widest = 0.0;
@@ -698,6 +761,10 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
         split = j;
       }
     }
+    // A partly physical leaf is not split for that alone (the paper vehicle
+    // lies 6 % from Jxx + Jyy = Jzz: a box of inertias would be paved along
+    // that surface): it counts as physical, its proof covers its physical
+    // part and its witnesses are physical (drop_infeasible_witnesses).
     const bool undecided = b.unresolved(o.seed_form, o.energy_form);
     // The slack keeps a box of exactly the limit's width (up to rounding of
     // the quotient) from being split once more.
@@ -731,8 +798,13 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   }
   if (cache_impl(cache).cut_short && !stop_requested(o)) cert.timed_out = true;
   cert.partial = (stopped && !queue.empty()) || cache_impl(cache).cut_short;
+  for (const CertBox& b : cert.boxes)
+    if (b.label == Label::infeasible) cert.volume_infeasible += b.box.volume_fraction(o.box);
+  // Fractions of the physical part of P (all of it when no leaf is infeasible).
+  const double physical = 1.0 - cert.volume_infeasible;
   for (const CertBox& b : cert.boxes) {
-    const double v = b.box.volume_fraction(o.box);
+    if (b.label == Label::infeasible) continue;
+    const double v = cert.volume_infeasible > 0.0 ? b.box.volume_fraction(o.box) / physical : b.box.volume_fraction(o.box);
     cert.volume[0][int(b.form_label[0])] += v;
     cert.volume[1][int(b.form_label[1])] += v;
     cert.volume[2][int(b.label)] += v;
@@ -740,7 +812,8 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   }
   auto verdict_of = [&](int f) {
     Label l = Label::holds;
-    for (const CertBox& b : cert.boxes) combine(&l, f < 2 ? b.form_label[std::size_t(f)] : b.label);
+    for (const CertBox& b : cert.boxes)
+      if (b.label != Label::infeasible) combine(&l, f < 2 ? b.form_label[std::size_t(f)] : b.label);
     return l;
   };
   cert.form_verdict = {verdict_of(0), verdict_of(1)};

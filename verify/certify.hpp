@@ -68,8 +68,17 @@ struct ParamBox {
   ParamPoint midpoint() const;
 };
 
-enum class Label { holds, violated, undecided };
+/// `infeasible`: a leaf that holds no physical vehicle (the inertia triangle
+/// inequalities Jxx + Jyy ≥ Jzz and its companions fail on all of it, SPEC
+/// §8); such leaves are in no volume and no verdict.
+enum class Label { holds, violated, undecided, infeasible };
 std::string_view label_name(Label l);
+
+/// How the inertia triangle inequalities (with params.cpp's relative slack)
+/// meet a box: on all of it, on part of it, or nowhere.
+enum class Feasibility { whole, partial, none };
+Feasibility inertia_feasibility(const ParamBox& box);
+bool inertia_feasible(const ParamPoint& p);
 
 /// The gains that enter SPEC §8, per channel.
 struct CertGains {
@@ -187,8 +196,12 @@ struct Certificate {
   Label verdict = Label::undecided;            ///< over the selected forms
   std::array<Label, kFormCount> form_verdict{Label::undecided, Label::undecided};
   std::vector<CertBox> boxes;   ///< leaves of the paving
-  /// Volume fraction of P per label: [seed, energy, selected][holds, violated, undecided].
+  /// Volume fraction of P's physical part per label: [seed, energy, selected][holds, violated, undecided].
   std::array<std::array<double, 3>, 3> volume{};
+  /// Fraction of P in leaves that hold no physical vehicle (infeasible
+  /// leaves; a lower bound on the impossible part: a leaf that is partly
+  /// physical counts as physical).
+  double volume_infeasible = 0.0;
   /// Volume fraction not resolved to the width limit: undecided leaves plus
   /// violated leaves not proved violated on their whole box (the boundary layer).
   double volume_unresolved = 0.0;

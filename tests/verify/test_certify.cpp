@@ -372,6 +372,48 @@ TEST(Certify, BoxBudgetIsDeterministicAndTheTimeLimitOnlyMarksPartial) {
   EXPECT_NE(t.message.find("time_limit"), std::string::npos) << t.message;
 }
 
+// SPEC §8: P holds only physical vehicles. With Jzz ∈ [0.0223, 0.03] and
+// Jxx = Jyy = 0.0119 (Jxx + Jyy = 0.0238) the part Jzz > 0.0238, 0.805 of
+// the box, is no vehicle. The seed-form λ condition of ψ, λ > Jzz/kd, is set
+// to fail above Jzz = 0.026, so the paving splits along Jzz: its leaves above
+// 0.0238 are `infeasible` (a lower bound on the impossible fraction, since a
+// partly physical leaf counts as physical), the other volumes are fractions
+// of the physical part, and no witness is an impossible vehicle.
+TEST(Certify, LeavesWithoutAPhysicalVehicleAreInfeasible) {
+  CertifyOptions o = attitude_options();
+  o.box.lower[kPJzz] = 0.0223;
+  o.box.upper[kPJzz] = 0.0300;
+  o.gains[kChPsi].lambda = 0.026 / o.gains[kChPsi].kd;
+  o.width_limit = 1.0 / 64;
+  const Certificate c = certify(o);
+  ASSERT_EQ(c.message, "ok");
+  EXPECT_GT(c.volume_infeasible, 0.5);
+  EXPECT_LE(c.volume_infeasible, (0.0300 - 0.0238) / (0.0300 - 0.0223) + 1e-12);
+  double physical = 0.0;
+  bool any_infeasible = false;
+  for (const CertBox& b : c.boxes) {
+    const bool none = inertia_feasibility(b.box) == Feasibility::none;
+    EXPECT_EQ(b.label == Label::infeasible, none);
+    any_infeasible = any_infeasible || none;
+    if (none) {
+      EXPECT_GT(b.box.lower[kPJzz], 0.0238);
+    }
+    for (const Witness& w : b.witnesses) EXPECT_TRUE(inertia_feasible(w.point));
+    if (!none) physical += b.box.volume_fraction(o.box);
+  }
+  EXPECT_TRUE(any_infeasible);
+  EXPECT_NEAR(physical, 1.0 - c.volume_infeasible, 1e-12);
+  EXPECT_NEAR(c.volume[2][0] + c.volume[2][1] + c.volume[2][2], 1.0, 1e-12);
+  EXPECT_NE(c.verdict, Label::infeasible);
+  expect_witnesses_violate(o, c);
+  // A box with no vehicle at all is an invalid option, not a certificate.
+  CertifyOptions none = o;
+  none.box.lower[kPJzz] = 0.025;
+  std::string why;
+  EXPECT_FALSE(none.is_valid(&why));
+  EXPECT_NE(why.find("holds no physical vehicle"), std::string::npos) << why;
+}
+
 TEST(Certify, InvalidOptionsAreAMessageNotACrash) {
   CertifyOptions o = attitude_options();
   o.box.lower[kPM] = 2.0;
