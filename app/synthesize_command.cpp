@@ -122,6 +122,7 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   std::fprintf(stderr, "synthesize: %s, %zu scenarios; Ctrl-C stops and keeps the best iterate\n",
                std::string(to_string(o.space.initial.type)).c_str(), o.scenarios.size());
   const design::SynthesisSummary s = design::synthesize(o);
+  if (s.termination.rfind("invalid options: ", 0) == 0) throw InputError(c.path + ": synthesis: " + s.termination);
   std::filesystem::create_directories(out_dir);
 
   double before_sum = 0.0, after_sum = 0.0;
@@ -226,6 +227,7 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   o.progress = true;
   o.interrupt = &interrupt_flag();
   const design::FitSummary s = design::fit(o);
+  if (s.termination.rfind("invalid options: ", 0) == 0) throw InputError(c.path + ": fit: " + s.termination);
   std::filesystem::create_directories(out_dir);
   char comment[256];
   std::snprintf(comment, sizeof comment, "qcd synthesize %s --fit (%zu free)%s\nrms residual %.4g sigma",

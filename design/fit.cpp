@@ -40,9 +40,12 @@ bool FitOptions::is_valid(std::string* error) const {
 
 FitSummary fit(const FitOptions& options) {
   std::string error;
-  if (!options.is_valid(&error)) throw std::invalid_argument(error);
-  const auto t0 = std::chrono::steady_clock::now();
   FitSummary out;
+  if (!options.is_valid(&error)) {  // a reported result, not an exception (issue 21)
+    out.termination = "invalid options: " + error;
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
   const Parameterisation param(options.space);
   out.names = param.names();
   out.jet_size = jet_size_for(param.size());

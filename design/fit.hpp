@@ -63,7 +63,7 @@ struct FitSummary {
   double seconds = 0.0;
 };
 
-/// Throws std::invalid_argument when !options.is_valid().
+/// Invalid options: usable = false, termination "invalid options: …", nothing run.
 FitSummary fit(const FitOptions& options);
 
 }  // namespace qcd::design

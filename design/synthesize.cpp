@@ -477,9 +477,12 @@ SolveOutcome solve_bounded(ceres::Problem* problem, std::vector<double>* x, cons
 
 SynthesisSummary synthesize(const SynthesisOptions& options) {
   std::string error;
-  if (!options.is_valid(&error)) throw std::invalid_argument(error);
-  const auto t0 = std::chrono::steady_clock::now();
   SynthesisSummary out;
+  if (!options.is_valid(&error)) {  // a reported result, not an exception (issue 21)
+    out.termination = "invalid options: " + error;
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
   out.initial = options.space.initial;
 
   // The design configuration: smooth switching, the design's SOE tolerance,

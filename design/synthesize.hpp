@@ -231,7 +231,8 @@ struct SynthesisSummary {
   double seconds = 0.0;
 };
 
-/// Runs the synthesis. Throws std::invalid_argument when !options.is_valid().
+/// Runs the synthesis. Invalid options: usable = false, termination
+/// "invalid options: …", nothing run.
 SynthesisSummary synthesize(const SynthesisOptions& options);
 
 /// SPEC §7 metrics of a scenario under a configuration (double, at the

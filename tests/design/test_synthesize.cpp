@@ -285,3 +285,27 @@ TEST(Synthesis, BeatsSeedGainsOnTrajectory1AndHelixAndKeepsInequalities) {
 
 }  // namespace
 }  // namespace qcd::design
+
+namespace qcd::design {
+namespace {
+
+// Invalid options are a reported result, not an exception (issue 21): no
+// free parameter for synthesis, a negative iteration count for a fit.
+TEST(Synthesis, InvalidOptionsAreAResultNotAnException) {
+  SynthesisOptions o;
+  o.space = nothing_free(smooth_seed());
+  SynthesisSummary s;
+  EXPECT_NO_THROW(s = synthesize(o));
+  EXPECT_FALSE(s.usable);
+  EXPECT_EQ(s.termination, "invalid options: no free parameter: free at least one gain or order");
+  EXPECT_TRUE(s.iterations.empty());
+  FitOptions f = fit_problem(0.0, 1);
+  f.max_iterations = -1;
+  FitSummary fs;
+  EXPECT_NO_THROW(fs = fit(f));
+  EXPECT_FALSE(fs.usable);
+  EXPECT_EQ(fs.termination.rfind("invalid options: ", 0), 0u) << fs.termination;
+}
+
+}  // namespace
+}  // namespace qcd::design
