@@ -32,9 +32,10 @@ std::optional<StateEnvelope> case_envelope(const Case& c) {
   return e;
 }
 
-std::vector<CaseRequirement> read_requirements(const Case& c) {
-  std::vector<CaseRequirement> out;
-  if (!c.has_section("requirements")) return out;
+CaseRequirements read_requirements(const Case& c) {
+  CaseRequirements result;
+  std::vector<CaseRequirement>& out = result.list;
+  if (!c.has_section("requirements")) return result;
   const YAML::Node list = c.document["requirements"];
   const std::string where = c.path + ":" + std::to_string(list.Mark().line + 1) + ": key 'requirements'";
   if (!list.IsSequence() || list.size() == 0)
@@ -42,7 +43,8 @@ std::vector<CaseRequirement> read_requirements(const Case& c) {
   if (!c.closed_loop)
     throw InputError(where + ": requirements are checked on closed-loop runs; this case's controller is '" +
                      c.controller + "'");
-  const std::vector<std::string> signals = requirement_signals(case_envelope(c).has_value());
+  result.envelope = case_envelope(c);
+  const std::vector<std::string> signals = requirement_signals(result.envelope.has_value());
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string path = "requirements[" + std::to_string(i) + "]";
     if (!list[i].IsMap())
@@ -61,11 +63,11 @@ std::vector<CaseRequirement> read_requirements(const Case& c) {
     r.finish();
     out.push_back(std::move(q));
   }
-  return out;
+  return result;
 }
 
-SignalTable<double> requirement_table(const ClosedLoopRecord& record, const std::optional<StateEnvelope>& envelope) {
-  const std::vector<std::vector<double>> rows = closed_loop_rows(record);
+SignalTable<double> requirement_table(const ClosedLoopRecord& record, const std::vector<std::vector<double>>& rows,
+                                      const std::optional<StateEnvelope>& envelope) {
   const std::size_t base = closed_loop_columns().size();
   SignalTable<double> s;
   s.t = record.t;

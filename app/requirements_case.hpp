@@ -38,13 +38,21 @@ std::vector<std::string> requirement_signals(bool has_envelope);
 /// the bound reader), else nothing.
 std::optional<StateEnvelope> case_envelope(const Case& c);
 
+/// A case's requirements and the envelope their `envelope` signal measures.
+struct CaseRequirements {
+  std::vector<CaseRequirement> list;
+  std::optional<StateEnvelope> envelope;
+};
+
 /// Reads `requirements:` — a list of {name, formula} — against the case's
 /// signals. Throws InputError naming file, line, key and, for a formula, the
 /// column within it.
-std::vector<CaseRequirement> read_requirements(const Case& c);
+CaseRequirements read_requirements(const Case& c);
 
-/// The SignalTable of a closed-loop run (columns as requirement_signals).
-SignalTable<double> requirement_table(const ClosedLoopRecord& record, const std::optional<StateEnvelope>& envelope);
+/// The SignalTable of a closed-loop run: `rows` are its closed_loop_rows, then
+/// the derived signals (columns as requirement_signals).
+SignalTable<double> requirement_table(const ClosedLoopRecord& record, const std::vector<std::vector<double>>& rows,
+                                      const std::optional<StateEnvelope>& envelope);
 
 /// Each requirement's exact robustness on the run; a diverged run has −inf
 /// for every requirement (SPEC §11: it did not satisfy what it failed to

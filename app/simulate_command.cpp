@@ -141,19 +141,20 @@ reports::RunSignals run_signals(const ClosedLoopRecord& r, const std::string& la
 
 int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots) {
   const Case c = load_case(case_path);
-  const std::vector<CaseRequirement> requirements = read_requirements(c);  // validated before any output
+  const CaseRequirements requirements = read_requirements(c);  // validated before any output
   if (!c.closed_loop) return simulate_open_loop(c, out_dir);
   for (const auto& w : c.closed_loop->warnings) std::cerr << "qcd: " << w << "\n";
   const ClosedLoopOutcome run = run_closed_loop_case(c);
-  write_file_atomic(out_dir + "/trajectory.csv", format_csv(closed_loop_columns(), closed_loop_rows(run.record)));
+  const std::vector<std::vector<double>> rows = closed_loop_rows(run.record);
+  write_file_atomic(out_dir + "/trajectory.csv", format_csv(closed_loop_columns(), rows));
   // A diverged run has no metrics (SPEC §10): every value null, never a number.
   const bool diverged = run.result.status == SimStatus::diverged;
   nlohmann::json summary = summary_json(run.result, metrics_json(diverged ? std::array<ChannelMetrics, kChannelCount>{} : run.metrics));
   summary["controller"] = std::string(to_string(c.closed_loop->controller.type));
   summary["plant"] = plant_description(c.vehicle);
   nlohmann::json req;
-  if (!requirements.empty()) {
-    req = requirements_json(requirements, requirement_table(run.record, case_envelope(c)), run.result);
+  if (!requirements.list.empty()) {
+    req = requirements_json(requirements.list, requirement_table(run.record, rows, requirements.envelope), run.result);
     summary["requirements"] = req;
   }
   summary["warnings"] = c.closed_loop->warnings;
@@ -176,7 +177,7 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
                 run.result.saturated ? " (rotors saturated)" : "");
     std::printf("%s", metrics_table(run.metrics).c_str());
   }
-  for (const auto& q : requirements) {
+  for (const auto& q : requirements.list) {
     const nlohmann::json& j = req[q.name];
     std::printf("requirement %s (%s): robustness %s, %s\n", q.name.c_str(), q.formula.text().c_str(),
                 j["robustness"].is_null() ? j["robustness_text"].get<std::string>().c_str()

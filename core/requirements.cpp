@@ -78,13 +78,11 @@ class FormulaParser {
   /// A number with an optional unit: s, deg (× π/180), % (× 1/100).
   double number() {
     skip_space();
-    const char* begin = text_.data() + pos_;
     char* end = nullptr;
-    const std::string rest(text_.substr(pos_));
+    const std::string rest(text_.substr(pos_));  // strtod needs a terminated string
     const double v = std::strtod(rest.c_str(), &end);
     const std::size_t used = std::size_t(end - rest.c_str());
     if (used == 0 || !std::isfinite(v)) fail("expected a number");
-    (void)begin;
     pos_ += used;
     if (accept("%")) return v / 100.0;
     const std::size_t save = pos_;

@@ -102,22 +102,22 @@ SimResult simulate(const QuadParamsTpl<T>& p, const SimOptions& opt, const Vec12
   const Vec3<double> start(value_of(x0(kX)), value_of(x0(kY)), value_of(x0(kZ)));
   const long n = opt.steps();
   const double h = opt.dt_ctrl / opt.substeps;
-  Vec4<T> held = Vec4<T>::Zero();  // the set point of the previous period
   for (long k = 0;; ++k) {
     const double t = k * opt.dt_ctrl;
-    // The rotors as they are at t_k: the actuator state with last period's set point.
-    RotorOutput<T> rotors = rotor_output(p, Vec4<T>(state.template tail<4>()), held);
+    // The controller measures Ω̄ from the rotor speeds as they are at t_k.
+    const Vec4<T> a = state.template tail<4>();
+    const T omega_bar = net_rotor_speed(p.layout, rotor_speeds(p.actuator, a));
     const Vec12<T> x = state.template head<12>();
-    const Vec4<T> u = controller.command(t, x, rotors.omega_bar);
+    const Vec4<T> u = controller.command(t, x, omega_bar);
     const ActuatorCommand<T> cmd = actuator_command(p.layout, p.actuator, wrench_from_inputs(u, p.l));
     result.saturated = result.saturated || cmd.saturated;
     if (ideal && (value_of(cmd.state(0)) < 0.0 || value_of(cmd.state(1)) < 0.0 || value_of(cmd.state(2)) < 0.0 ||
                   value_of(cmd.state(3)) < 0.0))
       ++result.negative_thrust_steps;
-    held = cmd.state;
     const ActuatorHold<T> hold = hold_actuator(p.actuator, cmd.state);
     if (!lagged || k == 0) state.template tail<4>() = hold.target;
-    rotors = rotor_output(p, Vec4<T>(state.template tail<4>()), cmd.state);
+    // What acts over [t_k, t_k+1): the actuator state and the new set point.
+    const RotorOutput<T> rotors = rotor_output(p, Vec4<T>(state.template tail<4>()), cmd.state);
     observe(StepView<T>{t, state, rotors, u});
     if (k == n) break;
     disturbance.begin_period(t);

@@ -235,6 +235,16 @@ struct SolveOutcome {
   bool usable = false;
   std::string termination;  ///< "CONVERGENCE: …" (Ceres' type and message)
   std::string full_report;
+
+  /// Into a Summary with the same field names (FitSummary, SynthesisSummary).
+  template <class Summary>
+  void copy_to(Summary* s) const {
+    s->initial_cost = initial_cost;
+    s->final_cost = final_cost;
+    s->usable = usable;
+    s->termination = termination;
+    s->full_report = full_report;
+  }
 };
 
 /// The solve both fit and synthesize run: the finite entries of lo and hi as

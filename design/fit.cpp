@@ -90,11 +90,7 @@ FitSummary fit(const FitOptions& options) {
   detail::Progress progress(&out.iterations, options.progress, options.interrupt, &out.partial, "fit:");
   const detail::SolveOutcome summary = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
                                                              options.function_tolerance, options.num_threads, &progress);
-  out.initial_cost = summary.initial_cost;
-  out.final_cost = summary.final_cost;
-  out.usable = summary.usable;
-  out.termination = summary.termination;
-  out.full_report = summary.full_report;
+  summary.copy_to(&out);
   out.values = param.values(x.data());
   out.final = param.config<double>(x.data());
   out.residuals = cost->num_residuals();

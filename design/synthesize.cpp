@@ -566,11 +566,7 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
   detail::Progress progress(&out.iterations, options.progress, options.interrupt, &out.partial, "synthesize:");
   const detail::SolveOutcome solved = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
                                                             options.function_tolerance, options.num_threads, &progress);
-  out.initial_cost = solved.initial_cost;
-  out.final_cost = solved.final_cost;
-  out.usable = solved.usable;
-  out.termination = solved.termination;
-  out.full_report = solved.full_report;
+  solved.copy_to(&out);
   out.final_values = param.values(x.data());
 
   // Evaluate with the case's own switching and dt.

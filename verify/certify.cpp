@@ -561,6 +561,14 @@ bool CertifyOptions::is_valid(std::string* error) const {
 }
 
 
+/// A box's label over the selected forms together.
+static Label selected_label(const CertifyOptions& o, const std::array<Label, kFormCount>& form_label) {
+  Label l = Label::holds;
+  if (o.seed_form) combine(&l, form_label[kFormSeed]);
+  if (o.energy_form) combine(&l, form_label[kFormEnergy]);
+  return l;
+}
+
 CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vector<std::array<bool, 2>>& proved,
                   DplusCache& cache, DplusMode mode) {
   cache_impl(cache).check_envelope(o);
@@ -658,9 +666,7 @@ CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vecto
   }
   out.wholly_violated = (o.seed_form && out.form_wholly_violated[kFormSeed]) ||
                         (o.energy_form && out.form_wholly_violated[kFormEnergy]);
-  out.label = Label::holds;
-  if (o.seed_form) combine(&out.label, seed);
-  if (o.energy_form) combine(&out.label, energy);
+  out.label = selected_label(o, out.form_label);
   return out;
 }
 
@@ -680,9 +686,7 @@ static void drop_infeasible_witnesses(const CertifyOptions& o, CertBox* b) {
     for (const Witness& w : b->witnesses) witnessed = witnessed || w.form == f;
     if (!witnessed) b->form_label[std::size_t(f)] = Label::undecided;
   }
-  b->label = Label::holds;
-  if (o.seed_form) combine(&b->label, b->form_label[kFormSeed]);
-  if (o.energy_form) combine(&b->label, b->form_label[kFormEnergy]);
+  b->label = selected_label(o, b->form_label);
 }
 
 bool CertBox::unresolved(bool seed_form, bool energy_form) const {

@@ -97,20 +97,14 @@ bool IdentificationOptions::IsValid(std::string* error) const {
 namespace identify_detail {
 
 /// The vehicle and model terms with the free parameters at their start values.
-QuadParams start_vehicle(const IdentificationOptions& opt) {
-  QuadParams p = opt.vehicle;
-  ModelTerms m = opt.terms;
+static std::pair<QuadParams, ModelTerms> start_point(const IdentificationOptions& opt) {
+  std::pair<QuadParams, ModelTerms> s{opt.vehicle, opt.terms};
   for (const auto& f : opt.free)
-    if (!std::isnan(f.initial)) set_param(&p, &m, f.id, f.initial);
-  return p;
+    if (!std::isnan(f.initial)) set_param(&s.first, &s.second, f.id, f.initial);
+  return s;
 }
-ModelTerms start_terms(const IdentificationOptions& opt) {
-  QuadParams p = opt.vehicle;
-  ModelTerms m = opt.terms;
-  for (const auto& f : opt.free)
-    if (!std::isnan(f.initial)) set_param(&p, &m, f.id, f.initial);
-  return m;
-}
+QuadParams start_vehicle(const IdentificationOptions& opt) { return start_point(opt).first; }
+ModelTerms start_terms(const IdentificationOptions& opt) { return start_point(opt).second; }
 
 double scale_for(const FreeParameter& f, double x0, const QuadParams& p) {
   if (std::abs(x0) > 0.0) return std::abs(x0);

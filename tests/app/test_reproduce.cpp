@@ -19,6 +19,7 @@
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "app/motor_lag_sweep.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
 namespace qcd::app {
@@ -29,18 +30,9 @@ namespace fs = std::filesystem;
 using qcd::testing::CommandRun;
 using qcd::testing::run_qcd;
 
-std::string scratch(const std::string& name) {
-  const auto dir = fs::path(QCD_BINARY_DIR) / "test_scratch" / name;
-  fs::remove_all(dir);
-  return dir.string();
-}
+using qcd::testing::slurp;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string scratch(const std::string& name) { return qcd::testing::fresh_dir(name); }
 
 const std::string kPaper = std::string(QCD_SOURCE_DIR) + "/cases/paper";
 

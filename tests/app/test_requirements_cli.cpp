@@ -15,6 +15,7 @@
 
 #include "app/csv.hpp"
 #include "tests/support/run_qcd.hpp"
+#include "tests/support/files.hpp"
 
 namespace qcd::app {
 namespace {
@@ -22,20 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 using qcd::testing::CommandRun;
 using qcd::testing::run_qcd;
+using qcd::testing::slurp;
 
-std::string scratch(const std::string& name) {
-  const auto dir = fs::path(QCD_BINARY_DIR) / "test_scratch" / ("requirements_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string scratch(const std::string& name) { return qcd::testing::fresh_dir("requirements_" + name); }
 
 const std::string kCase = std::string(QCD_SOURCE_DIR) + "/tests/app/cases/requirements_smc_bs.yaml";
 

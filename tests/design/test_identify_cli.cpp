@@ -18,6 +18,7 @@
 #include "app/yaml_reader.hpp"
 #include "tests/design/test_identify_synthetic.hpp"
 #include "tests/support/run_qcd.hpp"
+#include "tests/support/files.hpp"
 
 namespace qcd::app {
 namespace {
@@ -26,20 +27,9 @@ namespace fs = std::filesystem;
 
 using qcd::testing::CommandRun;
 using qcd::testing::run_qcd;
+using qcd::testing::slurp;
 
-std::string scratch(const std::string& name) {
-  const auto dir = fs::path(QCD_BINARY_DIR) / "test_scratch" / "identify" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string scratch(const std::string& name) { return qcd::testing::fresh_dir("identify/" + name); }
 
 void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
