@@ -74,13 +74,16 @@ void read_options(const YamlReader& o, verify::BoundOptions* opt) {
   o.finish();
 }
 
-BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
+/// `vehicle`: the case's vehicle when its file was already read as a case
+/// (the key is then only accounted for, not parsed again).
+BoundCase read_bound_case(const YamlReader& root, const std::string& origin, const QuadParams* vehicle = nullptr) {
   BoundCase c;
   c.path = origin;
   c.name = root.text("name", std::filesystem::path(origin).stem().string());
   root.text("description", "");
   if (!root.has("vehicle")) throw InputError(root.where() + ": missing required key 'vehicle'");
-  const QuadParams nominal = read_vehicle(root, "vehicle");
+  if (vehicle) root.node("vehicle");
+  const QuadParams nominal = vehicle ? *vehicle : read_vehicle(root, "vehicle");
   const double duration = root.has("duration") ? root.number("duration") : std::nan("");
   if (!root.has("bound")) throw InputError(root.where() + ": missing required section 'bound'");
   const YamlReader b = root.map("bound");
@@ -119,16 +122,16 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
   if (b.has("omega_bar")) read_range(b, "omega_bar", &p, verify::kVarOmegaBar);
   if (b.has("parameters")) {
     const YamlReader q = b.map("parameters");
-    const std::pair<const char*, double> named[] = {{"m", nominal.m},     {"Jxx", nominal.Jxx}, {"Jyy", nominal.Jyy},
-                                                    {"Jzz", nominal.Jzz}, {"l", nominal.l},     {"Jr", nominal.Jr}};
-    const int vars[] = {verify::kVarM, verify::kVarJxx, verify::kVarJyy, verify::kVarJzz, verify::kVarL, verify::kVarJr};
-    for (int i = 0; i < 6; ++i) {
-      if (!q.has(named[i].first)) continue;
-      read_range(q, named[i].first, &p, vars[i], &named[i].second);
-      const bool jr = std::string(named[i].first) == "Jr";
-      if (jr ? p.lower[vars[i]] < 0.0 : !(p.lower[vars[i]] > 0.0))
-        q.fail(named[i].first, jr ? "a range with lower >= 0" : "a range with lower > 0",
-               "[" + exact_text(p.lower[vars[i]]) + ", " + exact_text(p.upper[vars[i]]) + "]");
+    for (Param par : verify::kBoundVehicleParams) {
+      const std::string key(param_name(par));
+      if (!q.has(key)) continue;
+      const int v = verify::bound_var(par);
+      const double nominal_value = vehicle_value(nominal, par);
+      read_range(q, key, &p, v, &nominal_value);
+      const bool positive = param_info(par).sign == ParamSign::positive;
+      if (positive ? !(p.lower[v] > 0.0) : p.lower[v] < 0.0)
+        q.fail(key, positive ? "a range with lower > 0" : "a range with lower >= 0",
+               "[" + exact_text(p.lower[v]) + ", " + exact_text(p.upper[v]) + "]");
     }
     for (const char* k : {"kf", "km"})
       if (q.has(k))
@@ -154,6 +157,8 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin) {
 }  // namespace
 
 BoundCase load_bound_case(const std::string& path) { return read_bound_case(YamlReader::open(path), path); }
+
+BoundCase bound_case_of(const Case& c) { return read_bound_case(YamlReader(c.document, c.path, ""), c.path, &c.vehicle); }
 
 BoundCase parse_bound_case(const std::string& text, const std::string& origin) {
   return read_bound_case(YamlReader::parse(text, origin), origin);

@@ -24,6 +24,7 @@
 /// file, line and key.
 #include <string>
 
+#include "app/case_file.hpp"
 #include "verify/bound.hpp"
 
 namespace qcd::app {
@@ -37,6 +38,8 @@ struct BoundCase {
 
 /// Loads a case file with a `bound` section.
 BoundCase load_bound_case(const std::string& path);
+/// The `bound` section of a file already read as a case (its vehicle is the nominal).
+BoundCase bound_case_of(const Case& c);
 /// The same from YAML text (`origin` names it in errors).
 BoundCase parse_bound_case(const std::string& text, const std::string& origin);
 

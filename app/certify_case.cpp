@@ -12,13 +12,8 @@ namespace qcd::app {
 namespace {
 
 using verify::kParamCount;
-using verify::kParamNames;
 
-std::string param_list() {
-  std::string s;
-  for (auto n : kParamNames) s += (s.empty() ? "" : ", ") + std::string(n);
-  return s;
-}
+std::string param_list() { return param_names(verify::kBoxParams); }
 
 }  // namespace
 
@@ -34,7 +29,7 @@ CertifyCase load_certify_case(const std::string& path) {
   if (!c.has_section("bound"))
     throw InputError(path + ": missing required section 'bound' (the (t, x, u) envelope of d+, SPEC §8)");
   if (!c.has_section("certify")) throw InputError(path + ": missing required section 'certify'");
-  const BoundCase b = load_bound_case(path);
+  const BoundCase b = bound_case_of(c);
   verify::CertifyOptions& o = cc.options;
   o.envelope = b.problem;
   o.bound = b.options;

@@ -69,19 +69,12 @@ struct FalsificationRun {
 
 FalsificationRun simulate_point(const CertifyCase& cc, const ParamPoint& p, const std::string& source) {
   Case c = cc.simulation;
-  c.vehicle.m = p[kPM];
-  c.vehicle.Jxx = p[kPJxx];
-  c.vehicle.Jyy = p[kPJyy];
-  c.vehicle.Jzz = p[kPJzz];
-  c.vehicle.l = p[kPL];
-  c.vehicle.Jr = p[kPJr];
-  c.vehicle.kf = p[kPKf];
+  for (int j = 0; j < kParamCount; ++j) {
+    const Param q = verify::kBoxParams[std::size_t(j)];
+    set_vehicle_value(&c.vehicle, q, p[j]);
+    set_disturbance_value(&c.closed_loop->disturbances, q, p[j]);
+  }
   refresh_plus_layout(&c.vehicle);
-  DisturbanceOptions& d = c.closed_loop->disturbances;
-  d.external_scale = p[kPSEn];
-  d.aero_amplitude = p[kPAAe];
-  d.sensor_amplitude = p[kPASn];
-  if (d.gust.enabled) d.gust.peak = p[kPWind];
   FalsificationRun r;
   r.source = source;
   r.point = p;

@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "core/param_registry.hpp"
 #include "core/params.hpp"
 #include "core/scalar.hpp"
 #include "core/state.hpp"
@@ -41,11 +42,14 @@ struct FlightLog {
 /// model beyond the vehicle (ModelTerms): a constant body torque (a centre of
 /// mass off the rotor centre, mismatched motors or propellers) and a transport
 /// delay of the logged commands before they reach the motor lag.
-enum class IdentParam { T_m, c0, c1, c2, K_tau, Jxx, Jyy, Jzz, Jr, m, tau_bx, tau_by, tau_bz, delay };
+/// The unknowns of an identification are registry parameters
+/// (core/param_registry.hpp): its names, units and homes; of them only
+/// T_m, c0, c1, c2, K_tau, Jxx, Jyy, Jzz, Jr, m (the vehicle's) and tau_bx,
+/// tau_by, tau_bz, delay (the model terms) can be estimated.
+using IdentParam = Param;
 inline constexpr int kMaxFreeParameters = 14;
 
-std::string_view param_name(IdentParam p);
-/// Parses the names of IdentParam; false otherwise.
+/// Parses the names of the estimable parameters; false otherwise.
 bool parse_param(std::string_view text, IdentParam* out);
 /// The comma-separated list of accepted names (for error messages).
 std::string param_names_list();
@@ -66,26 +70,19 @@ struct ModelTermsTpl {
 };
 using ModelTerms = ModelTermsTpl<double>;
 
+/// True for the parameters that live in ModelTerms rather than in the vehicle.
+inline bool is_model_term(IdentParam id) { return param_info(id).home == ParamHome::model_term; }
+
 /// The value of one parameter in a vehicle and model terms.
 template <class T>
 T get_param(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& m, IdentParam id) {
   switch (id) {
-    case IdentParam::T_m: return p.actuator.motor_lag;
-    case IdentParam::c0: return p.actuator.c0;
-    case IdentParam::c1: return p.actuator.c1;
-    case IdentParam::c2: return p.actuator.c2;
-    case IdentParam::K_tau: return p.layout.yaw_per_thrust;
-    case IdentParam::Jxx: return p.Jxx;
-    case IdentParam::Jyy: return p.Jyy;
-    case IdentParam::Jzz: return p.Jzz;
-    case IdentParam::Jr: return p.Jr;
-    case IdentParam::m: return p.m;
     case IdentParam::tau_bx: return m.torque_bias(0);
     case IdentParam::tau_by: return m.torque_bias(1);
     case IdentParam::tau_bz: return m.torque_bias(2);
     case IdentParam::delay: return m.delay;
+    default: return vehicle_value(p, id);
   }
-  return T(0);
 }
 /// The same for a vehicle alone (the model terms at zero).
 template <class T>
@@ -95,25 +92,12 @@ T get_param(const QuadParamsTpl<T>& p, IdentParam id) {
 template <class T>
 void set_param(QuadParamsTpl<T>* p, ModelTermsTpl<T>* m, IdentParam id, const T& v) {
   switch (id) {
-    case IdentParam::T_m: p->actuator.motor_lag = v; break;
-    case IdentParam::c0: p->actuator.c0 = v; break;
-    case IdentParam::c1: p->actuator.c1 = v; break;
-    case IdentParam::c2: p->actuator.c2 = v; break;
-    case IdentParam::K_tau: p->layout.yaw_per_thrust = v; break;
-    case IdentParam::Jxx: p->Jxx = v; break;
-    case IdentParam::Jyy: p->Jyy = v; break;
-    case IdentParam::Jzz: p->Jzz = v; break;
-    case IdentParam::Jr: p->Jr = v; break;
-    case IdentParam::m: p->m = v; break;
     case IdentParam::tau_bx: m->torque_bias(0) = v; break;
     case IdentParam::tau_by: m->torque_bias(1) = v; break;
     case IdentParam::tau_bz: m->torque_bias(2) = v; break;
     case IdentParam::delay: m->delay = v; break;
+    default: set_vehicle_value(p, id, v); break;
   }
-}
-/// True for the parameters that live in ModelTerms rather than in the vehicle.
-inline bool is_model_term(IdentParam id) {
-  return id == IdentParam::tau_bx || id == IdentParam::tau_by || id == IdentParam::tau_bz || id == IdentParam::delay;
 }
 
 /// A parameter to estimate, with optional bounds and Gaussian prior.

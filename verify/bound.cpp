@@ -125,12 +125,10 @@ BoundProblem BoundProblem::with_nominal(const QuadParams& nominal, double horizo
   p.set(kVarT, 0.0, horizon);
   p.set(kVarSEn, 1.0, 1.0);
   p.set(kVarAAe, 1.0, 1.0);
-  p.set(kVarM, nominal.m, nominal.m);
-  p.set(kVarJxx, nominal.Jxx, nominal.Jxx);
-  p.set(kVarJyy, nominal.Jyy, nominal.Jyy);
-  p.set(kVarJzz, nominal.Jzz, nominal.Jzz);
-  p.set(kVarL, nominal.l, nominal.l);
-  p.set(kVarJr, nominal.Jr, nominal.Jr);
+  for (Param q : kBoundVehicleParams) {
+    const double v = vehicle_value(nominal, q);
+    p.set(BoundVar(bound_var(q)), v, v);
+  }
   return p;
 }
 
@@ -145,9 +143,13 @@ bool BoundProblem::is_valid(std::string* error) const {
   }
   if (!(upper[kVarT] > 0.0)) why << "t: the horizon must be > 0, found " << upper[kVarT] << "; ";
   if (lower[kVarT] < 0.0) why << "t: must start at or after 0, found " << lower[kVarT] << "; ";
-  for (int i : {kVarM, kVarJxx, kVarJyy, kVarJzz, kVarL})
-    if (!(lower[i] > 0.0)) why << kVarNames[i] << ": must be > 0 on the whole box, found lower " << lower[i] << "; ";
-  for (int i : {kVarJr, kVarNoise, kVarWind})
+  for (Param q : kBoundVehicleParams)
+    if (const int i = bound_var(q); param_info(q).sign == ParamSign::positive && !(lower[i] > 0.0))
+      why << kVarNames[i] << ": must be > 0 on the whole box, found lower " << lower[i] << "; ";
+  for (Param q : kBoundVehicleParams)
+    if (const int i = bound_var(q); param_info(q).sign == ParamSign::nonnegative && lower[i] < 0.0)
+      why << kVarNames[i] << ": must be >= 0, found lower " << lower[i] << "; ";
+  for (int i : {kVarNoise, kVarWind})
     if (lower[i] < 0.0) why << kVarNames[i] << ": must be >= 0, found lower " << lower[i] << "; ";
   for (int i : {state_var(kPhi), state_var(kTheta)})
     if (std::max(std::abs(lower[i]), std::abs(upper[i])) >= M_PI / 2)

@@ -61,12 +61,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-/// The physical parameters' coordinates in the bound's box (kf has none).
-constexpr std::array<int, kParamCount> kParamVar = {kVarM, kVarJxx, kVarJyy, kVarJzz, kVarL, kVarJr, -1,
-                                                    kVarSEn, kVarAAe, kVarNoise, kVarWind};
+/// The bound coordinate of box parameter j (−1 for kf, which has none).
+constexpr int var_of(int j) { return bound_var(kBoxParams[static_cast<std::size_t>(j)]); }
 
 /// Whether parameter j enters any inequality (kf does not: SPEC §8's d_i and β_i do not depend on it).
-bool enters(int j) { return j != kPKf; }
+bool enters(int j) { return var_of(j) >= 0; }
 
 /// A_sn and the gust peak set the range [0, value] of a coordinate (argument (d)).
 bool is_range_param(int j) { return j == kPASn || j == kPWind; }
@@ -77,9 +76,13 @@ bool stop_requested(const CertifyOptions& o) { return o.interrupt && o.interrupt
 /// [0, A_sn] and the gust speed over [0, peak] (sup |d| is monotone in both).
 BoundProblem problem_for(const CertifyOptions& o, const ParamBox& b) {
   BoundProblem p = o.envelope;
-  for (int j : {kPM, kPJxx, kPJyy, kPJzz, kPL, kPJr, kPSEn, kPAAe}) p.set(BoundVar(kParamVar[j]), b.lower[j], b.upper[j]);
-  p.set(kVarNoise, 0.0, b.upper[kPASn]);
-  p.set(kVarWind, 0.0, b.upper[kPWind]);
+  for (int j = 0; j < kParamCount; ++j) {
+    if (!enters(j)) continue;
+    if (is_range_param(j))
+      p.set(BoundVar(var_of(j)), 0.0, b.upper[j]);
+    else
+      p.set(BoundVar(var_of(j)), b.lower[j], b.upper[j]);
+  }
   return p;
 }
 
@@ -171,7 +174,7 @@ struct DplusCache::Impl {
       relevant[std::size_t(ch)].fill(false);
       for (int v : active_coordinates(root, Channel(ch)))
         for (int j = 0; j < kParamCount; ++j)
-          if (kParamVar[j] == v) relevant[std::size_t(ch)][std::size_t(j)] = true;
+          if (var_of(j) == v) relevant[std::size_t(ch)][std::size_t(j)] = true;
     }
   }
 
@@ -186,7 +189,7 @@ struct DplusCache::Impl {
     vb.upper = o.box.lower;
     std::vector<double> key;
     for (int j = 0; j < kParamCount; ++j) {
-      if (kParamVar[j] < 0 || term_of(kParamVar[j]) != term) continue;
+      if (var_of(j) < 0 || term_of(var_of(j)) != term) continue;
       const bool rel = relevant[std::size_t(ch)][std::size_t(j)];
       double v;
       if (is_range_param(j)) {
@@ -242,7 +245,7 @@ ChannelTerms channel_terms(const CertifyOptions& o, Channel ch, const ParamBox& 
     // The term's vertex parameters that d_i depends on and that are free in B.
     std::vector<int> free;
     for (int j = 0; j < kParamCount; ++j)
-      if (kParamVar[j] >= 0 && term_of(kParamVar[j]) == LumpedTerm(k) && !is_range_param(j) &&
+      if (var_of(j) >= 0 && term_of(var_of(j)) == LumpedTerm(k) && !is_range_param(j) &&
           c.relevant[std::size_t(ch)][std::size_t(j)])
         free.push_back(j);
     for (std::size_t mask = 0; mask < (std::size_t(1) << free.size()); ++mask) {
@@ -304,7 +307,8 @@ Candidate candidate(const CertifyOptions& o, Channel ch, const ParamBox& box,
     chosen[std::size_t(k)] = best;
     for (const auto& [j, v] : best->vertex) c.p[j] = v;
   }
-  for (int j : {kPM, kPJxx, kPJyy, kPJzz, kPL, kPJr, kPSEn, kPAAe}) c.z[kParamVar[j]] = c.p[j];
+  for (int j = 0; j < kParamCount; ++j)
+    if (enters(j) && !is_range_param(j)) c.z[var_of(j)] = c.p[j];
   for (const Entry* e : chosen)
     for (std::size_t q = 0; q < e->active.size(); ++q) c.z[e->active[q]] = e->bnb->witness()[q];
   // A_sn ≥ the noise value and peak ≥ the gust speed make z admissible for p.
@@ -421,9 +425,8 @@ DplusBracket dplus_on_box(const CertifyOptions& o, Channel ch, const ParamBox& b
 }
 
 int param_index(std::string_view name) {
-  for (int j = 0; j < kParamCount; ++j)
-    if (kParamNames[j] == name) return j;
-  return -1;
+  const std::optional<Param> p = find_param(name);
+  return p ? box_index(*p) : -1;
 }
 
 std::string_view label_name(Label l) {
@@ -436,10 +439,15 @@ std::string_view label_name(Label l) {
 }
 
 namespace {
-// The three triangle inequalities a + b ≥ c of principal inertias, as
-// (a, b, c) parameter indices; the slack is params.cpp's (thin plates).
-constexpr int kTriangle[3][3] = {{kPJxx, kPJyy, kPJzz}, {kPJyy, kPJzz, kPJxx}, {kPJzz, kPJxx, kPJyy}};
-double triangle_slack(const ParamPoint& hi) { return 1e-9 * (hi[kPJxx] + hi[kPJyy] + hi[kPJzz]); }
+// The three triangle inequalities a + b ≥ c of principal inertias (the
+// registry's kInertiaTriangle), as (a, b, c) box indices.
+constexpr std::array<std::array<int, 3>, 3> kTriangle = [] {
+  std::array<std::array<int, 3>, 3> t{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) t[r][c] = box_index(kInertiaTriangle[r][c]);
+  return t;
+}();
+double triangle_slack(const ParamPoint& hi) { return inertia_triangle_slack(hi[kPJxx], hi[kPJyy], hi[kPJzz]); }
 }  // namespace
 
 Feasibility inertia_feasibility(const ParamBox& box) {
@@ -510,18 +518,13 @@ ParamPoint beta_minimiser(Channel ch, const ParamBox& b) {
 
 ParamPoint CertifyOptions::nominal() const {
   const QuadParams& n = envelope.model.nominal;
+  // Vehicle parameters from the controller's vehicle, disturbance scales
+  // (and the ranges' upper ends) from the envelope.
   ParamPoint p;
-  p[kPM] = n.m;
-  p[kPJxx] = n.Jxx;
-  p[kPJyy] = n.Jyy;
-  p[kPJzz] = n.Jzz;
-  p[kPL] = n.l;
-  p[kPJr] = n.Jr;
-  p[kPKf] = n.kf;
-  p[kPSEn] = envelope.upper[kVarSEn];
-  p[kPAAe] = envelope.upper[kVarAAe];
-  p[kPASn] = envelope.upper[kVarNoise];
-  p[kPWind] = envelope.upper[kVarWind];
+  for (int j = 0; j < kParamCount; ++j) {
+    const Param q = kBoxParams[static_cast<std::size_t>(j)];
+    p[j] = param_info(q).home == ParamHome::vehicle ? vehicle_value(n, q) : envelope.upper[var_of(j)];
+  }
   return p;
 }
 
@@ -537,10 +540,13 @@ bool CertifyOptions::is_valid(std::string* error) const {
     else if (box.lower[j] > box.upper[j])
       why << name << ": empty range, lower " << box.lower[j] << " > upper " << box.upper[j] << "; ";
   }
-  for (int j : {kPM, kPJxx, kPJyy, kPJzz, kPL})
-    if (!(box.lower[j] > 0.0)) why << kParamNames[j] << ": must be > 0 on the whole box, found lower " << box.lower[j] << "; ";
-  for (int j : {kPJr, kPKf, kPSEn, kPAAe, kPASn, kPWind})
-    if (box.lower[j] < 0.0) why << kParamNames[j] << ": must be >= 0, found lower " << box.lower[j] << "; ";
+  auto sign = [](int j) { return param_info(kBoxParams[static_cast<std::size_t>(j)]).sign; };
+  for (int j = 0; j < kParamCount; ++j)
+    if (sign(j) == ParamSign::positive && !(box.lower[j] > 0.0))
+      why << kParamNames[j] << ": must be > 0 on the whole box, found lower " << box.lower[j] << "; ";
+  for (int j = 0; j < kParamCount; ++j)
+    if (sign(j) == ParamSign::nonnegative && box.lower[j] < 0.0)
+      why << kParamNames[j] << ": must be >= 0, found lower " << box.lower[j] << "; ";
   if (channels.empty()) why << "channels: none selected; ";
   for (Channel ch : channels) {
     const CertGains& g = gains[ch];
@@ -627,8 +633,8 @@ CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vecto
     // Fails on all of B when k·max β ≤ min over p ∈ B of |d_i| at the witness's (t, x, u).
     Coordinates<Interval> zi;
     for (int v = 0; v < kVarCount; ++v) zi[v] = Interval(d.witness.z[v]);
-    for (int q : {kPM, kPJxx, kPJyy, kPJzz, kPL, kPJr, kPSEn, kPAAe})
-      zi[kParamVar[q]] = Interval(box.lower[q], box.upper[q]);
+    for (int q = 0; q < kParamCount; ++q)
+      if (enters(q) && !is_range_param(q)) zi[var_of(q)] = Interval(box.lower[q], box.upper[q]);
     zi[kVarNoise] = Interval(std::min(d.witness.z[kVarNoise], box.lower[kPASn]));
     zi[kVarWind] = Interval(std::min(d.witness.z[kVarWind], box.lower[kPWind]));
     const Interval dz = lumped_disturbance<Interval>(o.envelope.model, ch, zi);

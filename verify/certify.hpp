@@ -44,18 +44,44 @@
 #include <string_view>
 #include <vector>
 
+#include "core/param_registry.hpp"
 #include "core/state.hpp"
 #include "verify/bound.hpp"
 
 namespace qcd::verify {
 
-/// The uncertain parameters a certificate box may range over.
-enum CertParam : int { kPM = 0, kPJxx, kPJyy, kPJzz, kPL, kPJr, kPKf, kPSEn, kPAAe, kPASn, kPWind, kParamCount };
-inline constexpr std::array<std::string_view, kParamCount> kParamNames = {
-    "m", "Jxx", "Jyy", "Jzz", "l", "Jr", "kf", "s_en", "A_ae", "A_sn", "wind"};
-inline constexpr std::array<std::string_view, kParamCount> kParamUnits = {
-    "kg", "kg·m²", "kg·m²", "kg·m²", "m", "kg·m²", "N·s²", "", "", "", "m/s"};
-/// Index of a parameter name, −1 when unknown.
+/// The coordinates of a certificate box, in this order: parameters of the
+/// one registry (core/param_registry.hpp), which gives their names, units
+/// and signs.
+inline constexpr std::array<Param, 11> kBoxParams = {Param::m,  Param::Jxx,  Param::Jyy,  Param::Jzz,
+                                                     Param::l,  Param::Jr,   Param::kf,   Param::s_en,
+                                                     Param::A_ae, Param::A_sn, Param::wind};
+inline constexpr int kParamCount = int(kBoxParams.size());
+/// The index of a registry parameter in a box point, −1 when boxes have none.
+constexpr int box_index(Param p) {
+  for (int j = 0; j < kParamCount; ++j)
+    if (kBoxParams[static_cast<std::size_t>(j)] == p) return j;
+  return -1;
+}
+/// Short names of those indices (kPM = box_index(Param::m), …).
+inline constexpr int kPM = box_index(Param::m), kPJxx = box_index(Param::Jxx), kPJyy = box_index(Param::Jyy),
+                     kPJzz = box_index(Param::Jzz), kPL = box_index(Param::l), kPJr = box_index(Param::Jr),
+                     kPKf = box_index(Param::kf), kPSEn = box_index(Param::s_en), kPAAe = box_index(Param::A_ae),
+                     kPASn = box_index(Param::A_sn), kPWind = box_index(Param::wind);
+namespace detail {
+template <class F>
+constexpr std::array<std::string_view, kParamCount> box_texts(F f) {
+  std::array<std::string_view, kParamCount> a{};
+  for (int j = 0; j < kParamCount; ++j) a[static_cast<std::size_t>(j)] = f(kBoxParams[static_cast<std::size_t>(j)]);
+  return a;
+}
+}  // namespace detail
+/// The registry's names and units of the box coordinates.
+inline constexpr std::array<std::string_view, kParamCount> kParamNames =
+    detail::box_texts([](Param p) { return param_name(p); });
+inline constexpr std::array<std::string_view, kParamCount> kParamUnits =
+    detail::box_texts([](Param p) { return param_unit(p); });
+/// Index of a parameter name in a box point, −1 when unknown.
 int param_index(std::string_view name);
 
 using ParamPoint = std::array<double, kParamCount>;

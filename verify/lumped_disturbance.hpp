@@ -54,6 +54,7 @@
 
 #include "core/disturbances.hpp"
 #include "core/euler_model.hpp"
+#include "core/param_registry.hpp"
 #include "core/params.hpp"
 #include "core/state.hpp"
 #include "verify/deviation.hpp"
@@ -84,11 +85,36 @@ enum BoundVar : int {
 constexpr int state_var(int s) { return int(kVarState0) + s; }
 constexpr int input_var(int u) { return int(kVarInput0) + u; }
 
-/// Names of the coordinates, as case files and bounds.json spell them.
+/// Names of the coordinates, as case files and bounds.json spell them; the
+/// vehicle's and the disturbance scales' from the registry
+/// (core/param_registry.hpp). `noise` and `wind` are the terms' values,
+/// which range over [0, A_sn] and [0, peak].
 inline constexpr std::array<std::string_view, kVarCount> kVarNames = {
-    "t", "s_en", "A_ae", "noise", "wind", "c_w", "c_wm",
+    "t", param_name(Param::s_en), param_name(Param::A_ae), "noise", param_name(Param::wind), "c_w", "c_wm",
     "phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot", "z", "z_dot", "x", "x_dot", "y", "y_dot",
-    "u_z", "u_phi", "u_theta", "u_psi", "omega_bar", "m", "Jxx", "Jyy", "Jzz", "l", "Jr"};
+    "u_z", "u_phi", "u_theta", "u_psi", "omega_bar", param_name(Param::m), param_name(Param::Jxx),
+    param_name(Param::Jyy), param_name(Param::Jzz), param_name(Param::l), param_name(Param::Jr)};
+
+/// The vehicle parameters a bound's box ranges over, and the coordinate of
+/// each registry parameter that has one (−1 otherwise): A_sn is the upper
+/// end of `noise`, the gust's peak that of `wind`.
+inline constexpr std::array<Param, 6> kBoundVehicleParams = {Param::m,  Param::Jxx, Param::Jyy,
+                                                             Param::Jzz, Param::l,  Param::Jr};
+constexpr int bound_var(Param p) {
+  switch (p) {
+    case Param::m: return kVarM;
+    case Param::Jxx: return kVarJxx;
+    case Param::Jyy: return kVarJyy;
+    case Param::Jzz: return kVarJzz;
+    case Param::l: return kVarL;
+    case Param::Jr: return kVarJr;
+    case Param::s_en: return kVarSEn;
+    case Param::A_ae: return kVarAAe;
+    case Param::A_sn: return kVarNoise;
+    case Param::wind: return kVarWind;
+    default: return -1;
+  }
+}
 
 /// The three separable terms of d_i.
 enum class LumpedTerm : int { periodic = 0, noise = 1, plant = 2 };

@@ -17,26 +17,6 @@ constexpr IdentParam kAllParams[] = {IdentParam::T_m, IdentParam::c0,  IdentPara
 
 }  // namespace
 
-std::string_view param_name(IdentParam p) {
-  switch (p) {
-    case IdentParam::T_m: return "T_m";
-    case IdentParam::c0: return "c0";
-    case IdentParam::c1: return "c1";
-    case IdentParam::c2: return "c2";
-    case IdentParam::K_tau: return "K_tau";
-    case IdentParam::Jxx: return "Jxx";
-    case IdentParam::Jyy: return "Jyy";
-    case IdentParam::Jzz: return "Jzz";
-    case IdentParam::Jr: return "Jr";
-    case IdentParam::m: return "m";
-    case IdentParam::tau_bx: return "tau_bx";
-    case IdentParam::tau_by: return "tau_by";
-    case IdentParam::tau_bz: return "tau_bz";
-    case IdentParam::delay: return "delay";
-  }
-  return "?";
-}
-
 bool parse_param(std::string_view text, IdentParam* out) {
   for (IdentParam p : kAllParams)
     if (param_name(p) == text) { *out = p; return true; }
