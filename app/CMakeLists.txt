@@ -6,6 +6,8 @@ add_library(qcd_app
   certify_case.cpp
   certify_command.cpp
   closed_loop_case.cpp
+  falsify_case.cpp
+  falsify_command.cpp
   motor_lag_sweep.cpp
   requirements_case.cpp
   reproduce_command.cpp

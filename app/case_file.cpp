@@ -221,6 +221,17 @@ Case read_case(const YamlReader& root, const std::string& origin, const std::fil
 
 }  // namespace
 
+void require_closed_loop(const Case& c, const std::string& purpose) {
+  if (!c.closed_loop)
+    throw InputError(c.path + ": controller: expected a closed-loop controller (pfoid_smc_bs, pid_smc or smc_bs) " +
+                     purpose + ", found '" + c.controller + "'");
+}
+
+void require_section(const Case& c, const std::string& key, const std::string& why) {
+  if (!c.has_section(key))
+    throw InputError(c.path + ": missing required section '" + key + "'" + (why.empty() ? "" : " (" + why + ")"));
+}
+
 YamlReader case_section(const Case& c, const std::string& key) {
   const YamlReader root(c.document, c.path, "");
   return root.map(key);

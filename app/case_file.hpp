@@ -49,6 +49,12 @@ inline const std::vector<std::string> kSectionKeys = {
     "trajectory", "disturbances", "gains", "scenarios", "synthesis", "fit",
     "identification", "bound", "certify", "falsification", "seed", "reproduction", "requirements"};
 
+/// Throws InputError unless the case has a closed-loop controller; `purpose`
+/// ends the message ("whose gains are certified", "to falsify").
+void require_closed_loop(const Case& c, const std::string& purpose);
+/// Throws InputError "missing required section 'key'" (+ " (why)") when absent.
+void require_section(const Case& c, const std::string& key, const std::string& why = "");
+
 /// A reader for one section of a loaded case (throws when it is missing).
 YamlReader case_section(const Case& c, const std::string& key);
 

@@ -23,12 +23,9 @@ CertifyCase load_certify_case(const std::string& path) {
   cc.simulation = load_case(path);
   const Case& c = cc.simulation;
   cc.name = c.name;
-  if (!c.closed_loop)
-    throw InputError(path + ": controller: expected a closed-loop controller (pfoid_smc_bs, pid_smc or smc_bs) whose "
-                            "gains are certified, found '" + c.controller + "'");
-  if (!c.has_section("bound"))
-    throw InputError(path + ": missing required section 'bound' (the (t, x, u) envelope of d+, SPEC §8)");
-  if (!c.has_section("certify")) throw InputError(path + ": missing required section 'certify'");
+  require_closed_loop(c, "whose gains are certified");
+  require_section(c, "bound", "the (t, x, u) envelope of d+, SPEC §8");
+  require_section(c, "certify");
   const BoundCase b = bound_case_of(c);
   verify::CertifyOptions& o = cc.options;
   o.envelope = b.problem;

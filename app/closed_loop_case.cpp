@@ -7,6 +7,7 @@
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "app/yaml_reader.hpp"
+#include "core/run_signals.hpp"
 
 namespace qcd::app {
 
@@ -293,18 +294,7 @@ std::string plant_description(const QuadParams& p) {
   return buf;
 }
 
-std::vector<std::string> closed_loop_columns() {
-  std::vector<std::string> cols{"t"};
-  for (auto n : kStateNames) cols.emplace_back(n);
-  for (auto n : kInputNames) cols.emplace_back(n);
-  for (int i = 1; i <= 4; ++i) cols.push_back("omega_" + std::to_string(i));
-  for (auto n : kChannelNames) {
-    const std::string c(n);
-    for (const char* suffix : {"_ref", "_err", "_s", "_s_dot"}) cols.push_back(c + suffix);
-  }
-  for (auto n : kInputNames) cols.push_back(std::string(n) + "_cmd");  // the controller's u before mixing (SPEC §10)
-  return cols;
-}
+std::vector<std::string> closed_loop_columns() { return closed_loop_signal_names(); }
 
 std::vector<std::vector<double>> closed_loop_rows(const ClosedLoopRecord& r) {
   std::vector<std::vector<double>> rows;

@@ -29,6 +29,11 @@ int run_bound(const std::string& case_path, const std::string& out_dir);
 /// writes DIR/certificate.json (SPEC §10), DIR/report.md, DIR/index.html; Ctrl-C keeps what it has ("partial").
 int run_certify(const std::string& case_path, const std::string& out_dir);
 
+/// `qcd falsify CASE.yaml --out DIR` (issue 16): SPEC §11's search for the smallest robustness of
+/// each requirement; writes DIR/falsification.json, counterexamples/<name>/trajectory.csv,
+/// DIR/report.md and DIR/index.html. Ctrl-C keeps the best so far ("partial").
+int run_falsify(const std::string& case_path, const std::string& out_dir, bool plots = true);
+
 /// `qcd synthesize CASE.yaml --out DIR [--fit DATA.csv]` (issue 5): gain synthesis over the
 /// case's scenarios, or (with DATA.csv) fitting gains and orders to a recorded response;
 /// writes DIR/gains.yaml, DIR/report.md, DIR/index.html and DIR/synthesis.json (fit.json).

@@ -42,6 +42,16 @@ int main(int argc, char** argv) {
   certify->add_option("case", cert_case, "case file (YAML) with 'controller', 'bound' and 'certify' sections")->required()->check(CLI::ExistingFile);
   certify->add_option("--out", cert_out, "output directory")->required();
 
+  std::string fals_case, fals_out;
+  bool fals_no_plots = false;
+  auto* falsify = app.add_subcommand(
+      "falsify", "search the case's uncertainty for the worst robustness of its requirements (SPEC 11): DIR/falsification.json");
+  falsify->add_option("case", fals_case, "case file (YAML) with 'controller', 'requirements' and 'falsification'")
+      ->required()
+      ->check(CLI::ExistingFile);
+  falsify->add_option("--out", fals_out, "output directory")->required();
+  falsify->add_flag("--no-plots", fals_no_plots, "skip the SVG figures");
+
   std::string synth_case, synth_out, synth_fit;
   auto* synthesize = app.add_subcommand(
       "synthesize", "optimise controller gains (and fractional orders) over the case's scenarios: DIR/gains.yaml, DIR/report.md");
@@ -88,6 +98,7 @@ int main(int argc, char** argv) {
     if (*reproduce) return run_reproduce(repro_out, repro_cases, repro_threads, !repro_no_plots);
     if (*bound) return run_bound(bound_case, bound_out);
     if (*certify) return run_certify(cert_case, cert_out);
+    if (*falsify) return run_falsify(fals_case, fals_out, !fals_no_plots);
     if (*synthesize) return run_synthesize(synth_case, synth_out, synth_fit);
     if (*identify) return run_identify(ident_case, ident_data, ident_out);
   } catch (const InputError& e) {

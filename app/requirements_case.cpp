@@ -13,13 +13,7 @@
 
 namespace qcd::app {
 
-std::vector<std::string> requirement_signals(bool has_envelope) {
-  std::vector<std::string> names = closed_loop_columns();
-  names.push_back("tilt");
-  names.push_back("pos_err");
-  if (has_envelope) names.push_back("envelope");
-  return names;
-}
+std::vector<std::string> requirement_signals(bool has_envelope) { return run_signal_names(has_envelope); }
 
 std::optional<StateEnvelope> case_envelope(const Case& c) {
   if (!c.has_section("bound") || !c.document["bound"]["states"]) return std::nullopt;
@@ -74,21 +68,11 @@ SignalTable<double> requirement_table(const ClosedLoopRecord& record, const std:
   s.columns.assign(base + 2 + (envelope ? 1 : 0), std::vector<double>(rows.size()));
   for (std::size_t k = 0; k < rows.size(); ++k) {
     for (std::size_t c = 0; c < base; ++c) s.columns[c][k] = rows[k][c];
+    // The derived signals by core/run_signals.hpp's formulas (those a Jet run records).
     const Vec12<double>& x = record.state[k];
-    s.columns[base][k] = std::acos(std::clamp(std::cos(x(kPhi)) * std::cos(x(kTheta)), -1.0, 1.0));
-    double e2 = 0.0;
-    for (int ch : {kChX, kChY, kChZ}) e2 += record.err[std::size_t(ch)][k] * record.err[std::size_t(ch)][k];
-    s.columns[base + 1][k] = std::sqrt(e2);
-    if (envelope) {
-      double d = std::numeric_limits<double>::infinity();
-      for (std::size_t i = 0; i < 12; ++i) {
-        const double lo = envelope->lower[i], hi = envelope->upper[i];
-        if (!(lo < hi)) continue;
-        const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-        d = std::min(d, (half - std::abs(x(long(i)) - mid)) / half);
-      }
-      s.columns[base + 2][k] = d;
-    }
+    s.columns[base][k] = tilt_of(x(kPhi), x(kTheta));
+    s.columns[base + 1][k] = norm_of(record.err[kChX][k], record.err[kChY][k], record.err[kChZ][k]);
+    if (envelope) s.columns[base + 2][k] = envelope_distance(x, *envelope);
   }
   return s;
 }
@@ -98,11 +82,7 @@ nlohmann::json requirements_json(const std::vector<CaseRequirement>& requirement
   nlohmann::json out = nlohmann::json::object();
   const bool diverged = result.status == SimStatus::diverged;
   for (const auto& q : requirements) {
-    double rho = table.t.size() > 0 ? q.formula.robustness(table) : -std::numeric_limits<double>::infinity();
-    // A diverged run keeps a value only for a requirement it had already met
-    // (its whole horizon recorded and satisfied); otherwise −inf.
-    if (diverged && !(q.formula.horizon() <= result.diverged_at - 1e-12 && rho > 0.0))
-      rho = -std::numeric_limits<double>::infinity();
+    const double rho = run_robustness(q.formula, table, result);
     nlohmann::json j = {{"formula", q.formula.text()}, {"satisfied", rho > 0.0}};
     j["robustness"] = std::isfinite(rho) ? nlohmann::json(rho) : nlohmann::json(nullptr);
     if (!std::isfinite(rho)) j["robustness_text"] = rho > 0 ? "+inf" : "-inf";

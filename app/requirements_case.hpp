@@ -14,16 +14,15 @@
 
 #include "core/closed_loop.hpp"
 #include "core/requirements.hpp"
+#include "core/run_signals.hpp"
 #include "core/simulate.hpp"
 
 namespace qcd::app {
 
 struct Case;
 
-/// X of SPEC §8: a range per state (lower == upper: not constrained).
-struct StateEnvelope {
-  std::array<double, 12> lower{}, upper{};
-};
+/// X of SPEC §8 (core/run_signals.hpp).
+using qcd::StateEnvelope;
 
 /// One named requirement of a case.
 struct CaseRequirement {

@@ -6,9 +6,12 @@ add_library(qcd_verify STATIC
   bound.cpp
   branch_and_bound.cpp
   certify.cpp
+  falsify.cpp
   worst_case_nlp.cpp
 )
 add_library(qcd::verify ALIAS qcd_verify)
 target_link_libraries(qcd_verify PUBLIC qcd::core Boost::headers PkgConfig::IPOPT)
+# falsify.cpp differentiates whole runs with ceres::Jet (header only).
+target_link_libraries(qcd_verify PRIVATE Ceres::ceres)
 target_compile_options(qcd_verify PUBLIC -frounding-math)
 qcd_warnings(qcd_verify)

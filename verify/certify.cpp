@@ -45,14 +45,12 @@
 #include <cstdio>
 #include <deque>
 #include <map>
-#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
 
-#include <boost/random/sobol.hpp>
-
 #include "core/timing.hpp"
+#include "verify/falsify.hpp"
 
 namespace qcd::verify {
 
@@ -921,22 +919,11 @@ std::vector<ParamPoint> falsification_points(const ParamBox& box, int count, uns
       p[free[k]] = (mask >> k) & 1 ? box.upper[free[k]] : box.lower[free[k]];
     pts.push_back(p);
   }
-  // Sobol points (Boost.Random's sobol engine, Joe–Kuo direction numbers) with a
-  // seeded Cranley–Patterson shift: low discrepancy, reproducible from the case's seed.
-  if (free.empty() || count <= 0) return pts;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::vector<double> shift(free.size());
-  for (double& s : shift) s = unit(rng);
-  boost::random::sobol sobol(free.size());
-  sobol.discard(free.size());  // skip the origin, the first point of the sequence
-  const double span = double(sobol.max() - sobol.min()) + 1.0;
-  for (int i = 1; i <= count; ++i) {
-    ParamPoint p = box.lower;
-    for (std::size_t k = 0; k < free.size(); ++k) {
-      const double u = std::fmod(double(sobol() - sobol.min()) / span + shift[k], 1.0);
-      p[free[k]] = box.lower[free[k]] + u * (box.upper[free[k]] - box.lower[free[k]]);
-    }
+  // Then Sobol points with a seeded shift (verify/falsify.hpp's sobol_points).
+  const std::vector<double> lo(box.lower.begin(), box.lower.end()), hi(box.upper.begin(), box.upper.end());
+  for (const std::vector<double>& x : sobol_points(lo, hi, count, seed)) {
+    ParamPoint p;
+    std::copy(x.begin(), x.end(), p.begin());
     pts.push_back(p);
   }
   return pts;

@@ -1,0 +1,249 @@
+// `qcd falsify CASE.yaml --out DIR` (issue 16): searches the case's
+// uncertainty for the smallest robustness of each requirement (SPEC §11)
+// and writes DIR/falsification.json, each counterexample's trajectory.csv,
+// DIR/report.md and DIR/index.html. Ctrl-C keeps the best so far ("partial").
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "app/closed_loop_case.hpp"
+#include "app/commands.hpp"
+#include "app/csv.hpp"
+#include "app/falsify_case.hpp"
+#include "app/interrupt.hpp"
+#include "reports/document.hpp"
+#include "reports/gnuplot.hpp"
+
+namespace qcd::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using reports::format_number;
+
+std::string g(double v) {
+  if (std::isinf(v)) return v < 0 ? "−∞" : "+∞";
+  return format_number(v, 6);
+}
+
+json point_json(const verify::FalsifyOptions& o, const std::vector<double>& x) {
+  json j = json::object();
+  for (std::size_t k = 0; k < o.space.size(); ++k) j[o.space[k].name()] = x[k];
+  return j;
+}
+
+std::string point_text(const verify::FalsifyOptions& o, const std::vector<double>& x) {
+  std::string s;
+  for (std::size_t k = 0; k < o.space.size(); ++k) {
+    const std::string unit = o.space[k].unit();
+    s += (s.empty() ? "" : ", ") + o.space[k].name() + " = " + g(x[k]) + (unit.empty() ? "" : " " + unit);
+  }
+  return s;
+}
+
+/// A robustness as JSON: a number, or null with the text beside it.
+void put_robustness(json* j, const std::string& key, double v) {
+  (*j)[key] = std::isfinite(v) ? json(v) : json(nullptr);
+  if (!std::isfinite(v)) (*j)[key + "_text"] = v < 0 ? "-inf" : "+inf";
+}
+
+/// File-system-safe requirement name.
+std::string slug(const std::string& name) {
+  std::string s;
+  for (char ch : name) s += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' ? ch : '_';
+  return s;
+}
+
+}  // namespace
+
+int run_falsify(const std::string& case_path, const std::string& out_dir, bool plots) {
+  const FalsifyCase fc = load_falsify_case(case_path);
+  verify::FalsifyOptions o = fc.options;
+  SigintScope sigint;
+  o.interrupt = &interrupt_flag();
+  o.progress = [](const verify::FalsifyProgress& p) {
+    if (std::isfinite(p.best))
+      std::fprintf(stderr, "falsify: %s, %ld simulations, lowest robustness %.6g, %.1f s\n", p.stage.c_str(),
+                   p.simulations, p.best, p.seconds);
+    else
+      std::fprintf(stderr, "falsify: %s, %ld simulations, %.1f s\n", p.stage.c_str(), p.simulations, p.seconds);
+  };
+  std::fprintf(stderr, "falsify: %zu requirements over %zu dimensions, budget %ld simulations / %.0f s\n",
+               o.requirements.size(), o.space.size(), o.max_simulations, o.time_limit);
+  const verify::FalsifySummary sum = verify::falsify(o);
+  if (!sum.is_valid()) {
+    std::fprintf(stderr, "qcd falsify: %s: %s\n", case_path.c_str(), sum.message.c_str());
+    return kExitBadInput;
+  }
+  fs::create_directories(out_dir);
+
+  // Each counterexample's trajectory, flown again in double at its point.
+  json reqs = json::object();
+  reports::Document rep("Falsification — " + fc.name);
+  std::vector<std::string> figure_notes;
+  std::vector<std::vector<std::string>> rows;
+  int counterexamples = 0;
+  for (std::size_t r = 0; r < sum.requirements.size(); ++r) {
+    const verify::RequirementOutcome& q = sum.requirements[r];
+    json j = {{"formula", q.formula}, {"counterexample", q.counterexample}, {"descents", q.descents}};
+    put_robustness(&j, "worst_robustness", q.worst);
+    put_robustness(&j, "screen_best", q.screen_best);
+    j["point"] = nullptr;
+    j["trajectory"] = nullptr;
+    j["first_counterexample_simulation"] =
+        q.first_counterexample_simulation > 0 ? json(q.first_counterexample_simulation) : json(nullptr);
+    if (!sum.points.empty()) {
+      const verify::FalsifyPoint& p = sum.points[q.point];
+      j["point"] = point_json(o, p.x);
+      j["found_by"] = p.source;
+      j["simulation"] = p.simulation;
+      j["run_status"] = p.status == SimStatus::ok ? "ok" : "diverged";
+      j["diverged_at"] = p.status == SimStatus::ok ? json(nullptr) : json(p.diverged_at);
+      if (q.counterexample) {
+        ++counterexamples;
+        ClosedLoopRecord record;
+        verify::record_at(o, p.x, &record);
+        const std::string rel = "counterexamples/" + slug(q.name) + "/trajectory.csv";
+        fs::create_directories(fs::path(out_dir) / "counterexamples" / slug(q.name));
+        write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), closed_loop_rows(record)));
+        j["trajectory"] = rel;
+        if (plots) {
+          // The signals the requirement reads, over the counterexample's run.
+          const std::vector<std::string> names = run_signal_names(o.envelope.has_value());
+          const std::vector<char> used = signals_used(o.requirements[r].formula, names.size());
+          reports::Plot plot;
+          plot.title = q.name + ": " + q.formula + " (robustness " + g(q.worst) + ")";
+          plot.xlabel = "t (s)";
+          plot.ylabel = "signal (SI units, rad)";
+          const auto rows_of = closed_loop_rows(record);
+          const std::size_t base = kClosedLoopSignalCount;
+          for (std::size_t c = 1; c < names.size(); ++c) {
+            if (!used[c]) continue;
+            reports::Series s;
+            s.title = names[c];
+            for (std::size_t k = 0; k < record.size(); ++k) {
+              s.x.push_back(record.t[k]);
+              double v;
+              if (c < base) v = rows_of[k][c];
+              else if (c == base) v = tilt_of(record.state[k](kPhi), record.state[k](kTheta));
+              else if (c == base + 1) v = norm_of(record.err[kChX][k], record.err[kChY][k], record.err[kChZ][k]);
+              else v = envelope_distance(record.state[k], *o.envelope);
+              s.y.push_back(v);
+            }
+            plot.series.push_back(reports::decimate(s));
+          }
+          std::string error;
+          const std::string file = "counterexample_" + slug(q.name) + ".svg";
+          if (!plot.series.empty() && reports::render_svg(plot, out_dir + "/" + file, &error))
+            figure_notes.push_back(file);
+          else if (!error.empty())
+            rep.paragraph("Plot of " + q.name + " skipped: " + error);
+        }
+      }
+    }
+    reqs[q.name] = j;
+    rows.push_back({q.name, q.formula, g(q.worst), g(q.screen_best), q.counterexample ? "yes" : "no",
+                    sum.points.empty() ? "—" : sum.points[q.point].source,
+                    q.first_counterexample_simulation > 0 ? std::to_string(q.first_counterexample_simulation) : "—",
+                    sum.points.empty() ? "—" : point_text(o, sum.points[q.point].x)});
+  }
+  json space = json::array();
+  for (const auto& d : o.space)
+    space.push_back({{"name", d.name()}, {"lower", d.lower}, {"upper", d.upper}, {"unit", d.unit()},
+                     {"differentiable", d.differentiable()}});
+  // How the lowest robustness fell: after each simulation that improved it.
+  json history = json::array();
+  std::vector<double> best(sum.requirements.size(), std::numeric_limits<double>::infinity());
+  std::vector<reports::Series> fall(sum.requirements.size());
+  for (const verify::FalsifyPoint& p : sum.points)
+    for (std::size_t r = 0; r < best.size(); ++r)
+      if (p.robustness[r] < best[r]) {
+        best[r] = p.robustness[r];
+        json h = {{"simulation", p.simulation}, {"requirement", sum.requirements[r].name}, {"source", p.source}};
+        put_robustness(&h, "worst", best[r]);
+        history.push_back(h);
+        fall[r].x.push_back(double(p.simulation));
+        fall[r].y.push_back(best[r]);
+      }
+  const json doc = {{"requirements", reqs},
+                    {"space", space},
+                    {"history", history},
+                    {"simulations", sum.simulations},
+                    {"jet_simulations", sum.jet_simulations},
+                    {"termination", std::string(termination_name(sum.termination))},
+                    {"message", sum.message},
+                    {"partial", sum.partial()},
+                    {"plant", plant_description(o.scenario.plant)},
+                    {"inputs", {{"case", case_path}, {"screen", o.screen}, {"starts", o.starts},
+                                {"iterations", o.iterations}, {"max_simulations", o.max_simulations},
+                                {"time_limit", o.time_limit}, {"temperature", o.temperature}, {"seed", o.seed}}},
+                    // The only field that differs between two runs of the same case.
+                    {"seconds", sum.seconds}};
+
+  // Report: the verdict first.
+  std::string verdict = counterexamples > 0
+                            ? "Verdict: " + std::to_string(counterexamples) + " of " +
+                                  std::to_string(sum.requirements.size()) + " requirements falsified"
+                            : "Verdict: no counterexample found for any of the " +
+                                  std::to_string(sum.requirements.size()) + " requirements";
+  verdict += " in " + std::to_string(sum.simulations) + " simulations (" + format_number(sum.seconds, 3) + " s, " +
+             std::string(termination_name(sum.termination)) + (sum.partial() ? ", PARTIAL" : "") +
+             "). A search finds counterexamples; it never proves that none exists.";
+  rep.paragraph(verdict);
+  rep.paragraph("Plant flown: " + plant_description(o.scenario.plant) + ". Robustness is SPEC §11's exact value of a "
+                "double run (> 0: satisfied); the descents follow the smooth robustness (τ = " +
+                g(o.temperature) + ") with its Jet gradient and every point they reach is re-scored exactly.");
+  rep.heading(2, "Requirements");
+  rep.table({"requirement", "formula", "worst robustness", "screen's best", "counterexample", "found by",
+             "first counterexample (simulation)", "point"},
+            rows);
+  for (const auto& f : figure_notes) rep.image(f, "The signals the requirement reads over its worst run");
+  rep.heading(2, "Search space");
+  {
+    std::vector<std::vector<std::string>> srows;
+    for (const auto& d : o.space)
+      srows.push_back({d.name(), "[" + g(d.lower) + ", " + g(d.upper) + "]", d.unit(),
+                       d.differentiable() ? "gradient" : "screen only"});
+    rep.table({"dimension", "range", "unit", "searched by"}, srows);
+  }
+  if (plots && !sum.points.empty()) {
+    reports::Plot plot;
+    plot.title = "Lowest robustness found so far";
+    plot.xlabel = "simulation";
+    plot.ylabel = "robustness";
+    for (std::size_t r = 0; r < fall.size(); ++r) {
+      fall[r].title = sum.requirements[r].name;
+      fall[r].style = "steps";
+      // −∞ (a diverged run) is drawn at the lowest finite value reached.
+      double floor = 0.0;
+      for (double v : fall[r].y)
+        if (std::isfinite(v)) floor = std::min(floor, v);
+      for (double& v : fall[r].y)
+        if (!std::isfinite(v)) v = floor;
+      if (!fall[r].x.empty()) {
+        fall[r].x.push_back(double(sum.simulations));
+        fall[r].y.push_back(fall[r].y.back());
+        plot.series.push_back(fall[r]);
+      }
+    }
+    std::string error;
+    if (reports::render_svg(plot, out_dir + "/robustness_history.svg", &error))
+      rep.image("robustness_history.svg", "How the lowest robustness of each requirement fell over the search");
+    else if (!error.empty())
+      rep.paragraph("Plot skipped: " + error);
+  }
+  rep.heading(2, "Reproduce");
+  rep.code("qcd falsify " + case_path + " --out " + out_dir);
+  write_file_atomic(out_dir + "/falsification.json", doc.dump(2) + "\n");
+  write_file_atomic(out_dir + "/report.md", rep.markdown());
+  write_file_atomic(out_dir + "/index.html", rep.html());
+  std::printf("%s", sum.brief_report().c_str());
+  return kExitOk;
+}
+
+}  // namespace qcd::app

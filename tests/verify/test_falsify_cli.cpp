@@ -1,0 +1,126 @@
+// `qcd falsify` (issue 16): the demo case's counterexamples, a case whose
+// requirements hold, determinism of falsification.json, and bad input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/support/files.hpp"
+#include "tests/support/run_qcd.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using qcd::testing::fresh_dir;
+using qcd::testing::run_qcd;
+using qcd::testing::slurp;
+
+const std::string kSource = QCD_SOURCE_DIR;
+
+/// The file with each (from, to) replacement applied once (the test's variants of shipped cases).
+std::string variant(const std::string& path, const std::vector<std::pair<std::string, std::string>>& edits,
+                    const std::string& out) {
+  std::string text = slurp(path);
+  for (const auto& [from, to] : edits) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  std::ofstream(out) << text;
+  return out;
+}
+
+/// falsification.json without its wall-clock field.
+std::string without_seconds(const std::string& text) {
+  json j = json::parse(text);
+  j.erase("seconds");
+  return j.dump(1);
+}
+
+TEST(FalsifyCli, DemoCaseFindsTheSettleCounterexample) {
+  const std::string dir = fresh_dir("falsify_demo");
+  // The shipped demo with a smaller screen and no descents (ctest's budget).
+  const std::string c = variant(kSource + "/cases/falsify/paper_pfoid.yaml",
+                                {{"screen: 32", "screen: 6"}, {"starts: 1", "starts: 0"}}, dir + "/case.yaml");
+  const auto r = run_qcd("falsify " + c + " --out " + dir + "/out");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json j = json::parse(slurp(dir + "/out/falsification.json"));
+  for (const char* key : {"requirements", "simulations", "seconds", "partial"}) EXPECT_TRUE(j.contains(key)) << key;
+  const json& x = j["requirements"]["settle_x"];
+  EXPECT_TRUE(x["counterexample"].get<bool>());
+  EXPECT_TRUE(x["worst_robustness"].is_null() || x["worst_robustness"].get<double>() < 0.0);
+  for (const char* key : {"m", "T_m", "s_en"}) EXPECT_TRUE(x["point"].contains(key)) << key;
+  // The envelope requirement is added from bound.states.
+  EXPECT_TRUE(j["requirements"].contains("envelope"));
+  const std::string traj = dir + "/out/" + x["trajectory"].get<std::string>();
+  ASSERT_TRUE(fs::exists(traj));
+  EXPECT_EQ(slurp(traj).rfind("t,phi,phi_dot,theta", 0), 0u);
+  EXPECT_EQ(j["simulations"].get<long>(), 7);  // the centre and 6 Sobol points
+  EXPECT_NE(r.output.find("COUNTEREXAMPLE"), std::string::npos) << r.output;
+  EXPECT_NE(slurp(dir + "/out/index.html").find("Verdict:"), std::string::npos);
+}
+
+TEST(FalsifyCli, RequirementsThatHoldGiveNoCounterexample) {
+  const std::string dir = fresh_dir("falsify_gentle");
+  const auto r = run_qcd("falsify " + kSource + "/tests/verify/cases/falsify_gentle.yaml --out " + dir);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json j = json::parse(slurp(dir + "/falsification.json"));
+  ASSERT_EQ(j["requirements"].size(), 3u);
+  for (const auto& [name, q] : j["requirements"].items()) {
+    EXPECT_FALSE(q["counterexample"].get<bool>()) << name;
+    EXPECT_GT(q["worst_robustness"].get<double>(), 0.0) << name;
+    EXPECT_TRUE(q["trajectory"].is_null()) << name;
+  }
+  EXPECT_GT(j["jet_simulations"].get<long>(), 0);  // the descents ran
+}
+
+TEST(FalsifyCli, SameFileTwiceAndForOneOrTwoThreads) {
+  const std::string dir = fresh_dir("falsify_determinism");
+  const std::string base = kSource + "/tests/verify/cases/falsify_gentle.yaml";
+  const std::string one = variant(base, {{"threads: 2", "threads: 1"}}, dir + "/one.yaml");
+  ASSERT_EQ(run_qcd("falsify " + base + " --no-plots --out " + dir + "/a").status, 0);
+  ASSERT_EQ(run_qcd("falsify " + base + " --no-plots --out " + dir + "/b").status, 0);
+  ASSERT_EQ(run_qcd("falsify " + one + " --no-plots --out " + dir + "/c").status, 0);
+  const std::string a = without_seconds(slurp(dir + "/a/falsification.json"));
+  EXPECT_EQ(a, without_seconds(slurp(dir + "/b/falsification.json")));
+  // The inputs name the case file; everything else is the same.
+  std::string c = without_seconds(slurp(dir + "/c/falsification.json"));
+  c = std::regex_replace(c, std::regex(dir + "/one.yaml"), base);
+  EXPECT_EQ(a, c);
+}
+
+struct BadCase {
+  const char* name;
+  std::vector<std::pair<std::string, std::string>> edits;
+  const char* message;
+};
+
+TEST(FalsifyCli, BadInputExitsTwoNamingTheProblem) {
+  const std::string base = kSource + "/tests/verify/cases/falsify_gentle.yaml";
+  const std::vector<BadCase> cases = {
+      {"unknown_signal", {{"settle(x, 2 %, 8 s)", "settle(xx, 2 %, 8 s)"}}, "column 8"},
+      {"malformed", {{"always[10, 12] pos_err <= 0.05", "always[10, 12] pos_err <="}}, "requirements[2].formula"},
+      {"inverted_interval", {{"always[10, 12]", "always[12, 10]"}}, "requirements[2].formula"},
+      {"inverted_box", {{"x: [-0.02, 0.02]", "x: [0.02, -0.02]"}}, "lower <= upper"},
+      {"unknown_dimension", {{"m: {relative: 0.02}", "mass: {relative: 0.02}"}}, "a dimension among"},
+      {"wind_without_gust", {{"m: {relative: 0.02}", "wind: [0, 3]"}}, "a case with a gust"},
+      {"negative_lag", {{"m: {relative: 0.02}", "T_m: [-0.01, 0.02]"}}, "lower >= 0"},
+      {"empty_space", {{"    m: {relative: 0.02}\n    initial: {x: [-0.02, 0.02]}\n", "    {}\n"}}, "space"},
+  };
+  for (const auto& bc : cases) {
+    const std::string dir = fresh_dir(std::string("falsify_bad_") + bc.name);
+    const std::string c = variant(base, bc.edits, dir + "/case.yaml");
+    const auto r = run_qcd("falsify " + c + " --out " + dir + "/out");
+    EXPECT_EQ(r.status, 2) << bc.name << ": " << r.output;
+    EXPECT_NE(r.output.find(bc.message), std::string::npos) << bc.name << ": " << r.output;
+    EXPECT_NE(r.output.find("case.yaml"), std::string::npos) << bc.name << ": " << r.output;
+    EXPECT_FALSE(fs::exists(dir + "/out/falsification.json")) << bc.name;
+  }
+}
+
+}  // namespace
