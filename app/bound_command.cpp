@@ -110,7 +110,7 @@ int run_bound(const std::string& case_path, const std::string& out_dir) {
   std::filesystem::create_directories(out_dir);
   write_file_atomic(out_dir + "/bounds.json", bounds_json(s).dump(2) + "\n");
   write_file_atomic(out_dir + "/bounds.md", bounds_markdown(c, s));
-  std::printf("%s", s.BriefReport().c_str());
+  std::printf("%s", s.brief_report().c_str());
   return kExitOk;
 }
 

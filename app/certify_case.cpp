@@ -95,15 +95,15 @@ CertifyCase load_certify_case(const std::string& path) {
   std::vector<int> uncertain;
   for (int j = 0; j < kParamCount; ++j)
     if (o.box.upper[j] > o.box.lower[j]) uncertain.push_back(j);
-  cc.margin_parameters = uncertain;
+  cc.margin.parameters = uncertain;
   if (s.has("margin")) {
     const YamlReader m = s.map("margin");
-    cc.margins = m.boolean("enabled", true);
-    cc.margin_tolerance = m.positive_number("tolerance", cc.margin_tolerance);
-    cc.margin_max = m.positive_number("max", cc.margin_max);
-    if (cc.margin_max >= 1.0) m.fail("max", "a relative half-width below 1", exact_text(cc.margin_max));
+    cc.margin.enabled = m.boolean("enabled", true);
+    cc.margin.tolerance = m.positive_number("tolerance", cc.margin.tolerance);
+    cc.margin.max = m.positive_number("max", cc.margin.max);
+    if (cc.margin.max >= 1.0) m.fail("max", "a relative half-width below 1", exact_text(cc.margin.max));
     if (m.has("parameters")) {
-      cc.margin_parameters.clear();
+      cc.margin.parameters.clear();
       const YAML::Node n = m.node("parameters");
       if (!n.IsSequence()) m.fail("parameters", "a list of parameter names", "something else");
       for (const auto& e : n) {
@@ -111,16 +111,19 @@ CertifyCase load_certify_case(const std::string& path) {
         const int j = verify::param_index(v);
         if (j < 0) m.fail("parameters", "parameter names among " + param_list(), "'" + v + "'");
         if (!(nominal[j] > 0.0)) m.fail("parameters", "parameters with a nonzero nominal value", "'" + v + "' = 0");
-        cc.margin_parameters.push_back(j);
+        cc.margin.parameters.push_back(j);
       }
     }
     m.finish();
   }
   if (s.has("falsification")) {
     const YamlReader f = s.map("falsification");
-    cc.falsification_points = int(f.integer("points", cc.falsification_points, 0, 100000));
-    cc.falsification_seed = static_cast<unsigned long>(f.integer("seed", 1, 0, 1L << 62));
-    cc.falsification_threads = int(f.integer("threads", cc.falsification_threads, 1, 64));
+    cc.falsification.points = int(f.integer("points", cc.falsification.points, 0, 100000));
+    cc.falsification.seed = static_cast<unsigned long>(f.integer("seed", 1, 0, 1L << 62));
+    cc.falsification.threads = int(f.integer("threads", cc.falsification.threads, 1, 64));
+    cc.falsification.starts = int(f.integer("starts", cc.falsification.starts, 0, 1000));
+    cc.falsification.iterations = int(f.integer("iterations", cc.falsification.iterations, 1, 10000));
+    cc.falsification.simulations = f.integer("simulations", cc.falsification.simulations, 1, 100'000'000L);
     f.finish();
   }
   s.finish();

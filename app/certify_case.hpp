@@ -13,7 +13,11 @@
 ///     max_boxes: 500              # boxes examined: the deterministic budget
 ///     time_limit: 300             # s: a safety net only (marks the result partial)
 ///     margin: {tolerance: 0.005, max: 0.5, parameters: [m]}   # default: P's uncertain ones
-///     falsification: {points: 8, seed: 1, threads: 2}          # points: 0 turns it off
+///     falsification: {points: 8, seed: 1, threads: 2, starts: 1, iterations: 5, simulations: 200}
+///                                 # qcd falsify's search over P (points: Sobol points besides the
+///                                 # centre, the corners and the witnesses; points: 0 and no margin
+///                                 # parameters turn it off); the case's `requirements` and the
+///                                 # envelope X (always) are falsified
 ///
 /// Of the `bound` section's options the certifier uses relative_gap (a d⁺
 /// bracket this tight is final) and max_boxes (branch-and-bound boxes per
@@ -25,7 +29,7 @@
 #include <vector>
 
 #include "app/case_file.hpp"
-#include "verify/certify.hpp"
+#include "verify/certification.hpp"
 
 namespace qcd::app {
 
@@ -33,12 +37,8 @@ struct CertifyCase {
   std::string path, name;
   Case simulation;                    ///< the closed-loop case (falsification runs)
   verify::CertifyOptions options;
-  std::vector<int> margin_parameters; ///< CertParam indices
-  double margin_tolerance = 0.005, margin_max = 0.5;
-  bool margins = true;
-  int falsification_points = 8;
-  unsigned long falsification_seed = 1;
-  int falsification_threads = 2;      ///< worker threads of the simulations (results do not depend on it)
+  verify::MarginOptions margin;               ///< parameters: box indices (default: P's uncertain ones)
+  verify::FalsificationBudget falsification;  ///< threads do not change the results
 };
 
 CertifyCase load_certify_case(const std::string& path);

@@ -229,7 +229,7 @@ IdentifyCase load_identify_case(const std::string& path) {
   s.finish();
   root.finish();
   std::string why;
-  if (!o.IsValid(&why)) throw InputError(root.where("identification") + ": " + why);
+  if (!o.is_valid(&why)) throw InputError(root.where("identification") + ": " + why);
   return c;
 }
 

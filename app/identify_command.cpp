@@ -335,7 +335,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   if (!vehicle_ok) j["vehicle_problem"] = vehicle_problem;
   write_file_atomic(out_dir + "/identification.json", j.dump(2) + "\n");
 
-  std::printf("%s", s.BriefReport().c_str());
+  std::printf("%s", s.brief_report().c_str());
   std::printf("specific-force RMS residual %.6g m/s^2, hover command %.6g; results in %s\n", s.signals[3].rms,
               design::hover_command(s.fitted), out_dir.c_str());
   return kExitOk;

@@ -154,7 +154,7 @@ struct IdentificationOptions {
   bool progress = false;                         ///< one line per iteration on stderr
   const std::atomic<bool>* interrupt = nullptr;  ///< when it becomes true the solver stops, keeping the best iterate
 
-  bool IsValid(std::string* error) const;
+  bool is_valid(std::string* error) const;
 };
 
 /// A shooting segment: samples [begin, end) of the log, all steps below the gap limit.
@@ -235,12 +235,12 @@ struct IdentificationSummary {
   std::vector<Vec4<double>> measured, predicted;  ///< gyro x, y, z, specific force z
 
   /// One paragraph: status, solver, iterations, cost, parameters.
-  std::string BriefReport() const;
+  std::string brief_report() const;
 };
 
 /// Runs the identification. Never throws on data it cannot use: it returns
 /// ok = false with the reason (check the log and the options first with
-/// their is_valid / IsValid).
+/// their is_valid).
 IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& options);
 
 // ---- building blocks (exposed for tests) ----

@@ -5,7 +5,12 @@
 add_library(qcd_verify STATIC
   bound.cpp
   branch_and_bound.cpp
-  certify.cpp
+  certify/box.cpp
+  certify/check_box.cpp
+  certify/dplus_cache.cpp
+  certify/margin.cpp
+  certify/paving.cpp
+  certification.cpp
   falsify.cpp
   worst_case_nlp.cpp
 )

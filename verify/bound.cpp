@@ -506,7 +506,7 @@ BoundSummary worst_case_bound(const BoundProblem& problem, const BoundOptions& o
   return summary;
 }
 
-std::string BoundSummary::BriefReport() const {
+std::string BoundSummary::brief_report() const {
   std::ostringstream o;
   char line[256];
   for (const auto& c : channels) {

@@ -138,7 +138,7 @@ struct BoundSummary {
   double seconds = 0.0;
   std::string message;
   /// One line per channel: [lower, upper], gap, boxes, seconds.
-  std::string BriefReport() const;
+  std::string brief_report() const;
 };
 
 /// Brackets d⁺_i for each channel of the problem. Invalid problem or
@@ -151,7 +151,7 @@ std::vector<int> active_coordinates(const BoundProblem& problem, Channel ch);
 
 /// The objective sign·(one separable term of d_i) of the coordinates
 /// `active` (the others held at `base`) that worst_case_bound's
-/// branch-and-bound maximises, exposed so that a paving (verify/certify.cpp)
+/// branch-and-bound maximises, exposed so that a paving (verify/certify/dplus_cache.cpp)
 /// can keep one resumable search per sub-problem. `model` must outlive it.
 std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign,
                                                   const Coordinates<double>& base, std::vector<int> active);

@@ -24,7 +24,7 @@
 /// plant: m, J, l, Jr, wind), and for fixed (t, x, u) each term is monotone
 /// in each parameter separately, so sup over a box of parameters is the
 /// largest of the sups at the box's vertices (proof at the top of
-/// certify.cpp). d⁺_i(B) is therefore assembled from one resumable interval
+/// certify/dplus_cache.cpp). d⁺_i(B) is therefore assembled from one resumable interval
 /// branch-and-bound per (channel, term, sign, vertex of that term's
 /// parameters); a vertex is shared by the neighbouring boxes of a paving and
 /// its search resumes where it stopped, so no sub-result is computed twice.
@@ -185,7 +185,7 @@ class DplusCache {
 
  private:
   std::unique_ptr<Impl> impl_;
-  friend Impl& cache_impl(DplusCache& cache);  // verify/certify.cpp
+  friend Impl& cache_impl(DplusCache& cache);  // verify/certify/dplus_cache.cpp
 };
 
 struct CertifyProgress {
@@ -240,7 +240,7 @@ struct Certificate {
   bool timed_out = false;       ///< the time_limit safety net fired
   std::string message;
   /// Nominal-point checks: per channel, at the box's nominal point.
-  std::string BriefReport() const;
+  std::string brief_report() const;
 };
 
 /// Paves options.box. Invalid options: message set, no boxes. With a cache,
@@ -257,7 +257,7 @@ enum class DplusMode { decide, tight };
 CertBox check_box(const CertifyOptions& options, const ParamBox& box, const std::vector<std::array<bool, 2>>& proved,
                   DplusCache& cache, DplusMode mode = DplusMode::decide);
 
-/// d⁺_i(B) as the largest of the vertex sups (the argument of certify.cpp),
+/// d⁺_i(B) as the largest of the vertex sups (the argument of certify/dplus_cache.cpp),
 /// as a rigorous bracket: [lower, upper] with lower attained at `witness`.
 struct DplusBracket {
   double lower = 0.0, upper = 0.0;

@@ -100,7 +100,8 @@ bool FalsifyOptions::is_valid(std::string* error) const {
     if (info.home == ParamHome::model_term) why << n << ": not a property of a flight (an identification term); ";
     if (info.sign == ParamSign::positive && !(d.lower > 0.0)) why << n << ": must be > 0, found lower " << d.lower << "; ";
     if (info.sign == ParamSign::nonnegative && d.lower < 0.0) why << n << ": must be >= 0, found lower " << d.lower << "; ";
-    if ((d.param == Param::wind || d.param == Param::gust_start) && !scenario.disturbances.gust.enabled)
+    if ((d.param == Param::wind || d.param == Param::gust_start) && !scenario.disturbances.gust.enabled &&
+        d.upper > d.lower)
       why << n << ": the scenario has no gust; ";
     if (d.param == Param::T_s && scenario.plant.actuator.kind != ActuatorKind::ideal)
       why << n << ": only ideal rotors have a speed lag; ";
@@ -128,6 +129,8 @@ bool FalsifyOptions::is_valid(std::string* error) const {
   if (!(time_limit > 0.0)) why << "time_limit must be > 0; ";
   if (!(temperature > 0.0)) why << "temperature must be > 0; ";
   if (threads < 1) why << "threads must be >= 1; ";
+  for (const auto& [source, x] : extra_points)
+    if (x.size() != space.size()) why << "extra point '" << source << "': " << x.size() << " coordinates for " << space.size() << " dimensions; ";
   std::string e;
   if (!scenario.sim.is_valid(&e)) why << "simulation: " << e << "; ";
   if (!scenario.disturbances.is_valid(&e)) why << "disturbances: " << e << "; ";
@@ -523,7 +526,15 @@ FalsifySummary falsify(const FalsifyOptions& o) {
 
   // 1. The screen: the centre, then Sobol points, flown in parallel, kept by index.
   std::vector<std::vector<double>> screen{centre};
-  for (auto& p : sobol_points(lower, upper, o.screen, o.seed)) screen.push_back(std::move(p));
+  std::vector<std::string> sources{"centre"};
+  for (const auto& [source, x] : o.extra_points) {
+    screen.push_back(x);
+    sources.push_back(source);
+  }
+  for (auto& p : sobol_points(lower, upper, o.screen, o.seed)) {
+    screen.push_back(std::move(p));
+    sources.push_back("sobol");
+  }
   const long room = std::max<long>(0, o.max_simulations);
   if (long(screen.size()) > room) screen.resize(std::size_t(room));
   std::vector<std::optional<FalsifyPoint>> slots(screen.size());
@@ -532,7 +543,7 @@ FalsifySummary falsify(const FalsifyOptions& o) {
   parallel_for(int(screen.size()), o.threads, [&](int i) {
     if (stop() || out_of_time()) return;
     FalsifyPoint p = evaluate_point(o, screen[std::size_t(i)], used);
-    p.source = i == 0 ? "centre" : "sobol";
+    p.source = sources[std::size_t(i)];
     std::lock_guard<std::mutex> lock(io);
     slots[std::size_t(i)] = std::move(p);
     ++done;

@@ -79,7 +79,10 @@ struct FalsifyOptions {
   std::vector<NamedRequirement> requirements;
   std::optional<StateEnvelope> envelope;  ///< the X that the `envelope` signal measures
   std::vector<SearchDimension> space;
-  int screen = 64;             ///< Sobol points (plus the centre)
+  /// Points flown in the screen after the centre and before the Sobol
+  /// points, each with its source ("corner", "witness …").
+  std::vector<std::pair<std::string, std::vector<double>>> extra_points;
+  int screen = 64;             ///< Sobol points (plus the centre and the extra points)
   int starts = 2;              ///< local descents per requirement
   int iterations = 15;         ///< Ipopt iterations per descent
   long max_simulations = 400;  ///< double and Jet runs together

@@ -28,6 +28,11 @@ disturbances:
   sensor_amplitude: 1.0
   external_scale: 1
   seed: 1
+# Falsified over P with the envelope X below (SPEC §11; verify/certification.hpp).
+requirements:
+  - {name: settle_x, formula: "settle(x, 2 %, 8 s)"}
+  - {name: settle_z, formula: "settle(z, 2 %, 8 s)"}
+  - {name: tilt, formula: "always (tilt <= 35 deg)"}
 bound:
   horizon: 15.0
   channels: [phi, theta, psi, z, x, y]

@@ -24,7 +24,7 @@ constexpr const char* kSignalUnits[4] = {"rad/s", "rad/s", "rad/s", "m/s^2"};
 
 }  // namespace
 
-std::string IdentificationSummary::BriefReport() const {
+std::string IdentificationSummary::brief_report() const {
   std::ostringstream s;
   if (!ok) {
     s << "identification did not run: " << message;
@@ -481,7 +481,7 @@ IdentificationSummary identify(const FlightLog& log, const IdentificationOptions
   IdentificationSummary sum;
   std::string why;
   if (!log.is_valid(&why)) { sum.message = "invalid log: " + why; return sum; }
-  if (!opt.IsValid(&why)) { sum.message = "invalid options: " + why; return sum; }
+  if (!opt.is_valid(&why)) { sum.message = "invalid options: " + why; return sum; }
   sum.median_step = median_step(log);
   sum.segments = cut_segments(log, opt);
   if (sum.segments.empty()) {

@@ -33,7 +33,7 @@ std::string_view to_string(LinearSolver s) {
   return s == LinearSolver::sparse_schur ? "sparse_schur" : "sparse_normal_cholesky";
 }
 
-bool IdentificationOptions::IsValid(std::string* error) const {
+bool IdentificationOptions::is_valid(std::string* error) const {
   std::ostringstream msg;
   auto check = [&](bool ok, const std::string& what) { if (!ok) msg << (msg.tellp() > 0 ? "; " : "") << what; };
   check(vehicle.actuator.kind == ActuatorKind::command, "the vehicle's actuator must be of kind 'command'");

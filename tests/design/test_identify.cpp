@@ -29,7 +29,7 @@ TEST(Identify, NoiseFreeRecoveryToOneMillionth) {
   o.function_tolerance = 1e-14;
   o.parameter_tolerance = 1e-14;
   const IdentificationSummary s = identify(log, o);
-  std::printf("%s\n", s.BriefReport().c_str());
+  std::printf("%s\n", s.brief_report().c_str());
   ASSERT_TRUE(s.ok) << s.message;
   for (const auto& e : s.parameters) {
     const double truth_v = get_param(truth, e.id);
@@ -50,7 +50,7 @@ TEST(Identify, NoisyEstimatesWithinThreeStandardErrors) {
   const FlightLog log = synthetic_log(truth, so);
   IdentificationOptions o = synthetic_options(truth);
   const IdentificationSummary s = identify(log, o);
-  std::printf("%s\n", s.BriefReport().c_str());
+  std::printf("%s\n", s.brief_report().c_str());
   ASSERT_TRUE(s.ok) << s.message;
   EXPECT_TRUE(s.covariance_ok) << s.covariance_message;
   for (const auto& e : s.parameters) {
@@ -120,7 +120,7 @@ TEST(Identify, YawOnlyDataDetermineOnlyKtauOverJzz) {
   }
   o.noise_sigma = Vec4<double>(1e-3, 1e-3, 1e-3, 1e-2);
   const IdentificationSummary s = identify(log, o);
-  std::printf("%s\n", s.BriefReport().c_str());
+  std::printf("%s\n", s.brief_report().c_str());
   ASSERT_TRUE(s.ok) << s.message;
   const auto& c1 = s.parameters[0];
   EXPECT_TRUE(c1.identifiable);
@@ -183,7 +183,7 @@ TEST(Identify, TorqueBiasAndDelayRecoveredWhenTheModelMatches) {
   o.function_tolerance = 1e-14;
   o.parameter_tolerance = 1e-14;
   const IdentificationSummary s = identify(log, o);
-  std::printf("%s\n", s.BriefReport().c_str());
+  std::printf("%s\n", s.brief_report().c_str());
   ASSERT_TRUE(s.ok) << s.message;
   ModelTerms terms;
   terms.torque_bias = so.torque_bias;
@@ -209,7 +209,7 @@ TEST(Identify, DelayOfASwitchingInputWithinOneLogStep) {
   o.loss = RobustLoss::none;
   o.noise_sigma = Vec4<double>(1e-3, 1e-3, 1e-3, 1e-2);
   const IdentificationSummary s = identify(log, o);
-  std::printf("%s\n", s.BriefReport().c_str());
+  std::printf("%s\n", s.brief_report().c_str());
   ASSERT_TRUE(s.ok) << s.message;
   const double d = s.fitted_terms.delay;
   std::printf("delay: fitted %.6f s, truth %.6f s, median log step %.6f s\n", d, so.delay, s.median_step);

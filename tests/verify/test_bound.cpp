@@ -53,7 +53,7 @@ TEST(WorstCaseBound, PeriodicDisturbanceAloneMatchesDenseEvaluation) {
   BoundOptions o;
   o.ipopt_starts = 4;
   const BoundSummary s = worst_case_bound(p, o);
-  std::printf("%s", s.BriefReport().c_str());
+  std::printf("%s", s.brief_report().c_str());
   ASSERT_EQ(s.channels.size(), 6u) << s.message;
   // d⁺ = sup |d| = max(sup d, sup −d); d = ext_i(t) + sin(2t) (SPEC §3).
   auto rot = [](double t) { return 7.0 + 2.0 * std::cos(2 * kPi * t / 3) + std::sin(2 * t); };
@@ -120,7 +120,7 @@ class PaperBox : public ::testing::Test {
     BoundOptions o;
     o.seed = 7;
     summary_ = new BoundSummary(worst_case_bound(*problem_, o));
-    std::printf("%s", summary_->BriefReport().c_str());
+    std::printf("%s", summary_->brief_report().c_str());
   }
   static void TearDownTestSuite() {
     delete problem_;

@@ -155,7 +155,9 @@ TEST(CertifyCli, HoldsWithTheEnvelopeLeftSaysSo) {
   const nlohmann::json j = nlohmann::json::parse(read(out / "certificate.json"));
   EXPECT_EQ(j["verdict"], "holds, envelope violated");
   EXPECT_GT(j["envelope"]["runs_leaving"].get<int>(), 0);
-  for (const auto& f : j["falsification"]) EXPECT_EQ(f["left_envelope_state"], "phi_dot");
+  EXPECT_EQ(j["envelope"]["first_exit"]["state"], "phi_dot");
+  for (const auto& f : j["falsification"]["runs"]) EXPECT_TRUE(f["left_envelope"].get<bool>());
+  EXPECT_TRUE(j["falsification"]["requirements"]["envelope"]["counterexample"].get<bool>());
   for (const auto& b : j["boxes"]) EXPECT_EQ(b["label"], "holds");  // the proof itself stands
   EXPECT_NE(read(out / "report.md").find("Verdict: holds, envelope violated"), std::string::npos);
   EXPECT_NE(r.output.find("verdict: holds, envelope violated"), std::string::npos) << r.output;
@@ -179,7 +181,7 @@ TEST(CertifyCli, SmallCaseWritesTheCertificateAndARenderableReport) {
     EXPECT_LE(b["lower"]["Jxx"].get<double>(), b["upper"]["Jxx"].get<double>());
   }
   EXPECT_TRUE(j["margin"]["saturated_at_max"].get<bool>());
-  EXPECT_FALSE(j["falsification"].empty());
+  EXPECT_FALSE(j["falsification"]["runs"].empty());
   const std::string md = read(out / "report.md");
   EXPECT_EQ(md.find("Verdict: holds"), md.find("Verdict"));  // the verdict sentence comes first
   EXPECT_NE(md.find("qcd certify " + file.string()), std::string::npos);
@@ -264,7 +266,7 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   EXPECT_GT(j["boxes"].size(), 8u);  // refined beyond the first split
   EXPECT_GT(j["volume_by_form"]["energy"]["holds"].get<double>(), 0.0);
   EXPECT_GT(j["volume_by_form"]["energy"]["violated"].get<double>(), 0.0);
-  EXPECT_GE(j["falsification"].size(), 8u + 3u);  // 2³ corners, 3 Sobol points, witnesses
+  EXPECT_GE(j["falsification"]["runs"].size(), 1u + 8u + 3u);  // the centre, 2³ corners, 3 Sobol points, witnesses
   EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
 }
 

@@ -1,0 +1,106 @@
+#pragma once
+/// The whole of `qcd certify` as one library call (issue 21: the command
+/// only loads, calls and writes): the paving of P (verify/certify.hpp), the
+/// checks at the nominal point, the robustness margins, and the
+/// falsification over P of the case's requirements and of the envelope X
+/// that d⁺ assumed (verify/falsify.hpp), with the verdicts they give
+/// together (SPEC §8: a `holds` whose envelope a run left reads
+/// `holds, envelope violated`).
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.hpp"
+#include "verify/certify.hpp"
+#include "verify/falsify.hpp"
+
+namespace qcd::verify {
+
+/// The margin of one inequality set: all parameters together, then each alone.
+struct MarginSet {
+  MarginResult all;
+  std::vector<std::pair<int, MarginResult>> per_parameter;  ///< box index, margin
+};
+
+/// One channel at the nominal point p̂.
+struct NominalChannel {
+  ChannelCheck check;       ///< brackets refined to the bound's relative gap
+  CertGains gains;
+  double beta = 1.0;        ///< β_i(p̂)
+  double lambda_bound = 0;  ///< 1/(β kd): the seed's λ condition
+  Label seed_form = Label::undecided;    ///< λ and k conditions together
+  Label energy_form = Label::undecided;  ///< k with λ > 0
+  bool lambda_fails_on_P = false;        ///< λ ≤ 1/(β kd) on all of P (interval proof)
+  /// The seed form with other gains (λ, k) against these bounds (e.g. the seed's Table 5 values).
+  Label seed_form_with(double lambda, double k) const;
+};
+
+/// The robustness margins to find (certify_margin).
+struct MarginOptions {
+  bool enabled = true;
+  std::vector<int> parameters;  ///< box indices
+  double tolerance = 0.005, max = 0.5;
+};
+
+/// The falsification's search over P (verify/falsify.hpp).
+struct FalsificationBudget {
+  int points = 8;          ///< Sobol points besides the centre, the corners and the witnesses
+  unsigned long seed = 1;
+  int threads = 2;
+  int starts = 1;          ///< descents per requirement
+  int iterations = 5;      ///< Ipopt iterations per descent
+  long simulations = 200;
+};
+
+struct CertificationOptions {
+  CertifyOptions paving;
+  MarginOptions margin;
+  FalsificationBudget falsification;
+  /// The closed loop flown by the falsification (none: no falsification).
+  std::optional<FalsifyScenario> scenario;
+  std::vector<NamedRequirement> requirements;  ///< the case's; the envelope's is always added
+  const std::atomic<bool>* interrupt = nullptr;
+  std::function<void(const std::string&)> log;  ///< progress lines (stderr)
+
+  bool is_valid(std::string* error) const;
+};
+
+struct CertificationSummary {
+  Termination termination = Termination::completed;
+  std::string message;
+  Certificate certificate;
+  ParamBox box;  ///< P
+  ParamPoint nominal{};
+  ParamBox nominal_box;
+  std::vector<NominalChannel> channels;  ///< at p̂, in the order certified
+  std::vector<std::pair<std::string, MarginSet>> margins;  ///< "selected", then "seed" and "energy" when both are
+  FalsifyOptions falsification_options;  ///< the search as run: its space is P's parameters (box order)
+  FalsifySummary falsification;
+  std::size_t envelope_requirement = 0;  ///< index of the envelope's requirement in the falsification
+  std::size_t runs_leaving = 0;          ///< falsification runs that left X
+  /// Where the falsification's worst run for the envelope first left X.
+  std::string first_exit_state;
+  double first_exit_time = 0.0;
+  /// Both sides of each inequality that fails at p̂ (or at the first witnesses), and where.
+  std::vector<std::string> reasons;
+  std::string reasons_where;
+  bool partial = false;
+
+  /// "holds", "violated", "undecided", or "holds, envelope violated".
+  std::string verdict_text(Label l) const;
+  std::string verdict() const { return verdict_text(certificate.verdict); }
+  /// The paving's lines, the envelope's verdict and the margins.
+  std::string brief_report() const;
+};
+
+CertificationSummary run_certification(const CertificationOptions& options);
+
+/// The box point of a falsification point (the search's space is P's parameters in box order).
+ParamPoint box_point(const std::vector<double>& x);
+
+/// "m = 1.12 kg, s_en ∈ [0.1, 1]" for the box's free dimensions (those of `root`), or "the nominal point".
+std::string box_range_text(const ParamBox& b, const ParamBox& root);
+
+}  // namespace qcd::verify

@@ -1,0 +1,201 @@
+// certify(): the paving of P, split until each leaf is decided or at the width limit.
+#include "verify/certify/internal.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+
+#include "core/timing.hpp"
+
+namespace qcd::verify {
+
+
+/// On a box that is only partly physical: a witness at a vehicle that cannot
+/// exist proves nothing (SPEC §8), so it is dropped, and a form violated only
+/// by such witnesses, and not on the whole box, is undecided (the paving
+/// splits it further).
+namespace {
+
+void drop_infeasible_witnesses(const CertifyOptions& o, CertBox* b) {
+  std::vector<Witness> kept;
+  for (const Witness& w : b->witnesses)
+    if (inertia_feasible(w.point)) kept.push_back(w);
+  if (kept.size() == b->witnesses.size()) return;
+  b->witnesses = std::move(kept);
+  for (int f = 0; f < kFormCount; ++f) {
+    if (b->form_label[std::size_t(f)] != Label::violated || b->form_wholly_violated[std::size_t(f)]) continue;
+    bool witnessed = false;
+    for (const Witness& w : b->witnesses) witnessed = witnessed || w.form == f;
+    if (!witnessed) b->form_label[std::size_t(f)] = Label::undecided;
+  }
+  b->label = selected_label(o, b->form_label);
+}
+
+}  // namespace
+
+bool CertBox::unresolved(bool seed_form, bool energy_form) const {
+  for (int f = 0; f < kFormCount; ++f) {
+    if (!(f == kFormSeed ? seed_form : energy_form)) continue;
+    if (form_label[std::size_t(f)] == Label::undecided) return true;
+    if (form_label[std::size_t(f)] == Label::violated && !form_wholly_violated[std::size_t(f)]) return true;
+  }
+  return false;
+}
+
+
+Certificate certify(const CertifyOptions& o, DplusCache* shared) {
+  const auto t0 = Clock::now();
+  Certificate cert;
+  std::string why;
+  if (!o.is_valid(&why)) {
+    cert.message = "invalid options: " + why;
+    return cert;
+  }
+  DplusCache local;
+  DplusCache& cache = shared ? *shared : local;
+  cache_impl(cache).check_envelope(o);
+  const long entries0 = cache.entries(), boxes0 = cache.boxes(), checks0 = cache.checks();
+  cache_impl(cache).deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.time_limit));
+  cache_impl(cache).cut_short = false;
+  struct Pending {
+    ParamBox box;
+    std::vector<std::array<bool, 2>> proved;
+    int depth;
+  };
+  std::deque<Pending> queue;
+  queue.push_back({o.box, std::vector<std::array<bool, 2>>(o.channels.size(), {false, false}), 0});
+  auto last_report = Clock::now();
+  auto decided = [&](Label l) {
+    double v = 0.0;
+    for (const CertBox& b : cert.boxes)
+      if (b.label == l) v += b.box.volume_fraction(o.box);
+    return v;
+  };
+  bool stopped = false;
+  while (!queue.empty()) {
+    if (stop_requested(o) || cert.boxes_examined >= o.max_boxes) {
+      stopped = true;
+      break;
+    }
+    if (seconds_since(t0) > o.time_limit) {
+      stopped = cert.timed_out = true;
+      break;
+    }
+    Pending item = std::move(queue.front());
+    queue.pop_front();
+    const Feasibility feasibility = inertia_feasibility(item.box);
+    if (feasibility == Feasibility::none) {  // no vehicle here: no check, no split
+      CertBox b;
+      b.box = item.box;
+      b.depth = item.depth;
+      b.label = Label::infeasible;
+      b.form_label = {Label::infeasible, Label::infeasible};
+      cert.boxes.push_back(std::move(b));
+      ++cert.boxes_examined;
+      continue;
+    }
+    CertBox b = check_box(o, item.box, item.proved, cache);
+    b.depth = item.depth;
+    ++cert.boxes_examined;
+    if (feasibility == Feasibility::partial) drop_infeasible_witnesses(o, &b);
+    // Split when a selected form is unresolved and the box is wider than the limit.
+    int split = -1;
+    double widest = 0.0;
+    for (int j = 0; j < kParamCount; ++j) {
+      if (!enters(j) || !(o.box.upper[j] > o.box.lower[j])) continue;
+      const double w = (item.box.upper[j] - item.box.lower[j]) / (o.box.upper[j] - o.box.lower[j]);
+      if (w > widest) {
+        widest = w;
+        split = j;
+      }
+    }
+    // A partly physical leaf is not split for that alone (the paper vehicle
+    // lies 6 % from Jxx + Jyy = Jzz: a box of inertias would be paved along
+    // that surface): it counts as physical, its proof covers its physical
+    // part and its witnesses are physical (drop_infeasible_witnesses).
+    const bool undecided = b.unresolved(o.seed_form, o.energy_form);
+    // The slack keeps a box of exactly the limit's width (up to rounding of
+    // the quotient) from being split once more.
+    if (undecided && split >= 0 && widest > o.width_limit * (1.0 + 1e-9)) {
+      std::vector<std::array<bool, 2>> proved = item.proved;
+      for (std::size_t j = 0; j < b.channels.size(); ++j) {
+        proved[j][0] = b.channels[j].lambda.label == Label::holds;
+        proved[j][1] = b.channels[j].k.label == Label::holds;
+      }
+      const double mid = 0.5 * (item.box.lower[split] + item.box.upper[split]);
+      Pending lo{item.box, proved, item.depth + 1}, hi{item.box, proved, item.depth + 1};
+      lo.box.upper[split] = mid;
+      hi.box.lower[split] = mid;
+      queue.push_back(std::move(lo));
+      queue.push_back(std::move(hi));
+    } else {
+      cert.boxes.push_back(std::move(b));
+    }
+    if (o.progress && seconds_since(last_report) > 1.0) {
+      last_report = Clock::now();
+      o.progress({cert.boxes_examined, decided(Label::holds), decided(Label::violated), decided(Label::undecided),
+                  seconds_since(t0)});
+    }
+  }
+  // Boxes left when stopping: undecided leaves, unexamined.
+  for (Pending& item : queue) {
+    CertBox b;
+    b.box = item.box;
+    b.depth = item.depth;
+    cert.boxes.push_back(std::move(b));
+  }
+  if (cache_impl(cache).cut_short && !stop_requested(o)) cert.timed_out = true;
+  cert.partial = (stopped && !queue.empty()) || cache_impl(cache).cut_short;
+  for (const CertBox& b : cert.boxes)
+    if (b.label == Label::infeasible) cert.volume_infeasible += b.box.volume_fraction(o.box);
+  // Fractions of the physical part of P (all of it when no leaf is infeasible).
+  const double physical = 1.0 - cert.volume_infeasible;
+  for (const CertBox& b : cert.boxes) {
+    if (b.label == Label::infeasible) continue;
+    const double v = cert.volume_infeasible > 0.0 ? b.box.volume_fraction(o.box) / physical : b.box.volume_fraction(o.box);
+    cert.volume[0][int(b.form_label[0])] += v;
+    cert.volume[1][int(b.form_label[1])] += v;
+    cert.volume[2][int(b.label)] += v;
+    if (b.unresolved(o.seed_form, o.energy_form)) cert.volume_unresolved += v;
+  }
+  auto verdict_of = [&](int f) {
+    Label l = Label::holds;
+    for (const CertBox& b : cert.boxes)
+      if (b.label != Label::infeasible) combine(&l, f < 2 ? b.form_label[std::size_t(f)] : b.label);
+    return l;
+  };
+  cert.form_verdict = {verdict_of(0), verdict_of(1)};
+  cert.verdict = verdict_of(2);
+  cert.bound_calls = cache.checks() - checks0;
+  cert.bound_entries = cache.entries() - entries0;
+  cert.bound_boxes = cache.boxes() - boxes0;
+  cert.seconds = seconds_since(t0);
+  cert.message = stop_requested(o)   ? "interrupted: boxes left are undecided"
+                 : cert.timed_out    ? "stopped by the time_limit safety net: boxes left are undecided"
+                 : cert.partial      ? "stopped at the box budget (max_boxes) with boxes left"
+                                     : "ok";
+  if (o.progress)
+    o.progress({cert.boxes_examined, cert.volume[2][0], cert.volume[2][1], cert.volume[2][2], cert.seconds});
+  return cert;
+}
+
+std::string Certificate::brief_report() const {
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "verdict %s (seed form %s, energy form %s); %zu leaves, %ld boxes examined, %ld d+ brackets "
+                "(%ld sub-searches, %ld branch-and-bound boxes), %.2f s; volume holds %.4f violated %.4f "
+                "undecided %.4f%s\n",
+                std::string(label_name(verdict)).c_str(), std::string(label_name(form_verdict[0])).c_str(),
+                std::string(label_name(form_verdict[1])).c_str(), boxes.size(), boxes_examined, bound_calls,
+                bound_entries, bound_boxes, seconds, volume[2][0], volume[2][1], volume[2][2],
+                partial ? " (partial)" : "");
+  return line;
+}
+
+}  // namespace qcd::verify
