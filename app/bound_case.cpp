@@ -63,6 +63,7 @@ void read_options(const YamlReader& o, verify::BoundOptions* opt) {
   opt->max_boxes = o.integer("max_boxes", opt->max_boxes, 1, 1'000'000'000L);
   opt->time_limit = o.positive_number("time_limit", opt->time_limit);
   opt->seed = static_cast<unsigned long>(o.integer("seed", long(opt->seed), 0, 1L << 62));
+  opt->physical_only = o.boolean("physical_only", opt->physical_only);
   if (o.has("ipopt")) {
     const YamlReader ip = o.map("ipopt");
     opt->ipopt_starts = int(ip.integer("starts", opt->ipopt_starts, 0, 10000));

@@ -17,7 +17,8 @@
 ///     omega_bar: [-200, 200]       # rad/s
 ///     parameters: {m: [0.896, 1.344], Jxx: {relative: 0.2}, l: {relative: 0.05}, …}
 ///     options: {relative_gap: 1e-3, max_boxes: 2000000, time_limit: 300, seed: 1,
-///               ipopt: {starts: 8, tol: 1e-9, max_iter: 200, print_level: 0}}
+///               ipopt: {starts: 8, tol: 1e-9, max_iter: 200, print_level: 0},
+///               physical_only: true}   # only vehicles with Jxx + Jyy >= Jzz and companions (SPEC §8)
 ///
 /// Every range is a number (fixed) or [lower, upper]; parameters also accept
 /// {relative: r} for nominal·[1 − r, 1 + r]. Errors are InputError naming the

@@ -23,7 +23,7 @@ namespace {
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-nlohmann::json bounds_json(const verify::BoundSummary& s) {
+nlohmann::json bounds_json(const verify::BoundSummary& s, bool physical_only) {
   nlohmann::json channels = nlohmann::json::object();
   for (const auto& c : s.channels) {
     nlohmann::json w = nlohmann::json::object();
@@ -35,7 +35,7 @@ nlohmann::json bounds_json(const verify::BoundSummary& s) {
                                                        {"boxes", c.boxes},
                                                        {"seconds", c.seconds}};
   }
-  return {{"channels", channels}, {"partial", s.interrupted}};
+  return {{"channels", channels}, {"partial", s.interrupted}, {"physical_only", physical_only}};
 }
 
 const char* status_name(Ipopt::ApplicationReturnStatus st) {
@@ -61,6 +61,12 @@ std::string bounds_markdown(const BoundCase& c, const verify::BoundSummary& s) {
   o << "Case `" << c.path << "`, relative gap target " << c.options.relative_gap
     << ". Lower bounds are attained at the witness (re-evaluated in interval arithmetic); upper bounds are "
        "proved by interval branch-and-bound (SPEC §8).\n\n";
+  o << (c.options.physical_only
+            ? "Only physical vehicles count: where the box ranges over inertias, the part with Jxx + Jyy >= Jzz, "
+              "Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy (SPEC §8; `bound.options.physical_only: false` bounds the "
+              "whole box).\n\n"
+            : "The whole box counts, vehicles that violate the inertia triangle inequalities included "
+              "(`bound.options.physical_only: false`).\n\n");
   o << "| channel | lower | upper | gap | boxes | Ipopt solves | seconds | stop |\n";
   o << "|---|---|---|---|---|---|---|---|\n";
   for (const auto& ch : s.channels) {
@@ -108,7 +114,7 @@ int run_bound(const std::string& case_path, const std::string& out_dir) {
     return 1;
   }
   std::filesystem::create_directories(out_dir);
-  write_file_atomic(out_dir + "/bounds.json", bounds_json(s).dump(2) + "\n");
+  write_file_atomic(out_dir + "/bounds.json", bounds_json(s, c.options.physical_only).dump(2) + "\n");
   write_file_atomic(out_dir + "/bounds.md", bounds_markdown(c, s));
   std::printf("%s", s.brief_report().c_str());
   return kExitOk;

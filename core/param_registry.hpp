@@ -164,4 +164,21 @@ inline constexpr Param kInertiaTriangle[3][3] = {
 /// The relative slack of those inequalities (params.cpp's check admits thin plates).
 constexpr double inertia_triangle_slack(double jxx, double jyy, double jzz) { return 1e-9 * (jxx + jyy + jzz); }
 
+/// How a set of vehicles meets a physical constraint: on all of it, on part of it, or nowhere.
+enum class Feasibility { whole, partial, none };
+
+/// How the triangle inequalities meet the box [lower, upper] of (Jxx, Jyy, Jzz).
+constexpr Feasibility inertia_box_feasibility(const std::array<double, 3>& lower, const std::array<double, 3>& upper) {
+  const double slack = inertia_triangle_slack(upper[0], upper[1], upper[2]);
+  constexpr int kRows[3][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}};  // kInertiaTriangle as (Jxx, Jyy, Jzz) indices
+  bool whole = true;
+  for (const auto& t : kRows) {
+    const double best = upper[t[0]] + upper[t[1]] - lower[t[2]];   // the most any point has
+    const double worst = lower[t[0]] + lower[t[1]] - upper[t[2]];  // the least
+    if (best + slack < 0.0) return Feasibility::none;
+    if (worst + slack < 0.0) whole = false;
+  }
+  return whole ? Feasibility::whole : Feasibility::partial;
+}
+
 }  // namespace qcd

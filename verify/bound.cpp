@@ -38,8 +38,8 @@ template <int N>
 class TermObjective final : public BoxObjective {
  public:
   TermObjective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign, const Coordinates<double>& base,
-                std::vector<int> active)
-      : model_(model), ch_(ch), term_(term), sign_(sign), base_(base), active_(std::move(active)) {}
+                std::vector<int> active, bool physical)
+      : model_(model), ch_(ch), term_(term), sign_(sign), base_(base), active_(std::move(active)), physical_(physical) {}
 
   int dimension() const override { return int(active_.size()); }
 
@@ -62,6 +62,23 @@ class TermObjective final : public BoxObjective {
     return sign_ > 0 ? r : -r;
   }
 
+  /// The physical vehicles of the box: the inertia triangle inequalities
+  /// (SPEC §8), when the search ranges over an inertia. With the inertias
+  /// fixed (a paving's vertex, verify/certify/dplus_cache.cpp) every point
+  /// counts: a vertex sup bounds the box around it, physical or not.
+  Feasibility feasibility(const std::vector<Interval>& box) const override {
+    std::array<double, 3> lo{base_[kVarJxx], base_[kVarJyy], base_[kVarJzz]}, hi = lo;
+    bool ranges = false;
+    for (std::size_t k = 0; k < active_.size(); ++k)
+      for (int i = 0; i < 3; ++i)
+        if (active_[k] == kVarJxx + i) {
+          lo[std::size_t(i)] = box[k].lower();
+          hi[std::size_t(i)] = box[k].upper();
+          ranges = true;
+        }
+    return ranges && physical_ ? inertia_box_feasibility(lo, hi) : Feasibility::whole;
+  }
+
  private:
   const LumpedModel& model_;
   Channel ch_;
@@ -69,6 +86,7 @@ class TermObjective final : public BoxObjective {
   int sign_;
   Coordinates<double> base_;
   std::vector<int> active_;
+  bool physical_ = false;
 };
 
 /// Seeded Latin-hypercube points in the box of the active coordinates.
@@ -107,11 +125,12 @@ double relative_gap(double lower, double upper) {
 }  // namespace
 
 std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign,
-                                                  const Coordinates<double>& base, std::vector<int> active) {
+                                                  const Coordinates<double>& base, std::vector<int> active,
+                                                  bool physical) {
   if (active.size() > std::size_t(kMaxActive)) throw std::logic_error("make_term_objective: too many active coordinates");
-  if (active.size() <= 4) return std::make_unique<TermObjective<4>>(model, ch, term, sign, base, std::move(active));
-  if (active.size() <= 8) return std::make_unique<TermObjective<8>>(model, ch, term, sign, base, std::move(active));
-  return std::make_unique<TermObjective<16>>(model, ch, term, sign, base, std::move(active));
+  if (active.size() <= 4) return std::make_unique<TermObjective<4>>(model, ch, term, sign, base, std::move(active), physical);
+  if (active.size() <= 8) return std::make_unique<TermObjective<8>>(model, ch, term, sign, base, std::move(active), physical);
+  return std::make_unique<TermObjective<16>>(model, ch, term, sign, base, std::move(active), physical);
 }
 
 // ---------------------------------------------------------------------------
@@ -154,6 +173,10 @@ bool BoundProblem::is_valid(std::string* error) const {
   for (int i : {state_var(kPhi), state_var(kTheta)})
     if (std::max(std::abs(lower[i]), std::abs(upper[i])) >= M_PI / 2)
       why << kVarNames[i] << ": |angle| must stay below pi/2, found [" << lower[i] << ", " << upper[i] << "]; ";
+  if (inertia_box_feasibility({lower[kVarJxx], lower[kVarJyy], lower[kVarJzz]},
+                              {upper[kVarJxx], upper[kVarJyy], upper[kVarJzz]}) == Feasibility::none)
+    why << "parameters: the box holds no physical vehicle (an inertia triangle inequality Jxx + Jyy >= Jzz, "
+           "Jyy + Jzz >= Jxx or Jzz + Jxx >= Jyy fails on all of it); ";
   if (channels.empty()) why << "channels: none selected; ";
   std::string e;
   if (!qcd::is_valid(model.nominal, &e)) why << "nominal vehicle: " << e << "; ";
@@ -290,7 +313,11 @@ std::vector<Coordinates<double>> multistart(ChannelContext& ctx, Channel ch, int
     double value = -kInf;
     if (!nlp->solution().empty()) {
       const Coordinates<double> z = nlp->coordinates(nlp->solution().data());
-      value = sign * lumped_value(ctx.problem.model, ch, z);
+      // Ipopt searches the box; only a physical vehicle's value counts (SPEC §8).
+      const bool physical = !ctx.options.physical_only ||
+                            inertia_box_feasibility({z[kVarJxx], z[kVarJyy], z[kVarJzz]},
+                                                    {z[kVarJxx], z[kVarJyy], z[kVarJzz]}) != Feasibility::none;
+      value = physical ? sign * lumped_value(ctx.problem.model, ch, z) : -kInf;
       if (std::isfinite(value)) finals.push_back(z);
       if (value > out->ipopt_best) out->ipopt_best = value;
     }
@@ -320,7 +347,7 @@ ChannelBound bound_channel(ChannelContext& ctx, Channel ch, bool* interrupted) {
   std::vector<std::unique_ptr<BranchAndBound>> bnb[2];
   for (int s = 0; s < 2; ++s) {
     for (int k = 0; k < kTermCount; ++k) {
-      objectives.push_back(make_term_objective(prob.model, ch, LumpedTerm(k), signs[s], base, term_active[k]));
+      objectives.push_back(make_term_objective(prob.model, ch, LumpedTerm(k), signs[s], base, term_active[k], opt.physical_only));
       std::vector<Interval> box;
       for (int v : term_active[k]) box.emplace_back(prob.lower[v], prob.upper[v]);
       bnb[s].push_back(std::make_unique<BranchAndBound>(*objectives.back(), std::move(box)));
@@ -431,6 +458,11 @@ ChannelBound bound_channel(ChannelContext& ctx, Channel ch, bool* interrupted) {
     std::vector<Coordinates<double>> candidates = ipopt_points[s];
     if (complete) candidates.push_back(combined);
     for (const auto& z : candidates) {
+      // A witness is a physical vehicle (Ipopt searched the whole box).
+      if (opt.physical_only &&
+          inertia_box_feasibility({z[kVarJxx], z[kVarJyy], z[kVarJzz]}, {z[kVarJxx], z[kVarJyy], z[kVarJzz]}) ==
+              Feasibility::none)
+        continue;
       const Interval v = lumped_enclosure_at(prob.model, ch, z);
       const double l = signs[s] > 0 ? v.lower() : -v.upper();
       if (std::isfinite(l) && (!sb.has_witness || l > sb.lower)) {

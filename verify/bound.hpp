@@ -73,6 +73,10 @@ struct BoundProgress {
 
 struct BoundOptions {
   double relative_gap = 1e-3;      ///< stop when (upper − lower) ≤ gap·|lower|
+  /// Search only physical vehicles: where the box ranges over inertias, the
+  /// part satisfying the triangle inequalities (SPEC §8; witnesses are
+  /// physical). false: the whole box, what a paving's vertex argument bounds.
+  bool physical_only = true;
   long max_boxes = 2'000'000;      ///< per channel
   double time_limit = 300.0;       ///< seconds, the whole call
   int ipopt_starts = 8;            ///< multistart points per channel and sign
@@ -153,8 +157,11 @@ std::vector<int> active_coordinates(const BoundProblem& problem, Channel ch);
 /// `active` (the others held at `base`) that worst_case_bound's
 /// branch-and-bound maximises, exposed so that a paving (verify/certify/dplus_cache.cpp)
 /// can keep one resumable search per sub-problem. `model` must outlive it.
+/// `physical`: only points satisfying the inertia triangle inequalities count
+/// (where `active` ranges over an inertia).
 std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Channel ch, LumpedTerm term, int sign,
-                                                  const Coordinates<double>& base, std::vector<int> active);
+                                                  const Coordinates<double>& base, std::vector<int> active,
+                                                  bool physical = false);
 
 /// d_i at a point, in double.
 double lumped_value(const LumpedModel& model, Channel ch, const Coordinates<double>& z);

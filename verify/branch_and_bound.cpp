@@ -21,7 +21,16 @@ BranchAndBound::BranchAndBound(const BoxObjective& f, std::vector<Interval> box)
   push(evaluate(std::move(box)));
 }
 
+namespace {
+std::vector<Interval> point_box(const std::vector<double>& z) {
+  std::vector<Interval> b;
+  for (double v : z) b.push_back(Interval(v));
+  return b;
+}
+}  // namespace
+
 void BranchAndBound::offer_point(const std::vector<double>& z) {
+  if (f_.feasibility(point_box(z)) != Feasibility::whole) return;  // not a point of the problem
   const Interval v = f_.enclose_point(z);
   if (std::isfinite(v.lower()) && v.lower() > witness_value_) {
     witness_value_ = v.lower();
@@ -39,13 +48,19 @@ BranchAndBound::Node BranchAndBound::evaluate(std::vector<Interval> box) {
   ++boxes_;
   const int n = int(box.size());
   Node node{std::move(box), std::vector<Interval>(n, Interval(0.0)), kInf, false};
+  const Feasibility feasible = f_.feasibility(node.box);
+  if (feasible == Feasibility::none) {  // no point of the problem here
+    node.upper = -kInf;
+    return node;
+  }
   Interval value;
   // Monotonicity: collapse onto the face where the maximum must lie, then
-  // re-enclose (at most n rounds; usually one or two).
+  // re-enclose (at most n rounds; usually one or two). Not on a partly
+  // feasible box: the face may be infeasible where the rest is not.
   for (int round = 0; round <= n; ++round) {
     f_.enclose(node.box, &value, &node.gradient);
     node.gradient_finite = std::all_of(node.gradient.begin(), node.gradient.end(), is_finite);
-    if (!node.gradient_finite) break;
+    if (!node.gradient_finite || feasible != Feasibility::whole) break;
     bool collapsed = false;
     for (int k = 0; k < n; ++k) {
       const Interval& b = node.box[k];
@@ -72,7 +87,8 @@ BranchAndBound::Node BranchAndBound::evaluate(std::vector<Interval> box) {
     upper = std::min(upper, finite_or_inf(centred.upper()));
   }
   node.upper = upper;
-  if (std::isfinite(at_centre.lower()) && at_centre.lower() > witness_value_) {
+  if (std::isfinite(at_centre.lower()) && at_centre.lower() > witness_value_ &&
+      (feasible == Feasibility::whole || f_.feasibility(point_box(centre)) == Feasibility::whole)) {
     witness_value_ = at_centre.lower();
     lower_ = std::max(lower_, witness_value_);
     witness_ = centre;

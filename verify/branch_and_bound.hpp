@@ -12,11 +12,13 @@
 /// weighted by how much the function changes along it, so coordinates it does
 /// not depend on are never split; where the gradient is unbounded, the widest
 /// relative dimension. Boxes whose upper bound is ≤ the incumbent lower
-/// bound are pruned. Resumable: run() processes a budget of boxes and can be
+/// bound are pruned, and so are boxes that hold no feasible point
+/// (BoxObjective::feasibility). Resumable: run() processes a budget of boxes and can be
 /// called again, so that callers interleave several searches.
 #include <queue>
 #include <vector>
 
+#include "core/param_registry.hpp"
 #include "verify/interval.hpp"
 
 namespace qcd::verify {
@@ -30,6 +32,11 @@ class BoxObjective {
   virtual void enclose(const std::vector<Interval>& box, Interval* value, std::vector<Interval>* gradient) const = 0;
   /// Encloses the value of f at the point z (an interval containing the real f(z)).
   virtual Interval enclose_point(const std::vector<double>& z) const = 0;
+  /// Where the maximum is sought: the part of a box that satisfies the
+  /// problem's constraints (SPEC §8's physical vehicles). A box with none is
+  /// dropped; on a partly feasible box no face is collapsed (the face could
+  /// be infeasible where the rest is not) and only feasible points witness.
+  virtual Feasibility feasibility(const std::vector<Interval>&) const { return Feasibility::whole; }
 };
 
 class BranchAndBound {

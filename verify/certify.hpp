@@ -102,7 +102,7 @@ std::string_view label_name(Label l);
 
 /// How the inertia triangle inequalities (with params.cpp's relative slack)
 /// meet a box: on all of it, on part of it, or nowhere.
-enum class Feasibility { whole, partial, none };
+using qcd::Feasibility;
 Feasibility inertia_feasibility(const ParamBox& box);
 bool inertia_feasible(const ParamPoint& p);
 

@@ -112,16 +112,9 @@ bool FalsifyOptions::is_valid(std::string* error) const {
         inertia_box = true;
       }
   }
-  if (inertia_box) {
-    // A box that holds no physical vehicle (SPEC §8): some triangle inequality fails everywhere.
-    const double slack = inertia_triangle_slack(ju[0], ju[1], ju[2]);
-    for (const auto& t : kInertiaTriangle) {
-      auto idx = [&](Param p) { return p == Param::Jxx ? 0 : p == Param::Jyy ? 1 : 2; };
-      if (ju[idx(t[0])] + ju[idx(t[1])] + slack < jl[idx(t[2])])
-        why << "space: holds no physical vehicle (" << param_name(t[0]) << " + " << param_name(t[1])
-            << " >= " << param_name(t[2]) << " fails on all of it); ";
-    }
-  }
+  if (inertia_box && inertia_box_feasibility({jl[0], jl[1], jl[2]}, {ju[0], ju[1], ju[2]}) == Feasibility::none)
+    why << "space: holds no physical vehicle (an inertia triangle inequality Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx or "
+           "Jzz + Jxx >= Jyy fails on all of it); ";
   if (screen < 0) why << "screen must be >= 0; ";
   if (starts < 0) why << "starts must be >= 0; ";
   if (iterations < 1) why << "iterations must be >= 1; ";

@@ -222,6 +222,57 @@ TEST(WorstCaseBound, ActiveCoordinatesFollowTheModelStructure) {
   EXPECT_FALSE(has(z, kVarJxx) || has(z, state_var(kPsi)) || has(z, kVarWind));
 }
 
+bool physical(const Coordinates<double>& z) {
+  return inertia_box_feasibility({z[kVarJxx], z[kVarJyy], z[kVarJzz]}, {z[kVarJxx], z[kVarJyy], z[kVarJzz]}) !=
+         Feasibility::none;
+}
+
+// SPEC §8 physical boxes: the paper box's inertias (±20 %) include vehicles
+// with Jxx + Jyy < Jzz. On φ the gyroscopic coefficient (Jyy − Jzz)/Jxx
+// reaches −1.81 there, but no rigid body has it below −1 (Jzz ≤ Jxx + Jyy):
+// the bound over physical vehicles is smaller, its witness is physical, and
+// no physical point exceeds it.
+TEST(WorstCaseBound, OnlyPhysicalVehiclesCount) {
+  const BoundProblem p = sampled_box();
+  BoundOptions o;
+  o.seed = 7;
+  o.physical_only = false;
+  const BoundSummary whole = worst_case_bound(p, o);
+  o.physical_only = true;
+  const BoundSummary phys = worst_case_bound(p, o);
+  ASSERT_EQ(whole.channels.size(), phys.channels.size());
+  std::mt19937_64 rng(11);
+  for (std::size_t c = 0; c < phys.channels.size(); ++c) {
+    const ChannelBound& a = whole.channels[c];
+    const ChannelBound& b = phys.channels[c];
+    SCOPED_TRACE(std::string(kChannelNames[b.channel]));
+    EXPECT_LE(b.upper, a.upper * (1.0 + 1e-12));
+    EXPECT_TRUE(physical(b.witness));
+    double worst = 0.0;
+    for (int i = 0; i < 100000;) {
+      Coordinates<double> z = random_point(p, rng);
+      // Push the inertias toward the triangle's edge Jzz = Jxx + Jyy, where φ and θ peak.
+      if (i % 2 == 0) z[kVarJzz] = std::min(p.upper[kVarJzz], z[kVarJxx] + z[kVarJyy]);
+      if (!physical(z)) continue;
+      ++i;
+      worst = std::max(worst, std::abs(lumped_value(p.model, b.channel, z)));
+    }
+    EXPECT_LE(worst, b.upper);
+    if (b.channel == kChPhi || b.channel == kChTheta) {
+      EXPECT_LT(b.upper, a.upper - 10.0);  // the impossible vehicles held the whole-box maximum
+      EXPECT_FALSE(physical(a.witness));
+    }
+  }
+}
+
+TEST(WorstCaseBound, ABoxWithoutPhysicalVehiclesIsInvalid) {
+  BoundProblem p = BoundProblem::with_nominal(paper_params(), 10.0);
+  p.set(kVarJzz, 0.5, 0.6);  // far above Jxx + Jyy
+  const BoundSummary s = worst_case_bound(p, BoundOptions{});
+  EXPECT_TRUE(s.channels.empty());
+  EXPECT_NE(s.message.find("holds no physical vehicle"), std::string::npos) << s.message;
+}
+
 TEST(WorstCaseBound, InvalidProblemIsAReportedResult) {
   BoundProblem p = BoundProblem::with_nominal(paper_params(), 10.0);
   p.set(kVarM, 1.2, 1.0);  // inverted

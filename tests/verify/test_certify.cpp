@@ -196,6 +196,7 @@ TEST(CertifyVertices, VertexBracketAgreesWithTheFullBoxBound) {
   BoundOptions bo;
   bo.ipopt_starts = 2;
   bo.relative_gap = 1e-3;
+  bo.physical_only = false;  // the vertex argument bounds the whole box, impossible vehicles included
   const BoundSummary s = worst_case_bound(full, bo);
   ASSERT_EQ(s.channels.size(), 6u) << s.message;
   DplusCache cache;

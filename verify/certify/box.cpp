@@ -28,35 +28,13 @@ std::string_view label_name(Label l) {
   }
 }
 
-namespace {
-// The three triangle inequalities a + b ≥ c of principal inertias (the
-// registry's kInertiaTriangle), as (a, b, c) box indices.
-constexpr std::array<std::array<int, 3>, 3> kTriangle = [] {
-  std::array<std::array<int, 3>, 3> t{};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) t[r][c] = box_index(kInertiaTriangle[r][c]);
-  return t;
-}();
-double triangle_slack(const ParamPoint& hi) { return inertia_triangle_slack(hi[kPJxx], hi[kPJyy], hi[kPJzz]); }
-}  // namespace
-
 Feasibility inertia_feasibility(const ParamBox& box) {
-  const double slack = triangle_slack(box.upper);
-  bool whole = true;
-  for (const auto& t : kTriangle) {
-    const double best = box.upper[t[0]] + box.upper[t[1]] - box.lower[t[2]];   // the most any point has
-    const double worst = box.lower[t[0]] + box.lower[t[1]] - box.upper[t[2]];  // the least
-    if (best + slack < 0.0) return Feasibility::none;
-    if (worst + slack < 0.0) whole = false;
-  }
-  return whole ? Feasibility::whole : Feasibility::partial;
+  return inertia_box_feasibility({box.lower[kPJxx], box.lower[kPJyy], box.lower[kPJzz]},
+                                 {box.upper[kPJxx], box.upper[kPJyy], box.upper[kPJzz]});
 }
 
 bool inertia_feasible(const ParamPoint& p) {
-  const double slack = triangle_slack(p);
-  for (const auto& t : kTriangle)
-    if (p[t[0]] + p[t[1]] + slack < p[t[2]]) return false;
-  return true;
+  return inertia_feasibility(ParamBox{p, p}) != Feasibility::none;
 }
 
 double ParamBox::volume_fraction(const ParamBox& root) const {
