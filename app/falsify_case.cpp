@@ -138,6 +138,7 @@ FalsifyCase load_falsify_case(const std::string& path) {
     b.finish();
   }
   o.temperature = s.positive_number("temperature", o.temperature);
+  o.surrogate_layer = s.positive_number("surrogate_layer", o.surrogate_layer, true);
   o.seed = static_cast<unsigned long>(s.integer("seed", 1, 0, 1L << 62));
   o.threads = int(s.integer("threads", o.threads, 1, 64));
   s.finish();

@@ -17,6 +17,7 @@
 ///     iterations: 15                # Ipopt iterations per descent
 ///     budget: {simulations: 400, seconds: 600}
 ///     temperature: 1e-3             # τ of the smooth robustness
+///     surrogate_layer: 0.1          # Φ of the tanh that replaces sign(·) in the descents' Jet runs (0: none)
 ///     seed: 1
 ///     threads: 2
 ///

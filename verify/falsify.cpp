@@ -121,6 +121,7 @@ bool FalsifyOptions::is_valid(std::string* error) const {
   if (max_simulations < 1) why << "max_simulations must be >= 1; ";
   if (!(time_limit > 0.0)) why << "time_limit must be > 0; ";
   if (!(temperature > 0.0)) why << "temperature must be > 0; ";
+  if (!(surrogate_layer >= 0.0)) why << "surrogate_layer must be >= 0; ";
   if (threads < 1) why << "threads must be >= 1; ";
   for (const auto& [source, x] : extra_points)
     if (x.size() != space.size()) why << "extra point '" << source << "': " << x.size() << " coordinates for " << space.size() << " dimensions; ";
@@ -325,7 +326,11 @@ bool jet_pass(const FalsifyOptions& o, std::size_t r, const std::vector<double>&
       default: set_vehicle_value(&plant, d.param, v); break;
     }
   }
-  const ControllerConfig<Jet> config = s.controller.cast<Jet>();
+  ControllerConfig<Jet> config = s.controller.cast<Jet>();
+  if (o.surrogate_layer > 0.0 && config.switching == Switching::sign) {
+    config.switching = Switching::tanh;
+    config.boundary_layer = Jet(o.surrogate_layer);
+  }
   SearchDisturbance<Jet> dist(s.disturbances, plant, s_en, a_ae, wind, free_s_en, free_a_ae, free_wind);
   const std::size_t n = run_signal_names(o.envelope.has_value()).size();
   SignalRecorder<Jet> rec(signals_used(o.requirements[r].formula, n), o.envelope ? &*o.envelope : nullptr);
@@ -511,7 +516,7 @@ FalsifySummary falsify(const FalsifyOptions& o) {
       }
       if (rho <= 0.0 && q.first_counterexample_simulation == 0) {
         q.first_counterexample_simulation = p.simulation;
-        q.first_counterexample_seconds = seconds_since(t0);
+        q.first_counterexample_seconds = p.seconds;
       }
     }
     sum.points.push_back(std::move(p));
@@ -537,6 +542,7 @@ FalsifySummary falsify(const FalsifyOptions& o) {
     if (stop() || out_of_time()) return;
     FalsifyPoint p = evaluate_point(o, screen[std::size_t(i)], used);
     p.source = sources[std::size_t(i)];
+    p.seconds = seconds_since(t0);
     std::lock_guard<std::mutex> lock(io);
     slots[std::size_t(i)] = std::move(p);
     ++done;
@@ -637,6 +643,7 @@ FalsifySummary falsify(const FalsifyOptions& o) {
         if (stop()) break;
         FalsifyPoint p = evaluate_point(o, x, used);
         p.source = stage;
+        p.seconds = seconds_since(t0);
         record(std::move(p));
       }
     }

@@ -88,6 +88,13 @@ struct FalsifyOptions {
   long max_simulations = 400;  ///< double and Jet runs together
   double time_limit = 600.0;   ///< s
   double temperature = 1e-3;   ///< τ of the smooth robustness (robustness units)
+  /// > 0: the descents' Jet runs replace a sign(·) switching function by
+  /// tanh(·/Φ) with this Φ (a smoothed surrogate: the gradient through a
+  /// chattering sign is no guide — on the demo the descents then reach
+  /// settle_x = −0.205 instead of −0.150, bench/RESULTS.md); the points they
+  /// reach are scored on the case's own controller. 0: the case's
+  /// controller in the Jet runs too.
+  double surrogate_layer = 0.1;
   unsigned long seed = 1;
   int threads = 2;             ///< of the screen (results do not depend on it)
   const std::atomic<bool>* interrupt = nullptr;
@@ -107,6 +114,7 @@ struct FalsifyPoint {
   double diverged_at = 0.0;
   std::string source;              ///< "centre", "sobol", "descent <requirement>"
   long simulation = 0;             ///< 1-based count when it was flown
+  double seconds = 0.0;            ///< when its run ended, from the start of the search
 };
 
 struct RequirementOutcome {

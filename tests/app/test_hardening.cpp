@@ -315,12 +315,12 @@ TEST(Hardening, SigintDuringBoundKeepsTheBracketsSoFarMarkedPartial) {
   ASSERT_TRUE(j.contains("partial")) << j.dump(2);
   EXPECT_TRUE(j["partial"].get<bool>());
   // What it has is a bracket (lower from a witness, upper from the interval
-  // search so far) around the value the uninterrupted run finds (66.7301148,
-  // bench/RESULTS.md); channels not reached are absent, not zero.
+  // search so far) around the value the uninterrupted run finds (55.8057451
+  // over physical vehicles, bench/RESULTS.md); channels not reached are absent, not zero.
   ASSERT_TRUE(j["channels"].contains("phi")) << j.dump(2);
   EXPECT_FALSE(j["channels"].contains("y")) << j.dump(2);
-  EXPECT_LE(j["channels"]["phi"]["lower"].get<double>(), 66.7301148 + 1e-6);
-  EXPECT_GE(j["channels"]["phi"]["upper"].get<double>(), 66.7301148 - 1e-6);
+  EXPECT_LE(j["channels"]["phi"]["lower"].get<double>(), 55.8057451 + 1e-6);
+  EXPECT_GE(j["channels"]["phi"]["upper"].get<double>(), 55.8057451 - 1e-6);
   EXPECT_NE(slurp(out / "bounds.md").find("Partial"), std::string::npos);
   EXPECT_FALSE(has_nonfinite_token(slurp(out / "bounds.json")));
 }
