@@ -15,6 +15,7 @@
 #include "app/csv.hpp"
 #include "app/falsify_case.hpp"
 #include "app/interrupt.hpp"
+#include "app/requirements_case.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
 
@@ -113,29 +114,25 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
         write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), closed_loop_rows(record)));
         j["trajectory"] = rel;
         if (plots) {
-          // The signals the requirement reads, over the counterexample's run.
+          // Each comparison of the requirement over the counterexample's run:
+          // the signal against its band (both sides of the comparison).
           const std::vector<std::string> names = run_signal_names(o.envelope.has_value());
-          const std::vector<char> used = signals_used(o.requirements[r].formula, names.size());
+          const SignalTable<double> table = requirement_table(record, closed_loop_rows(record), o.envelope);
           reports::Plot plot;
           plot.title = q.name + ": " + q.formula + " (robustness " + g(q.worst) + ")";
           plot.xlabel = "t (s)";
-          plot.ylabel = "signal (SI units, rad)";
-          const auto rows_of = closed_loop_rows(record);
-          const std::size_t base = kClosedLoopSignalCount;
-          for (std::size_t c = 1; c < names.size(); ++c) {
-            if (!used[c]) continue;
-            reports::Series s;
-            s.title = names[c];
-            for (std::size_t k = 0; k < record.size(); ++k) {
-              s.x.push_back(record.t[k]);
-              double v;
-              if (c < base) v = rows_of[k][c];
-              else if (c == base) v = tilt_of(record.state[k](kPhi), record.state[k](kTheta));
-              else if (c == base + 1) v = norm_of(record.err[kChX][k], record.err[kChY][k], record.err[kChZ][k]);
-              else v = envelope_distance(record.state[k], *o.envelope);
-              s.y.push_back(v);
-            }
-            plot.series.push_back(reports::decimate(s));
+          plot.ylabel = "SI units, rad";
+          for (const PredicateSides& side : predicate_sides(o.requirements[r].formula, table, names)) {
+            reports::Series a, b;
+            // Required: lhs ≥ rhs (or ≤), wherever the formula's windows look.
+            a.title = side.lhs_text + (side.ge ? "  (required ≥ the dashed line)" : "  (required ≤ the dashed line)");
+            b.title = side.rhs_text;
+            b.style = "lines dashtype 2";
+            a.x = b.x = record.t;
+            a.y = side.lhs;
+            b.y = side.rhs;
+            plot.series.push_back(reports::decimate(a));
+            plot.series.push_back(reports::decimate(b));
           }
           std::string error;
           const std::string file = "counterexample_" + slug(q.name) + ".svg";
@@ -175,6 +172,7 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
                     {"history", history},
                     {"simulations", sum.simulations},
                     {"jet_simulations", sum.jet_simulations},
+                    {"skipped_unphysical", sum.skipped_unphysical},
                     {"termination", std::string(termination_name(sum.termination))},
                     {"message", sum.message},
                     {"partial", sum.partial()},
@@ -203,6 +201,9 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
              "first counterexample (simulation)", "point"},
             rows);
   for (const auto& f : figure_notes) rep.image(f, "The signals the requirement reads over its worst run");
+  if (sum.skipped_unphysical > 0)
+    rep.paragraph(std::to_string(sum.skipped_unphysical) + " screen points were not flown: their inertias break "
+                  "Jxx + Jyy >= Jzz or a companion (no such vehicle exists, SPEC §8).");
   rep.heading(2, "Search space");
   {
     std::vector<std::vector<std::string>> srows;

@@ -116,8 +116,8 @@ std::vector<FreeParameter> read_free_list(const YamlReader& s, const QuadParams&
     }
     m.finish();
   }
-  if (out.size() > std::size_t(design::kMaxFreeParameters))
-    s.fail("free", "at most " + std::to_string(design::kMaxFreeParameters) + " parameters", std::to_string(out.size()));
+  if (out.size() > std::size_t(design::kMaxIdentifiedParameters))
+    s.fail("free", "at most " + std::to_string(design::kMaxIdentifiedParameters) + " parameters", std::to_string(out.size()));
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "core/requirements.hpp"
 
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <numbers>
 
@@ -340,6 +341,58 @@ double Requirement::horizon() const {
     worst = std::max(worst, r);
   }
   return root_ >= 0 ? reach[std::size_t(root_)] : worst;
+}
+
+namespace {
+// Appends (GCC 12 warns, wrongly, on chains of operator+ here: -Wrestrict).
+std::string joined(std::initializer_list<std::string> parts) {
+  std::string s;
+  for (const std::string& p : parts) s.append(p);
+  return s;
+}
+}  // namespace
+
+std::string Requirement::expression_text(int id, const std::vector<std::string>& names) const {
+  const Node& n = nodes_[std::size_t(id)];
+  auto name = [&](int signal) {
+    return signal >= 0 && std::size_t(signal) < names.size() ? names[std::size_t(signal)] : std::string("?");
+  };
+  auto sub = [&](int child) { return expression_text(child, names); };
+  switch (n.op) {
+    case Op::constant: {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.6g", n.value);
+      return buf;
+    }
+    case Op::signal: return name(n.signal);
+    case Op::initial: return "initial(" + name(n.signal) + ")";
+    case Op::final: return "final(" + name(n.signal) + ")";
+    case Op::neg: return joined({"-(", sub(n.a), ")"});
+    case Op::abs: return joined({"|", sub(n.a), "|"});
+    case Op::add: return joined({"(", sub(n.a), " + ", sub(n.b), ")"});
+    case Op::sub: return joined({"(", sub(n.a), " - ", sub(n.b), ")"});
+    case Op::mul: return joined({sub(n.a), "·", sub(n.b)});
+    case Op::div: return joined({sub(n.a), "/", sub(n.b)});
+    default: return "?";
+  }
+}
+
+std::vector<PredicateSides> predicate_sides(const Requirement& r, const SignalTable<double>& s,
+                                            const std::vector<std::string>& names) {
+  std::vector<PredicateSides> out;
+  const detail::Combine<double> exact;
+  for (std::size_t i = 0; i < r.nodes().size(); ++i) {
+    const Requirement::Node& n = r.nodes()[i];
+    if (n.op != Requirement::Op::predicate) continue;
+    PredicateSides p;
+    p.ge = n.ge;
+    p.lhs_text = r.expression_text(n.a, names);
+    p.rhs_text = r.expression_text(n.b, names);
+    p.lhs = detail::evaluate_node(r, n.a, s, exact);
+    p.rhs = detail::evaluate_node(r, n.b, s, exact);
+    out.push_back(std::move(p));
+  }
+  return out;
 }
 
 }  // namespace qcd

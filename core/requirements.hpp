@@ -84,6 +84,8 @@ class Requirement {
     double lo = 0.0, hi = std::numeric_limits<double>::infinity();  ///< temporal window [lo, hi] (s)
   };
   const std::vector<Node>& nodes() const { return nodes_; }
+  /// A signal expression of the tree as text ("|x - final(x_ref)|"), signals named from `names`.
+  std::string expression_text(int node, const std::vector<std::string>& names) const;
   int root() const { return root_; }
 
  private:
@@ -247,5 +249,16 @@ T Requirement::smooth_robustness(const SignalTable<T>& signals, double tau) cons
   c.tau = tau;
   return detail::evaluate_node(*this, root_, signals, c).front();
 }
+
+/// Both sides of one comparison of a requirement, evaluated on a run (for a
+/// plot of a signal against its band): lhs ≥ rhs (ge) or lhs ≤ rhs.
+struct PredicateSides {
+  std::string lhs_text, rhs_text;
+  bool ge = true;
+  std::vector<double> lhs, rhs;
+};
+/// Every comparison of `r`, in the order of its node pool.
+std::vector<PredicateSides> predicate_sides(const Requirement& r, const SignalTable<double>& s,
+                                            const std::vector<std::string>& names);
 
 }  // namespace qcd

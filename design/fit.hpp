@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/status.hpp"
 #include "design/synthesize.hpp"
 
 namespace qcd::design {
@@ -61,6 +62,12 @@ struct FitSummary {
   std::string termination, full_report;
   int jet_size = 0;
   double seconds = 0.0;
+  /// The common status (core/status.hpp); `usable` says whether Ceres' answer is.
+  Termination status() const {
+    return termination.rfind("invalid options", 0) == 0 ? Termination::invalid_options
+           : partial                                    ? Termination::interrupted
+                                                        : Termination::completed;
+  }
 };
 
 /// Invalid options: usable = false, termination "invalid options: …", nothing run.

@@ -21,6 +21,7 @@
 #include "core/param_registry.hpp"
 #include "core/params.hpp"
 #include "core/scalar.hpp"
+#include "core/status.hpp"
 #include "core/state.hpp"
 
 namespace qcd::design {
@@ -47,7 +48,7 @@ struct FlightLog {
 /// T_m, c0, c1, c2, K_tau, Jxx, Jyy, Jzz, Jr, m (the vehicle's) and tau_bx,
 /// tau_by, tau_bz, delay (the model terms) can be estimated.
 using IdentParam = Param;
-inline constexpr int kMaxFreeParameters = 14;
+inline constexpr int kMaxIdentifiedParameters = 14;
 
 /// Parses the names of the estimable parameters; false otherwise.
 bool parse_param(std::string_view text, IdentParam* out);
@@ -117,7 +118,7 @@ std::string_view to_string(LinearSolver s);
 struct IdentificationOptions {
   QuadParams vehicle;                 ///< structure and the values of the fixed parameters
   ModelTerms terms;                   ///< values of the fixed model terms (torque bias, delay)
-  std::vector<FreeParameter> free;    ///< at most kMaxFreeParameters, each at most once
+  std::vector<FreeParameter> free;    ///< at most kMaxIdentifiedParameters, each at most once
   std::vector<std::pair<double, double>> windows;  ///< [t0, t1] (s) of the log to use; empty: all
   double segment_length = 0.2;        ///< s; shooting segments are cut to about this length
   double gap_factor = 3.0;            ///< a step > gap_factor × median step cuts the segment
@@ -236,6 +237,12 @@ struct IdentificationSummary {
 
   /// One paragraph: status, solver, iterations, cost, parameters.
   std::string brief_report() const;
+  /// The common status (core/status.hpp); `converged` and the estimates say how it ended.
+  Termination status() const {
+    return message.rfind("invalid", 0) == 0 ? Termination::invalid_options
+           : partial                        ? Termination::interrupted
+                                            : Termination::completed;
+  }
 };
 
 /// Runs the identification. Never throws on data it cannot use: it returns

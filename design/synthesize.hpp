@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/status.hpp"
 #include "core/controllers/controller.hpp"
 #include "core/disturbance_model.hpp"
 #include "core/euler_model.hpp"
@@ -229,6 +230,12 @@ struct SynthesisSummary {
   std::string full_report;  ///< ceres::Solver::Summary::FullReport()
   int jet_size = 0;         ///< derivative width of the Jets used
   double seconds = 0.0;
+  /// The common status (core/status.hpp); `usable` says whether Ceres' answer is.
+  Termination status() const {
+    return termination.rfind("invalid options", 0) == 0 ? Termination::invalid_options
+           : partial                                    ? Termination::interrupted
+                                                        : Termination::completed;
+  }
 };
 
 /// Runs the synthesis. Invalid options: usable = false, termination

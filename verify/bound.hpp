@@ -24,6 +24,7 @@
 
 #include <coin/IpReturnCodes.hpp>
 
+#include "core/status.hpp"
 #include "core/params.hpp"
 #include "core/state.hpp"
 #include "verify/branch_and_bound.hpp"
@@ -143,6 +144,14 @@ struct BoundSummary {
   std::string message;
   /// One line per channel: [lower, upper], gap, boxes, seconds.
   std::string brief_report() const;
+  /// The common status (core/status.hpp); each channel's `termination` says why its search ended.
+  Termination status() const {
+    if (channels.empty() && !message.empty()) return Termination::invalid_options;
+    if (interrupted) return Termination::interrupted;
+    for (const auto& c : channels)
+      if (c.termination == "time_limit") return Termination::out_of_budget;
+    return Termination::completed;
+  }
 };
 
 /// Brackets d⁺_i for each channel of the problem. Invalid problem or

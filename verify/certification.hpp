@@ -91,6 +91,7 @@ struct CertificationSummary {
   /// "holds", "violated", "undecided", or "holds, envelope violated".
   std::string verdict_text(Label l) const;
   std::string verdict() const { return verdict_text(certificate.verdict); }
+  Termination status() const { return termination; }
   /// The paving's lines, the envelope's verdict and the margins.
   std::string brief_report() const;
 };

@@ -241,6 +241,12 @@ struct Certificate {
   std::string message;
   /// Nominal-point checks: per channel, at the box's nominal point.
   std::string brief_report() const;
+  /// The common status (core/status.hpp); `verdict` is the certificate's answer.
+  Termination status() const {
+    if (message.rfind("invalid", 0) == 0) return Termination::invalid_options;
+    if (message.rfind("interrupted", 0) == 0) return Termination::interrupted;
+    return partial || timed_out ? Termination::out_of_budget : Termination::completed;
+  }
 };
 
 /// Paves options.box. Invalid options: message set, no boxes. With a cache,

@@ -194,6 +194,11 @@ FalsifyScenario scenario_at(const FalsifyOptions& o, const std::vector<double>& 
   return s;
 }
 
+bool physical_point(const FalsifyOptions& o, const std::vector<double>& x) {
+  const QuadParams p = scenario_at(o, x).plant;
+  return inertia_box_feasibility({p.Jxx, p.Jyy, p.Jzz}, {p.Jxx, p.Jyy, p.Jzz}) != Feasibility::none;
+}
+
 namespace {
 
 /// The columns any requirement reads.
@@ -535,6 +540,21 @@ FalsifySummary falsify(const FalsifyOptions& o) {
   }
   const long room = std::max<long>(0, o.max_simulations);
   if (long(screen.size()) > room) screen.resize(std::size_t(room));
+  // Points at vehicles that cannot exist (the inertia triangle, SPEC §8) are
+  // not flown: a counterexample there would prove nothing.
+  {
+    std::vector<std::vector<double>> kept;
+    std::vector<std::string> kept_sources;
+    for (std::size_t i = 0; i < screen.size(); ++i)
+      if (physical_point(o, screen[i])) {
+        kept.push_back(std::move(screen[i]));
+        kept_sources.push_back(std::move(sources[i]));
+      } else {
+        ++sum.skipped_unphysical;
+      }
+    screen = std::move(kept);
+    sources = std::move(kept_sources);
+  }
   std::vector<std::optional<FalsifyPoint>> slots(screen.size());
   std::mutex io;
   std::size_t done = 0;
@@ -604,8 +624,9 @@ FalsifySummary falsify(const FalsifyOptions& o) {
       const int max_evaluations = 3 * o.iterations;
       DescentNlp::Eval eval = [&](const std::vector<double>& u, double* f, std::vector<double>* g) {
         if (stop() || out_of_time() || out_of_runs() || hit_minus_inf || evaluations >= max_evaluations) return false;
-        ++evaluations;
         const std::vector<double> x = to_x(u);
+        if (!physical_point(o, x)) return false;  // Ipopt steps back into the physical part
+        ++evaluations;
         std::vector<double> grad;
         double value = 0.0, exact = 0.0;
         const long passes = long((diff.size() + kJetWidth - 1) / kJetWidth);
@@ -640,7 +661,7 @@ FalsifySummary falsify(const FalsifyOptions& o) {
       std::vector<std::vector<double>> rescore{to_x(best_u)};
       if (!nlp->solution().empty() && nlp->solution() != best_u) rescore.push_back(to_x(nlp->solution()));
       for (const auto& x : rescore) {
-        if (stop()) break;
+        if (stop() || !physical_point(o, x)) break;
         FalsifyPoint p = evaluate_point(o, x, used);
         p.source = stage;
         p.seconds = seconds_since(t0);

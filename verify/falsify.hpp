@@ -134,8 +134,10 @@ struct FalsifySummary {
   std::vector<RequirementOutcome> requirements;
   std::vector<FalsifyPoint> points;  ///< every run, in the order flown
   long simulations = 0, jet_simulations = 0;
+  long skipped_unphysical = 0;  ///< screen points not flown: their inertias break the triangle inequalities
   double seconds = 0.0;
   bool partial() const { return termination == Termination::interrupted; }
+  Termination status() const { return termination; }
   bool is_valid() const { return termination != Termination::invalid_options; }
   /// One line per requirement: worst robustness, counterexample, where found.
   std::string brief_report() const;
@@ -148,6 +150,9 @@ FalsifySummary falsify(const FalsifyOptions& options);
 /// than its step and goes unstable below h/2.785; the plant without motor
 /// lag is the limit T_m → 0). Every reported point is a flown one.
 std::vector<double> flown_point(const FalsifyOptions& options, std::vector<double> x);
+
+/// Whether the point's vehicle can exist (the inertia triangle inequalities, SPEC §8).
+bool physical_point(const FalsifyOptions& options, const std::vector<double>& x);
 
 /// The scenario with a point of the space applied.
 FalsifyScenario scenario_at(const FalsifyOptions& options, const std::vector<double>& x);

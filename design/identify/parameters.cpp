@@ -37,7 +37,7 @@ bool IdentificationOptions::is_valid(std::string* error) const {
   std::ostringstream msg;
   auto check = [&](bool ok, const std::string& what) { if (!ok) msg << (msg.tellp() > 0 ? "; " : "") << what; };
   check(vehicle.actuator.kind == ActuatorKind::command, "the vehicle's actuator must be of kind 'command'");
-  check(int(free.size()) <= kMaxFreeParameters, "at most " + std::to_string(kMaxFreeParameters) + " free parameters");
+  check(int(free.size()) <= kMaxIdentifiedParameters, "at most " + std::to_string(kMaxIdentifiedParameters) + " free parameters");
   for (std::size_t i = 0; i < free.size(); ++i) {
     const FreeParameter& f = free[i];
     const std::string name(param_name(f.id));

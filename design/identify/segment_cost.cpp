@@ -120,7 +120,7 @@ bool SegmentCost::Evaluate(double const* const* parameters, double* residuals, d
   if (n <= 4) return evaluate<ceres::Jet<double, 11>, 11>(parameters, residuals, jacobians);
   if (n <= 8) return evaluate<ceres::Jet<double, 15>, 15>(parameters, residuals, jacobians);
   if (n <= 11) return evaluate<ceres::Jet<double, 18>, 18>(parameters, residuals, jacobians);
-  if (n <= std::size_t(kMaxFreeParameters)) return evaluate<ceres::Jet<double, 21>, 21>(parameters, residuals, jacobians);
+  if (n <= std::size_t(kMaxIdentifiedParameters)) return evaluate<ceres::Jet<double, 21>, 21>(parameters, residuals, jacobians);
   return false;
 }
 

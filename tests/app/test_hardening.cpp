@@ -304,6 +304,26 @@ std::string with(std::string text, const std::string& from, const std::string& t
   return text;
 }
 
+TEST(Hardening, SigintDuringFalsificationKeepsTheWorstSoFarMarkedPartial) {
+  const fs::path dir = scratch("sigint_falsify");
+  // The demo without motor lag (every run finishes, so the descents run) and
+  // a budget of hours: the signal lands in the first descent.
+  std::string text = with(slurp(kSource + "/cases/falsify/paper_pfoid.yaml"), "T_m: [0, 0.03]", "T_m: [0, 0]");
+  text = with(text, "budget: {simulations: 200, seconds: 300}", "budget: {simulations: 100000, seconds: 30000}");
+  write(dir / "case.yaml", with(text, "starts: 1", "starts: 50"));
+  const fs::path out = dir / "out";
+  const nlohmann::json j = interrupted_run({"falsify", (dir / "case.yaml").string(), "--out", out.string()}, dir, out,
+                                           "falsify: descent", "falsification.json");
+  ASSERT_TRUE(j.contains("partial")) << j.dump(2);
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_EQ(j["termination"], "interrupted");
+  EXPECT_LT(j["simulations"].get<long>(), 1000);
+  // The screen's worst is kept: settle_x fails at the centre already.
+  EXPECT_TRUE(j["requirements"]["settle_x"]["counterexample"].get<bool>());
+  EXPECT_NE(slurp(out / "report.md").find("PARTIAL"), std::string::npos);
+  EXPECT_FALSE(has_nonfinite_token(slurp(out / "falsification.json")));
+}
+
 TEST(Hardening, SigintDuringBoundKeepsTheBracketsSoFarMarkedPartial) {
   const fs::path dir = scratch("sigint_bound");
   // 2000 Ipopt starts per channel and sign: minutes of work, so the signal

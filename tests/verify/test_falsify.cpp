@@ -168,6 +168,24 @@ TEST(Falsify, SameBitsForAnyThreadCountAndRun) {
   }
 }
 
+TEST(Falsify, FliesOnlyVehiclesThatCanExist) {
+  // Inertias ±10 % and Jzz up to 1.2× the seed's (0.0119, 0.0119, 0.0223):
+  // 44 % of the box has Jxx + Jyy < Jzz, which no rigid body has.
+  FalsifyOptions o;
+  o.scenario = smooth_scenario(0.5);
+  const QuadParams& p = o.scenario.plant;
+  o.requirements = {requirement("overshoot", "always (z <= 1.2)")};
+  o.space = {parameter(Param::Jxx, 0.9 * p.Jxx, 1.1 * p.Jxx), parameter(Param::Jyy, 0.9 * p.Jyy, 1.1 * p.Jyy),
+             parameter(Param::Jzz, 0.9 * p.Jzz, 1.2 * p.Jzz)};
+  o.screen = 24;
+  o.starts = 1;
+  o.iterations = 3;
+  const FalsifySummary s = falsify(o);
+  EXPECT_GT(s.skipped_unphysical, 3);   // of 25: the centre and 24 Sobol points
+  EXPECT_LT(s.skipped_unphysical, 20);
+  for (const FalsifyPoint& q : s.points) EXPECT_GE(q.x[0] + q.x[1] * (1 + 1e-9), q.x[2]);
+}
+
 TEST(Falsify, InvalidOptionsAreReportedNotThrown) {
   FalsifyOptions o;
   o.scenario = smooth_scenario(1.0);
