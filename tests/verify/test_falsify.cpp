@@ -62,11 +62,18 @@ TEST(Falsify, SmoothRobustnessGradientMatchesCentralDifferences) {
   o.scenario = smooth_scenario(3.0);
   o.scenario.disturbances.external_scale = 0.1;
   o.scenario.disturbances.aero_amplitude = 0.5;
+  // A gust from t = 0.5 s with a moment term, so the wind's drag and moment both enter.
+  GustOptions& gust = o.scenario.disturbances.gust;
+  gust.enabled = true;
+  gust.start = 0.5;
+  gust.ramp = 1.0;
+  gust.moment = 0.02;
+  gust.direction = Vec3<double>(1.0, 0.0, 0.5);
   o.requirements = {requirement("overshoot", "always[0, 3] (z <= 1.3)")};
-  o.space = {parameter(Param::m, 0.9, 1.35), parameter(Param::T_m, 0.0, 0.03), parameter(Param::s_en, 0.0, 0.3),
-             parameter(Param::A_ae, 0.0, 1.0), offset(kZ, -0.1, 0.1)};
+  o.space = {parameter(Param::m, 0.9, 1.35),   parameter(Param::T_m, 0.0, 0.03), parameter(Param::s_en, 0.0, 0.3),
+             parameter(Param::A_ae, 0.0, 1.0), offset(kZ, -0.1, 0.1),          parameter(Param::wind, 0.0, 5.0)};
   o.temperature = 1e-2;
-  const std::vector<double> x = {1.2, 0.012, 0.2, 0.5, 0.03};
+  const std::vector<double> x = {1.2, 0.012, 0.2, 0.5, 0.03, 2.5};
   double value = 0.0, exact = 0.0;
   std::vector<double> grad;
   ASSERT_TRUE(smooth_robustness_at(o, 0, x, &value, &grad, &exact));

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <string>
 
@@ -92,6 +93,32 @@ TEST(FalsifyCli, SameFileTwiceAndForOneOrTwoThreads) {
   std::string c = without_seconds(slurp(dir + "/c/falsification.json"));
   c = std::regex_replace(c, std::regex(dir + "/one.yaml"), base);
   EXPECT_EQ(a, c);
+}
+
+TEST(FalsifyCli, GustHeadingAndPeakAreSearched) {
+  const std::string dir = fresh_dir("falsify_gust");
+  const std::string c = variant(
+      kSource + "/tests/verify/cases/falsify_gentle.yaml",
+      {{"disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}",
+        "disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1,\n"
+        "               gust: {enabled: true, peak: 2.0, start: 9.0, ramp: 1.0, direction: [1, 0, 0], drag: 0.3}}"},
+       {"    m: {relative: 0.02}\n", "    m: {relative: 0.02}\n    wind: [0, 3]\n    gust_heading: [0, 360]\n"},
+       {"screen: 6", "screen: 4"},
+       {"budget: {simulations: 20, seconds: 120}", "budget: {simulations: 8, seconds: 120}"}},
+      dir + "/case.yaml");
+  const auto r = run_qcd("falsify " + c + " --no-plots --out " + dir + "/out");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json j = json::parse(slurp(dir + "/out/falsification.json"));
+  std::map<std::string, bool> differentiable;
+  for (const auto& d : j["space"]) differentiable[d["name"].get<std::string>()] = d["differentiable"].get<bool>();
+  EXPECT_TRUE(differentiable.at("wind"));
+  EXPECT_FALSE(differentiable.at("gust_heading"));  // searched by the screen only
+  for (const auto& [name, q] : j["requirements"].items()) {
+    EXPECT_TRUE(q["point"].contains("gust_heading")) << name;
+    const double heading = q["point"]["gust_heading"].get<double>();
+    EXPECT_GE(heading, 0.0);
+    EXPECT_LE(heading, 360.0);
+  }
 }
 
 struct BadCase {
