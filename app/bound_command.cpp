@@ -99,6 +99,7 @@ std::string bounds_markdown(const BoundCase& c, const verify::BoundSummary& s) {
 
 int run_bound(const std::string& case_path, const std::string& out_dir) {
   BoundCase c = load_bound_case(case_path);
+  ensure_output_dir(out_dir);
   std::optional<SigintScope> sigint(std::in_place);
   c.options.interrupt = &interrupt_flag();
   c.options.progress = [](const verify::BoundProgress& p) {

@@ -122,6 +122,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   co.falsification = cc.falsification;
   if (cc.falsification.points > 0 || !cc.margin.parameters.empty()) co.scenario = falsify_scenario(cc.simulation);
   for (const auto& q : read_requirements(cc.simulation).list) co.requirements.push_back({q.name, q.formula});
+  ensure_output_dir(out_dir);  // after every input is read, before any work
   std::optional<SigintScope> sigint(std::in_place);
   co.interrupt = &interrupt_flag();
   co.paving.interrupt = co.interrupt;

@@ -143,16 +143,37 @@ CsvTable read_csv(const std::string& path, const std::vector<std::string>& requi
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  std::error_code ec;
+  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
+  if (ec) throw OutputError(target.parent_path().string() + ": cannot create the folder (" + ec.message() + ")");
   const fs::path tmp = target.string() + ".partial";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
+    if (!out) throw OutputError(tmp.string() + ": cannot open for writing");
     out << text;
     out.flush();
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+    if (!out) {
+      out.close();
+      fs::remove(tmp, ec);
+      throw OutputError(tmp.string() + ": write failed (disk full?)");
+    }
   }
-  fs::rename(tmp, target);
+  fs::rename(tmp, target, ec);
+  if (ec) throw OutputError(target.string() + ": cannot rename the finished file into place (" + ec.message() + ")");
+}
+
+void ensure_output_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir, ec))
+    throw OutputError(dir + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : std::string()));
+  const fs::path probe = fs::path(dir) / ".qcd-write-test";
+  {
+    std::ofstream out(probe, std::ios::binary | std::ios::trunc);
+    if (!out) throw OutputError(dir + ": the output folder is not writable");
+  }
+  fs::remove(probe, ec);
 }
 
 std::string format_csv(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows) {

@@ -49,7 +49,13 @@ CsvTable parse_csv(const std::string& text, const std::string& origin, const std
 
 /// Writes `text` to `path` through a temporary file and a rename, so that an
 /// interrupted run never leaves a truncated file under the final name.
+/// Throws OutputError naming the path when it cannot.
 void write_file_atomic(const std::string& path, const std::string& text);
+
+/// Creates the output folder `dir` (and its parents) and checks that a file
+/// can be written in it, before any long work starts; throws OutputError
+/// naming the path otherwise.
+void ensure_output_dir(const std::string& dir);
 
 /// Formats a table as CSV with every value printed as %.17g.
 std::string format_csv(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows);

@@ -12,4 +12,11 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// An output that cannot be written (a path under a file, no permission, a
+/// full disk): the message names the path. The CLI prints it and exits 2.
+class OutputError : public std::runtime_error {
+ public:
+  explicit OutputError(const std::string& message) : std::runtime_error(message) {}
+};
+
 }  // namespace qcd::app

@@ -64,6 +64,7 @@ std::string slug(const std::string& name) {
 
 int run_falsify(const std::string& case_path, const std::string& out_dir, bool plots) {
   const FalsifyCase fc = load_falsify_case(case_path);
+  ensure_output_dir(out_dir);
   verify::FalsifyOptions o = fc.options;
   SigintScope sigint;
   o.interrupt = &interrupt_flag();

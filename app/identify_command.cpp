@@ -280,6 +280,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
     throw InputError(case_path + ": identification.windows: the windows hold no run of at least " +
                      std::to_string(c.options.min_segment_samples) + " samples with motors on in " + data_path);
 
+  ensure_output_dir(out_dir);
   design::IdentificationOptions opt = c.options;
   opt.progress = true;
   opt.interrupt = &interrupt_flag();

@@ -1,6 +1,9 @@
 // The `qcd` command: parses arguments and dispatches to app/ (no physics here).
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <set>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -14,6 +17,7 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("version", "print the version and the libraries qcd was built with")
       ->callback([] { std::cout << version_text() << "\n"; });
+  app.set_version_flag("--version", [] { return version_text(); }, "print the version and exit");
 
   std::string case_path, out_dir;
   auto* simulate = app.add_subcommand("simulate", "simulate a case: DIR/trajectory.csv, DIR/summary.json");
@@ -81,11 +85,29 @@ int main(int argc, char** argv) {
   fracop->add_option("--dt", frac_dt, "sample step H (s); t must be 0, H, 2H, ...")->required();
   fracop->add_option("--tol", frac_tol, "soe tolerance (default 1e-6)");
 
+  // A first word that is no option and no command names itself and the list
+  // (CLI11 alone would say "A subcommand is required").
+  if (argc > 1 && argv[1][0] != '-') {
+    std::set<std::string> names;
+    std::string list;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      names.insert(sub->get_name());
+      list += (list.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!names.count(argv[1])) {
+      std::cerr << "qcd: error: unknown command '" << argv[1] << "'; the commands are " << list
+                << " (qcd --help)\n";
+      return kExitBadInput;
+    }
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
@@ -103,6 +125,12 @@ int main(int argc, char** argv) {
     if (*identify) return run_identify(ident_case, ident_data, ident_out);
   } catch (const InputError& e) {
     std::cerr << "qcd: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const OutputError& e) {
+    std::cerr << "qcd: error: cannot write the output: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "qcd: error: cannot write the output: " << e.path1().string() << ": " << e.code().message() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "qcd: internal error: " << e.what() << "\n";

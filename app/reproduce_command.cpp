@@ -248,6 +248,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     scenarios.push_back(std::move(s));
   }
   if (scenarios.empty()) throw InputError(cases_dir + ": no case files (*.yaml)");
+  ensure_output_dir(out_dir_arg);  // before the runs, not after them
 
   const auto t0 = std::chrono::steady_clock::now();
   std::optional<SigintScope> sigint(std::in_place);
@@ -298,7 +299,6 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
 
   // The report.
   const fs::path out_dir(out_dir_arg);
-  fs::create_directories(out_dir);
   reports::Document doc("Reproduction of Kumar & Dewan, \"Control the Quadcopter using Hybrid Controller under the "
                         "Disturbed Environment\"");
   {

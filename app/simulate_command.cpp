@@ -142,6 +142,7 @@ reports::RunSignals run_signals(const ClosedLoopRecord& r, const std::string& la
 int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots) {
   const Case c = load_case(case_path);
   const CaseRequirements requirements = read_requirements(c);  // validated before any output
+  ensure_output_dir(out_dir);
   if (!c.closed_loop) return simulate_open_loop(c, out_dir);
   for (const auto& w : c.closed_loop->warnings) std::cerr << "qcd: " << w << "\n";
   const ClosedLoopOutcome run = run_closed_loop_case(c);

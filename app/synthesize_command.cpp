@@ -116,6 +116,7 @@ void write_report(const std::string& dir, const reports::Document& doc) {
 
 int run_synthesis(const Case& c, const std::string& out_dir) {
   design::SynthesisOptions o = read_synthesis(c);  // all validation before any output
+  ensure_output_dir(out_dir);
   SigintScope sigint;
   o.progress = true;
   o.interrupt = &interrupt_flag();
@@ -223,6 +224,7 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
 
 int run_fit(const Case& c, const std::string& out_dir, const std::string& data) {
   design::FitOptions o = read_fit(c, data);
+  ensure_output_dir(out_dir);
   SigintScope sigint;
   o.progress = true;
   o.interrupt = &interrupt_flag();

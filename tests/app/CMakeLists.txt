@@ -11,3 +11,6 @@ qcd_add_test(test_requirements_cli LABEL app SOURCES test_requirements_cli.cpp L
 target_compile_definitions(test_requirements_cli PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
 add_dependencies(test_requirements_cli qcd)
 qcd_add_test(test_status LABEL app SOURCES test_status.cpp LIBS qcd::app)
+qcd_add_test(test_cli LABEL app SOURCES test_cli.cpp LIBS qcd::app)
+target_compile_definitions(test_cli PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
+add_dependencies(test_cli qcd)
