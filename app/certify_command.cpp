@@ -137,6 +137,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     std::fprintf(stderr, "qcd certify: %s\n", sum.message.c_str());
     return 1;
   }
+  if (sum.falsification.status() == Termination::invalid_options)
+    std::fprintf(stderr, "certify: no falsification: %s\n", sum.falsification.message.c_str());
   const CertifyOptions& o = co.paving;
   const Certificate& cert = sum.certificate;
 
@@ -215,7 +217,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                               {"runs", runs},
                               {"simulations", fs_sum.simulations},
                               {"jet_simulations", fs_sum.jet_simulations},
-                              {"termination", std::string(termination_name(fs_sum.termination))}};
+                              {"termination", std::string(termination_name(fs_sum.termination))},
+                              {"message", fs_sum.message}};
   const json first_exit = sum.first_exit_state.empty()
                               ? json(nullptr)
                               : json({{"state", sum.first_exit_state}, {"t", sum.first_exit_time}});
@@ -353,7 +356,9 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                 "of the state envelope X that d⁺ is computed over (the case's bound.states), negative once a run has "
                 "left X, and the certificate, holds or violated, says nothing about a trajectory once it has left X.");
   if (fs_sum.points.empty()) {
-    rep.paragraph("No falsification ran (certify.falsification.points: 0 and no margin parameters).");
+    rep.paragraph(fs_sum.message.empty()
+                      ? "No falsification ran (certify.falsification.points: 0 and no margin parameters)."
+                      : "No falsification ran: " + fs_sum.message + ".");
   } else {
     std::vector<std::vector<std::string>> rows;
     for (const RequirementOutcome& q : fs_sum.requirements)
