@@ -10,11 +10,8 @@ namespace qcd::app {
 
 namespace {
 
-std::string num(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+/// Shortest round-trip text (yaml_reader's exact_text): reads back bit-identical.
+std::string num(double v) { return exact_text(v); }
 
 std::array<ChannelGains<double>, kChannelCount> read_from(const YamlReader& root) {
   const YamlReader g = root.map("gains");

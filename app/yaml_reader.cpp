@@ -1,5 +1,7 @@
 #include "app/yaml_reader.hpp"
 
+#include <charconv>
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -168,10 +170,11 @@ void YamlReader::finish() const {
 }
 
 std::string exact_text(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
+  // The shortest text that reads back as the same double (0.33, not
+  // 0.33000000000000002): std::to_chars without a precision.
+  char buf[64];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::string(buf, end) : std::string("nan");
 }
 
 std::vector<Channel> read_channel_list(const YamlReader& r, const std::string& key) {

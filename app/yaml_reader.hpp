@@ -70,7 +70,8 @@ class YamlReader {
   mutable std::set<std::string> used_;
 };
 
-/// A number with all 17 significant digits, for messages that quote a value.
+/// The shortest text that reads back as the same double (0.33, not
+/// 0.33000000000000002), for written YAML and for messages that quote a value.
 std::string exact_text(double v);
 
 /// `key` as a non-empty list of distinct channel names (phi, theta, psi, z, x, y).

@@ -3,9 +3,18 @@
 // message naming the path, exit 2, before any work and with nothing written.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
+#include <bit>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
+#include <random>
 #include <string>
+
+#include "app/gains_file.hpp"
+#include "app/yaml_reader.hpp"
 
 #include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
@@ -51,6 +60,36 @@ TEST(Cli, AnOutputThatCannotBeWrittenIsOneMessageAndExitTwo) {
   }
   EXPECT_EQ(qcd::testing::slurp(file), "not a folder\n");  // untouched
   EXPECT_FALSE(fs::exists("/proc/qcd_out"));
+}
+
+// Numbers in written YAML are the shortest text that reads back as the same
+// double: 10⁵ random doubles (random bit patterns, every exponent) through
+// exact_text and the YAML reader, bit for bit; and gains.yaml writes 0.33.
+TEST(Cli, WrittenNumbersAreShortestAndReadBackBitIdentical) {
+  std::mt19937_64 rng(20261217);
+  int checked = 0;
+  while (checked < 100000) {
+    const double v = std::bit_cast<double>(rng());
+    if (!std::isfinite(v)) continue;
+    ++checked;
+    const std::string text = qcd::app::exact_text(v);
+    const double back = qcd::app::YamlReader::parse("v: " + text, "test").number("v");
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(back), std::bit_cast<std::uint64_t>(v)) << text;
+  }
+  EXPECT_EQ(qcd::app::exact_text(0.33), "0.33");
+  EXPECT_EQ(qcd::app::exact_text(1.2), "1.2");
+  std::array<qcd::ChannelGains<double>, qcd::kChannelCount> gains{};
+  for (auto& g : gains) {
+    g.kp = 5.5;
+    g.kd = 0.33;
+    g.lambda = 2;
+    g.k = 20;
+    g.a = 0.8;
+    g.b = 0.65;
+  }
+  const std::string yaml = qcd::app::gains_yaml(gains, "test");
+  EXPECT_NE(yaml.find("kd: 0.33,"), std::string::npos) << yaml;
+  EXPECT_EQ(yaml.find("0.33000000000000002"), std::string::npos) << yaml;
 }
 
 }  // namespace
