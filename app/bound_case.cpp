@@ -17,24 +17,7 @@ using verify::BoundVar;
 
 /// A number (fixed) or [lower, upper]; `nominal` enables {relative: r}.
 void read_range(const YamlReader& r, const std::string& key, BoundProblem* p, int var, const double* nominal = nullptr) {
-  double lo, hi;
-  if (r.is_sequence(key)) {
-    const std::vector<double> v = r.numbers(key, 2);
-    lo = v[0];
-    hi = v[1];
-  } else if (r.is_map(key)) {
-    if (!nominal) r.fail(key, "a number or [lower, upper]", "a mapping");
-    const YamlReader m = r.map(key);
-    const double rel = m.positive_number("relative", true);
-    if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", exact_text(rel));
-    m.finish();
-    lo = *nominal * (1.0 - rel);
-    hi = *nominal * (1.0 + rel);
-  } else {
-    lo = hi = r.number(key);
-  }
-  if (lo > hi)
-    r.fail(key, "an interval [lower, upper] with lower <= upper", "an empty box [" + exact_text(lo) + ", " + exact_text(hi) + "]");
+  const auto [lo, hi] = read_interval(r, key, nominal);
   p->set(BoundVar(var), lo, hi);
 }
 

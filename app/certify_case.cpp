@@ -1,6 +1,7 @@
 #include "app/certify_case.hpp"
 
 #include <filesystem>
+#include <tuple>
 
 #include "app/bound_case.hpp"
 #include "app/closed_loop_case.hpp"
@@ -55,25 +56,7 @@ CertifyCase load_certify_case(const std::string& path) {
       const std::string key = kv.first.as<std::string>();
       const int j = verify::param_index(key);
       if (j < 0) q.fail(key, "a parameter among " + param_list(), "'" + key + "'");
-      double lo, hi;
-      if (q.is_sequence(key)) {
-        const std::vector<double> v = q.numbers(key, 2);
-        lo = v[0];
-        hi = v[1];
-      } else if (q.is_map(key)) {
-        const YamlReader m = q.map(key);
-        const double rel = m.positive_number("relative", true);
-        if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", exact_text(rel));
-        m.finish();
-        lo = nominal[j] * (1.0 - rel);
-        hi = nominal[j] * (1.0 + rel);
-      } else {
-        lo = hi = q.number(key);
-      }
-      if (!(lo <= hi))
-        q.fail(key, "a range [lower, upper] with lower <= upper", "[" + exact_text(lo) + ", " + exact_text(hi) + "]");
-      o.box.lower[j] = lo;
-      o.box.upper[j] = hi;
+      std::tie(o.box.lower[j], o.box.upper[j]) = read_interval(q, key, &nominal[j]);
     }
     q.finish();
   }

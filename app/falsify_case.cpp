@@ -1,6 +1,6 @@
 #include "app/falsify_case.hpp"
 
-#include <algorithm>
+#include <tuple>
 
 #include "app/closed_loop_case.hpp"
 #include "app/errors.hpp"
@@ -12,29 +12,6 @@ namespace qcd::app {
 namespace {
 
 using verify::SearchDimension;
-
-/// [lower, upper], {relative: r} (around `nominal`) or one number.
-std::pair<double, double> read_interval(const YamlReader& r, const std::string& key, double nominal, bool relative_ok) {
-  double lo, hi;
-  if (r.is_sequence(key)) {
-    const std::vector<double> v = r.numbers(key, 2);
-    lo = v[0];
-    hi = v[1];
-  } else if (relative_ok && r.is_map(key)) {
-    const YamlReader m = r.map(key);
-    const double rel = m.positive_number("relative", true);
-    if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", exact_text(rel));
-    if (nominal == 0.0) m.fail("relative", "an absolute [lower, upper] (the case's value is 0)", "{relative: ...}");
-    m.finish();
-    lo = nominal * (1.0 - rel);
-    hi = nominal * (1.0 + rel);
-    if (lo > hi) std::swap(lo, hi);
-  } else {
-    lo = hi = r.number(key);
-  }
-  if (!(lo <= hi)) r.fail(key, "a range [lower, upper] with lower <= upper", "[" + exact_text(lo) + ", " + exact_text(hi) + "]");
-  return {lo, hi};
-}
 
 std::string space_keys() {
   std::string s;
@@ -84,7 +61,7 @@ FalsifyCase load_falsify_case(const std::string& path) {
         SearchDimension d;
         d.kind = SearchDimension::Kind::initial_offset;
         d.state = i;
-        std::tie(d.lower, d.upper) = read_interval(in, st, 0.0, false);
+        std::tie(d.lower, d.upper) = read_interval(in, st);
         o.space.push_back(d);
       }
       in.finish();
@@ -93,7 +70,7 @@ FalsifyCase load_falsify_case(const std::string& path) {
     if (key == "gust_heading") {
       SearchDimension d;
       d.kind = SearchDimension::Kind::gust_heading;
-      std::tie(d.lower, d.upper) = read_interval(sp, key, 0.0, false);
+      std::tie(d.lower, d.upper) = read_interval(sp, key);
       if (!c.closed_loop->disturbances.gust.enabled)
         sp.fail(key, "a case with a gust (disturbances.gust)", "no gust");
       o.space.push_back(d);
@@ -106,7 +83,9 @@ FalsifyCase load_falsify_case(const std::string& path) {
     d.param = *p;
     const double nominal = param_info(*p).home == ParamHome::vehicle ? vehicle_value(c.vehicle, *p)
                                                                      : disturbance_value(c.closed_loop->disturbances, *p);
-    std::tie(d.lower, d.upper) = read_interval(sp, key, nominal, true);
+    if (sp.is_map(key) && nominal == 0.0)
+      sp.fail(key, "an absolute [lower, upper] (the case's value is 0, so {relative: r} is no range)", "{relative: ...}");
+    std::tie(d.lower, d.upper) = read_interval(sp, key, &nominal);
     if ((*p == Param::wind || *p == Param::gust_start) && !c.closed_loop->disturbances.gust.enabled)
       sp.fail(key, "a case with a gust (disturbances.gust)", "no gust");
     const ParamInfo& info = param_info(*p);
@@ -121,13 +100,7 @@ FalsifyCase load_falsify_case(const std::string& path) {
   const bool envelope = s.boolean("envelope", o.envelope.has_value());
   if (envelope && !o.envelope)
     s.fail("envelope", "a case with a state envelope (bound.states) to check", "true without one");
-  if (envelope && std::none_of(o.requirements.begin(), o.requirements.end(), [](const auto& q) { return q.name == "envelope"; })) {
-    verify::NamedRequirement q;
-    q.name = "envelope";
-    FormulaError error;
-    Requirement::parse("always (envelope >= 0)", run_signal_names(true), &q.formula, &error);
-    o.requirements.push_back(std::move(q));
-  }
+  if (envelope) verify::ensure_envelope_requirement(&o.requirements);
   o.screen = int(s.integer("screen", o.screen, 0, 1'000'000));
   o.starts = int(s.integer("starts", o.starts, 0, 1000));
   o.iterations = int(s.integer("iterations", o.iterations, 1, 10000));

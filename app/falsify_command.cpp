@@ -112,13 +112,14 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
         verify::record_at(o, p.x, &record);
         const std::string rel = "counterexamples/" + slug(q.name) + "/trajectory.csv";
         fs::create_directories(fs::path(out_dir) / "counterexamples" / slug(q.name));
-        write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), closed_loop_rows(record)));
+        const std::vector<std::vector<double>> rows = closed_loop_rows(record);
+        write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), rows));
         j["trajectory"] = rel;
         if (plots) {
           // Each comparison of the requirement over the counterexample's run:
           // the signal against its band (both sides of the comparison).
           const std::vector<std::string> names = run_signal_names(o.envelope.has_value());
-          const SignalTable<double> table = requirement_table(record, closed_loop_rows(record), o.envelope);
+          const SignalTable<double> table = requirement_table(record, rows, o.envelope);
           reports::Plot plot;
           plot.title = q.name + ": " + q.formula + " (robustness " + g(q.worst) + ")";
           plot.xlabel = "t (s)";

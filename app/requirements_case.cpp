@@ -17,13 +17,7 @@ std::vector<std::string> requirement_signals(bool has_envelope) { return run_sig
 
 std::optional<StateEnvelope> case_envelope(const Case& c) {
   if (!c.has_section("bound") || !c.document["bound"]["states"]) return std::nullopt;
-  const BoundCase b = load_bound_case(c.path);
-  StateEnvelope e;
-  for (int i = 0; i < kStateSize; ++i) {
-    e.lower[std::size_t(i)] = b.problem.lower[std::size_t(verify::state_var(i))];
-    e.upper[std::size_t(i)] = b.problem.upper[std::size_t(verify::state_var(i))];
-  }
-  return e;
+  return verify::state_envelope(bound_case_of(c).problem);  // the case's vehicle, not parsed again
 }
 
 CaseRequirements read_requirements(const Case& c) {

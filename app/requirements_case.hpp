@@ -21,7 +21,7 @@ namespace qcd::app {
 
 struct Case;
 
-/// X of SPEC §8 (core/run_signals.hpp).
+/// X of SPEC §8 (core/state_envelope.hpp).
 using qcd::StateEnvelope;
 
 /// One named requirement of a case.

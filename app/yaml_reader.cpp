@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "app/errors.hpp"
 
@@ -167,6 +168,30 @@ void YamlReader::finish() const {
       throw InputError(mark_of(file_, it->first) + ": unknown key '" + key_path(key) +
                        "' (misspelt? unknown keys are errors, not ignored)");
   }
+}
+
+std::pair<double, double> read_interval(const YamlReader& r, const std::string& key, const double* nominal) {
+  double lo, hi;
+  if (r.is_sequence(key)) {
+    const std::vector<double> v = r.numbers(key, 2);
+    lo = v[0];
+    hi = v[1];
+  } else if (r.is_map(key)) {
+    if (!nominal) r.fail(key, "a number or [lower, upper]", "a mapping");
+    const YamlReader m = r.map(key);
+    const double rel = m.positive_number("relative", true);
+    if (rel >= 1.0) m.fail("relative", "a relative half-width below 1", exact_text(rel));
+    m.finish();
+    lo = *nominal * (1.0 - rel);
+    hi = *nominal * (1.0 + rel);
+    if (lo > hi) std::swap(lo, hi);  // a negative nominal value
+  } else {
+    lo = hi = r.number(key);
+  }
+  if (!(lo <= hi))
+    r.fail(key, "a range [lower, upper] with lower <= upper",
+           "an empty box [" + exact_text(lo) + ", " + exact_text(hi) + "]");
+  return {lo, hi};
 }
 
 std::string exact_text(double v) {

@@ -4,6 +4,7 @@
 /// expected and what was found, and keys nobody asked for are errors.
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -69,6 +70,11 @@ class YamlReader {
   std::string path_;
   mutable std::set<std::string> used_;
 };
+
+/// A range at `key`: one number (fixed), [lower, upper], or, when `nominal`
+/// is given, {relative: r} for nominal·[1 − r, 1 + r] with 0 <= r < 1.
+/// Throws InputError naming the key unless lower <= upper.
+std::pair<double, double> read_interval(const YamlReader& r, const std::string& key, const double* nominal = nullptr);
 
 /// The shortest text that reads back as the same double (0.33, not
 /// 0.33000000000000002), for written YAML and for messages that quote a value.

@@ -157,11 +157,9 @@ inline void set_disturbance_value(DisturbanceOptions* d, Param p, double x) {
   }
 }
 
-/// The three principal inertias, the triangle inequalities' ordering:
-/// row r states J[r][0] + J[r][1] ≥ J[r][2] (SPEC §8 physical boxes).
-inline constexpr Param kInertiaTriangle[3][3] = {
-    {Param::Jxx, Param::Jyy, Param::Jzz}, {Param::Jyy, Param::Jzz, Param::Jxx}, {Param::Jzz, Param::Jxx, Param::Jyy}};
-/// The relative slack of those inequalities (params.cpp's check admits thin plates).
+/// The relative slack of the principal inertias' triangle inequalities
+/// Jxx + Jyy ≥ Jzz, Jyy + Jzz ≥ Jxx, Jzz + Jxx ≥ Jyy (SPEC §8 physical
+/// boxes): thin plates (J_a + J_b = J_c exactly) pass.
 constexpr double inertia_triangle_slack(double jxx, double jyy, double jzz) { return 1e-9 * (jxx + jyy + jzz); }
 
 /// How a set of vehicles meets a physical constraint: on all of it, on part of it, or nowhere.
@@ -170,7 +168,7 @@ enum class Feasibility { whole, partial, none };
 /// How the triangle inequalities meet the box [lower, upper] of (Jxx, Jyy, Jzz).
 constexpr Feasibility inertia_box_feasibility(const std::array<double, 3>& lower, const std::array<double, 3>& upper) {
   const double slack = inertia_triangle_slack(upper[0], upper[1], upper[2]);
-  constexpr int kRows[3][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}};  // kInertiaTriangle as (Jxx, Jyy, Jzz) indices
+  constexpr int kRows[3][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}};  // row r: J[r0] + J[r1] ≥ J[r2]
   bool whole = true;
   for (const auto& t : kRows) {
     const double best = upper[t[0]] + upper[t[1]] - lower[t[2]];   // the most any point has
@@ -179,6 +177,11 @@ constexpr Feasibility inertia_box_feasibility(const std::array<double, 3>& lower
     if (worst + slack < 0.0) whole = false;
   }
   return whole ? Feasibility::whole : Feasibility::partial;
+}
+
+/// Whether one vehicle's inertias satisfy the triangle inequalities.
+constexpr bool physical_inertias(double jxx, double jyy, double jzz) {
+  return inertia_box_feasibility({jxx, jyy, jzz}, {jxx, jyy, jzz}) != Feasibility::none;
 }
 
 }  // namespace qcd

@@ -5,6 +5,8 @@
 
 #include <Eigen/LU>
 
+#include "core/param_registry.hpp"
+
 namespace qcd {
 
 std::string_view to_string(ActuatorKind kind) {
@@ -47,7 +49,7 @@ bool is_valid(const QuadParams& p, std::string* error) {
   if (p.Jxx > 0 && p.Jyy > 0 && p.Jzz > 0) {
     // Principal moments of any rigid body satisfy the triangle inequality;
     // a small relative slack admits thin plates (J_a + J_b = J_c exactly).
-    const double slack = 1e-9 * (p.Jxx + p.Jyy + p.Jzz);
+    const double slack = inertia_triangle_slack(p.Jxx, p.Jyy, p.Jzz);
     check(p.Jxx + p.Jyy + slack >= p.Jzz, "inertias violate Jxx + Jyy >= Jzz");
     check(p.Jyy + p.Jzz + slack >= p.Jxx, "inertias violate Jyy + Jzz >= Jxx");
     check(p.Jzz + p.Jxx + slack >= p.Jyy, "inertias violate Jzz + Jxx >= Jyy");

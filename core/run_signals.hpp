@@ -21,13 +21,9 @@
 #include "core/closed_loop.hpp"
 #include "core/requirements.hpp"
 #include "core/simulate.hpp"
+#include "core/state_envelope.hpp"
 
 namespace qcd {
-
-/// X of SPEC §8: a range per state (lower == upper: not constrained).
-struct StateEnvelope {
-  std::array<double, 12> lower{}, upper{};
-};
 
 /// SPEC §10's closed-loop trajectory.csv columns, in order.
 inline std::vector<std::string> closed_loop_signal_names() {

@@ -136,6 +136,15 @@ std::unique_ptr<BoxObjective> make_term_objective(const LumpedModel& model, Chan
 // ---------------------------------------------------------------------------
 // Problem and options
 
+StateEnvelope state_envelope(const BoundProblem& p) {
+  StateEnvelope e;
+  for (int i = 0; i < kStateSize; ++i) {
+    e.lower[std::size_t(i)] = p.lower[std::size_t(state_var(i))];
+    e.upper[std::size_t(i)] = p.upper[std::size_t(state_var(i))];
+  }
+  return e;
+}
+
 BoundProblem BoundProblem::with_nominal(const QuadParams& nominal, double horizon) {
   BoundProblem p;
   p.model.nominal = nominal;
@@ -314,9 +323,7 @@ std::vector<Coordinates<double>> multistart(ChannelContext& ctx, Channel ch, int
     if (!nlp->solution().empty()) {
       const Coordinates<double> z = nlp->coordinates(nlp->solution().data());
       // Ipopt searches the box; only a physical vehicle's value counts (SPEC §8).
-      const bool physical = !ctx.options.physical_only ||
-                            inertia_box_feasibility({z[kVarJxx], z[kVarJyy], z[kVarJzz]},
-                                                    {z[kVarJxx], z[kVarJyy], z[kVarJzz]}) != Feasibility::none;
+      const bool physical = !ctx.options.physical_only || physical_inertias(z[kVarJxx], z[kVarJyy], z[kVarJzz]);
       value = physical ? sign * lumped_value(ctx.problem.model, ch, z) : -kInf;
       if (std::isfinite(value)) finals.push_back(z);
       if (value > out->ipopt_best) out->ipopt_best = value;
@@ -459,10 +466,7 @@ ChannelBound bound_channel(ChannelContext& ctx, Channel ch, bool* interrupted) {
     if (complete) candidates.push_back(combined);
     for (const auto& z : candidates) {
       // A witness is a physical vehicle (Ipopt searched the whole box).
-      if (opt.physical_only &&
-          inertia_box_feasibility({z[kVarJxx], z[kVarJyy], z[kVarJzz]}, {z[kVarJxx], z[kVarJyy], z[kVarJzz]}) ==
-              Feasibility::none)
-        continue;
+      if (opt.physical_only && !physical_inertias(z[kVarJxx], z[kVarJyy], z[kVarJzz])) continue;
       const Interval v = lumped_enclosure_at(prob.model, ch, z);
       const double l = signs[s] > 0 ? v.lower() : -v.upper();
       if (std::isfinite(l) && (!sb.has_witness || l > sb.lower)) {

@@ -24,6 +24,7 @@
 
 #include <coin/IpReturnCodes.hpp>
 
+#include "core/state_envelope.hpp"
 #include "core/status.hpp"
 #include "core/params.hpp"
 #include "core/state.hpp"
@@ -157,6 +158,9 @@ struct BoundSummary {
 /// Brackets d⁺_i for each channel of the problem. Invalid problem or
 /// options: message set, no channels (never throws for them).
 BoundSummary worst_case_bound(const BoundProblem& problem, const BoundOptions& options);
+
+/// The state envelope X of a problem: its state coordinates' ranges.
+StateEnvelope state_envelope(const BoundProblem& problem);
 
 /// The coordinates d_i of channel ch actually depends on among the box's
 /// non-fixed ones (structural zeros of the interval gradient over the box).

@@ -21,16 +21,6 @@ std::string g(double v) {
   return buf;
 }
 
-/// X of the envelope's state coordinates.
-StateEnvelope state_envelope(const BoundProblem& p) {
-  StateEnvelope e;
-  for (int i = 0; i < kStateSize; ++i) {
-    e.lower[std::size_t(i)] = p.lower[std::size_t(state_var(i))];
-    e.upper[std::size_t(i)] = p.upper[std::size_t(state_var(i))];
-  }
-  return e;
-}
-
 std::vector<double> as_vector(const ParamPoint& p) { return std::vector<double>(p.begin(), p.end()); }
 
 /// The search of SPEC §11 over P: every box parameter is a dimension (fixed
@@ -42,16 +32,7 @@ FalsifyOptions falsification_over_box(const CertificationOptions& co, const Cert
   fo.scenario = *co.scenario;
   fo.requirements = co.requirements;
   fo.envelope = state_envelope(o.envelope);
-  *envelope_requirement = fo.requirements.size();
-  for (std::size_t r = 0; r < fo.requirements.size(); ++r)
-    if (fo.requirements[r].name == "envelope") *envelope_requirement = r;
-  if (*envelope_requirement == fo.requirements.size()) {
-    NamedRequirement q;
-    q.name = "envelope";
-    FormulaError error;
-    Requirement::parse("always (envelope >= 0)", run_signal_names(true), &q.formula, &error);
-    fo.requirements.push_back(std::move(q));
-  }
+  *envelope_requirement = ensure_envelope_requirement(&fo.requirements);
   for (int j = 0; j < kParamCount; ++j) {
     SearchDimension d;
     d.param = kBoxParams[std::size_t(j)];
@@ -121,9 +102,23 @@ std::string box_range_text(const ParamBox& b, const ParamBox& root) {
   std::string s;
   for (int k = 0; k < kParamCount; ++k) {
     if (!(root.upper[k] > root.lower[k]) && !(b.upper[k] > b.lower[k])) continue;
-    s += (s.empty() ? "" : ", ") + std::string(kParamNames[k]) +
-         (b.lower[k] == b.upper[k] ? " = " + g(b.lower[k]) : " ∈ [" + g(b.lower[k]) + ", " + g(b.upper[k]) + "]") +
-         (kParamUnits[k].empty() ? "" : " " + std::string(kParamUnits[k]));
+    // Appends, not a chain of operator+ (GCC 12 warns, wrongly, on that chain here: -Wrestrict).
+    if (!s.empty()) s += ", ";
+    s += kParamNames[k];
+    if (b.lower[k] == b.upper[k]) {
+      s += " = ";
+      s += g(b.lower[k]);
+    } else {
+      s += " ∈ [";
+      s += g(b.lower[k]);
+      s += ", ";
+      s += g(b.upper[k]);
+      s += "]";
+    }
+    if (!kParamUnits[k].empty()) {
+      s += " ";
+      s += kParamUnits[k];
+    }
   }
   return s.empty() ? "the nominal point" : s;
 }

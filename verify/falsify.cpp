@@ -133,6 +133,17 @@ bool FalsifyOptions::is_valid(std::string* error) const {
   return s.empty();
 }
 
+std::size_t ensure_envelope_requirement(std::vector<NamedRequirement>* list) {
+  for (std::size_t r = 0; r < list->size(); ++r)
+    if ((*list)[r].name == "envelope") return r;
+  NamedRequirement q;
+  q.name = "envelope";
+  FormulaError error;
+  Requirement::parse("always (envelope >= 0)", run_signal_names(true), &q.formula, &error);
+  list->push_back(std::move(q));
+  return list->size() - 1;
+}
+
 std::vector<std::vector<double>> sobol_points(const std::vector<double>& lower, const std::vector<double>& upper,
                                               int count, unsigned long seed) {
   std::vector<std::size_t> free;
@@ -196,7 +207,7 @@ FalsifyScenario scenario_at(const FalsifyOptions& o, const std::vector<double>& 
 
 bool physical_point(const FalsifyOptions& o, const std::vector<double>& x) {
   const QuadParams p = scenario_at(o, x).plant;
-  return inertia_box_feasibility({p.Jxx, p.Jyy, p.Jzz}, {p.Jxx, p.Jyy, p.Jzz}) != Feasibility::none;
+  return physical_inertias(p.Jxx, p.Jyy, p.Jzz);
 }
 
 namespace {
@@ -622,8 +633,11 @@ FalsifySummary falsify(const FalsifyOptions& o) {
       // a descent gets at most 3 evaluations per iteration.
       int evaluations = 0;
       const int max_evaluations = 3 * o.iterations;
+      auto descent_over = [&] {
+        return stop() || out_of_time() || out_of_runs() || hit_minus_inf || evaluations >= max_evaluations;
+      };
       DescentNlp::Eval eval = [&](const std::vector<double>& u, double* f, std::vector<double>* g) {
-        if (stop() || out_of_time() || out_of_runs() || hit_minus_inf || evaluations >= max_evaluations) return false;
+        if (descent_over()) return false;
         const std::vector<double> x = to_x(u);
         if (!physical_point(o, x)) return false;  // Ipopt steps back into the physical part
         ++evaluations;
@@ -651,10 +665,7 @@ FalsifySummary falsify(const FalsifyOptions& o) {
         progress(stage);
         return true;
       };
-      Ipopt::SmartPtr<DescentNlp> nlp =
-          new DescentNlp(u0, eval, [&] {
-            return !(stop() || out_of_time() || out_of_runs() || hit_minus_inf || evaluations >= max_evaluations);
-          });
+      Ipopt::SmartPtr<DescentNlp> nlp = new DescentNlp(u0, eval, [&] { return !descent_over(); });
       ipopt->OptimizeTNLP(Ipopt::GetRawPtr(nlp));
       ++sum.requirements[r].descents;
       // Re-score exactly in double: the best visited point and Ipopt's final one.

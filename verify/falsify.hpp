@@ -67,6 +67,10 @@ struct NamedRequirement {
   Requirement formula;
 };
 
+/// The index of the requirement named "envelope" in `list`; when there is
+/// none, `envelope: always (envelope >= 0)` (X never left) is appended.
+std::size_t ensure_envelope_requirement(std::vector<NamedRequirement>* list);
+
 struct FalsifyProgress {
   std::string stage;  ///< "screen" or "descent <requirement>"
   long simulations = 0;

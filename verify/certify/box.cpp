@@ -33,9 +33,7 @@ Feasibility inertia_feasibility(const ParamBox& box) {
                                  {box.upper[kPJxx], box.upper[kPJyy], box.upper[kPJzz]});
 }
 
-bool inertia_feasible(const ParamPoint& p) {
-  return inertia_feasibility(ParamBox{p, p}) != Feasibility::none;
-}
+bool inertia_feasible(const ParamPoint& p) { return physical_inertias(p[kPJxx], p[kPJyy], p[kPJzz]); }
 
 double ParamBox::volume_fraction(const ParamBox& root) const {
   double v = 1.0;
