@@ -24,6 +24,8 @@ void read_range(const YamlReader& r, const std::string& key, BoundProblem* p, in
 void read_disturbances(const YamlReader& d, BoundProblem* p) {
   if (d.has("s_en")) read_range(d, "s_en", p, verify::kVarSEn);
   if (d.has("A_ae")) read_range(d, "A_ae", p, verify::kVarAAe);
+  if (d.has("ext_phase")) read_range(d, "ext_phase", p, verify::kVarExtPhase);
+  if (d.has("aero_phase")) read_range(d, "aero_phase", p, verify::kVarAeroPhase);
   if (d.has("A_sn")) {
     const double a = d.positive_number("A_sn", true);
     p->set(verify::kVarNoise, 0.0, a);

@@ -184,6 +184,8 @@ DisturbanceOptions read_disturbances(const YamlReader& root) {
   d.aero_amplitude = r.positive_number("aero_amplitude", d.aero_amplitude, true);
   d.sensor_amplitude = r.positive_number("sensor_amplitude", d.sensor_amplitude, true);
   d.external_scale = r.positive_number("external_scale", d.external_scale, true);
+  d.external_phase = r.number("external_phase", d.external_phase);
+  d.aero_phase = r.number("aero_phase", d.aero_phase);
   d.seed = std::uint64_t(r.integer("seed", long(d.seed), 0, 2147483647L));
   if (r.has("gust")) {
     const YamlReader g = r.map("gust");

@@ -10,6 +10,9 @@
 //   worst                          the final worst robustness (−1e300 for −∞)
 //   sims_to_worst                  the simulation at which the final worst was reached
 //   sims                           simulations used (Jet passes counted as one each)
+//   reach_sobol1x / reach_sobol10x the simulation at which the gradient search
+//                                  first reached the final best of Sobol-only
+//                                  sampling with its budget / ten times it
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -37,10 +40,33 @@ FalsifyOptions finite_case() {
   return o;
 }
 
-FalsifyOptions sobol_only(FalsifyOptions o) {
-  o.screen = int(o.max_simulations) - 1;  // the centre and the rest Sobol points
+/// The finite case with the phases of the periodic terms searched too: four
+/// dimensions (m, s_en, φ_ext, φ_ae), all differentiable.
+FalsifyOptions phases_case() {
+  FalsifyOptions o = finite_case();
+  for (qcd::Param p : {qcd::Param::ext_phase, qcd::Param::aero_phase}) {
+    qcd::verify::SearchDimension d;
+    d.param = p;
+    d.lower = 0.0;
+    d.upper = 2.0 * M_PI;
+    o.space.push_back(d);
+  }
+  return o;
+}
+
+FalsifyOptions sobol_only(FalsifyOptions o, long budget) {
+  o.max_simulations = budget;
+  o.screen = int(budget) - 1;  // the centre and the rest Sobol points
   o.starts = 0;
   return o;
+}
+
+/// The first simulation of the search at which requirement r's running worst
+/// was at or below `target` (0: never).
+long reached(const FalsifySummary& s, std::size_t r, double target) {
+  for (const auto& p : s.points)
+    if (r < p.robustness.size() && p.robustness[r] <= target) return p.simulation;
+  return 0;
 }
 
 void report(benchmark::State& state, const FalsifySummary& s) {
@@ -61,15 +87,39 @@ void run(benchmark::State& state, const FalsifyOptions& o) {
   report(state, s);
 }
 
+/// The gradient search against Sobol-only sampling with the same budget
+/// (the gradient search's cap, 200) and with ten times it: per requirement,
+/// the simulation at which the gradient search first reached each Sobol
+/// search's final best (`reach_sobolN`, 0: never) and those bests.
+void compare(benchmark::State& state, const FalsifyOptions& o) {
+  FalsifySummary g, s1, s10;
+  for (auto _ : state) {
+    g = qcd::verify::falsify(o);
+    s1 = qcd::verify::falsify(sobol_only(o, o.max_simulations));
+    s10 = qcd::verify::falsify(sobol_only(o, 10 * o.max_simulations));
+  }
+  report(state, g);
+  for (std::size_t r = 0; r < g.requirements.size(); ++r) {
+    const std::string& n = g.requirements[r].name;
+    state.counters[n + ".sobol1x_worst"] = s1.requirements[r].worst;
+    state.counters[n + ".sobol1x_at"] = double(s1.points[s1.requirements[r].point].simulation);
+    state.counters[n + ".reach_sobol1x"] = double(reached(g, r, s1.requirements[r].worst));
+    state.counters[n + ".sobol10x_worst"] = s10.requirements[r].worst;
+    state.counters[n + ".sobol10x_at"] = double(s10.points[s10.requirements[r].point].simulation);
+    state.counters[n + ".reach_sobol10x"] = double(reached(g, r, s10.requirements[r].worst));
+  }
+  state.counters["sobol10x_seconds"] = s10.seconds;
+}
+
 void BM_DemoGradient(benchmark::State& state) { run(state, demo_case()); }
-void BM_DemoSobolOnly(benchmark::State& state) { run(state, sobol_only(demo_case())); }
-void BM_FiniteGradient(benchmark::State& state) { run(state, finite_case()); }
-void BM_FiniteSobolOnly(benchmark::State& state) { run(state, sobol_only(finite_case())); }
+void BM_DemoSobolOnly(benchmark::State& state) { run(state, sobol_only(demo_case(), demo_case().max_simulations)); }
+void BM_FiniteCompare(benchmark::State& state) { compare(state, finite_case()); }
+void BM_PhasesCompare(benchmark::State& state) { compare(state, phases_case()); }
 
 }  // namespace
 
 BENCHMARK(BM_DemoGradient)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_DemoSobolOnly)->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK(BM_FiniteGradient)->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK(BM_FiniteSobolOnly)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_FiniteCompare)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_PhasesCompare)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK_MAIN();

@@ -13,6 +13,8 @@ bool DisturbanceOptions::is_valid(std::string* error) const {
   check(nonneg(aero_amplitude), "aero_amplitude must be a finite number >= 0");
   check(nonneg(sensor_amplitude), "sensor_amplitude must be a finite number >= 0");
   check(nonneg(external_scale), "external_scale must be a finite number >= 0");
+  check(std::isfinite(external_phase), "external_phase must be finite");
+  check(std::isfinite(aero_phase), "aero_phase must be finite");
   check(nonneg(gust.peak), "gust.peak must be a finite number >= 0");
   check(std::isfinite(gust.start), "gust.start must be finite");
   check(std::isfinite(gust.ramp) && gust.ramp > 0.0, "gust.ramp must be a finite number > 0");

@@ -4,7 +4,7 @@
 /// ceres::Jet). The random draws are doubles, deterministic given the seed.
 ///
 /// The accelerations it returns, ordered by channel [φ, θ, ψ, z, x, y]:
-///   d = A_ae sin(2t)·1 + s_en·d_ext(t) + r_k + d_wind(t, state)
+///   d = A_ae sin(2t + φ_ae)·1 + s_en·d_ext(t; φ_ext) + r_k + d_wind(t, state)
 /// with
 ///  - A_ae sin(2t), d_ext: the formulas of core/disturbances.hpp;
 ///  - r_k, the seed's `rand`: six independent draws, uniform on [0, A_sn), one
@@ -73,6 +73,11 @@ struct DisturbanceOptions {
   double aero_amplitude = 1.0;    ///< A_ae (rad/s² or m/s²)
   double sensor_amplitude = 1.0;  ///< A_sn: uniform [0, A_sn) per channel, redrawn each control period
   double external_scale = 1.0;    ///< s_en (0 turns the external term off)
+  /// Phases (rad) of the periodic terms: φ_ext of the external term's
+  /// fundamental πt/6 (core/disturbances.hpp), φ_ae in A_ae sin(2t + φ_ae).
+  /// 0 is the seed's disturbance.
+  double external_phase = 0.0;
+  double aero_phase = 0.0;
   GustOptions gust;
   DrydenOptions dryden;
   std::array<double, 12> measurement_sigma{};  ///< σ per state of the Gaussian noise the controller sees
@@ -190,7 +195,7 @@ class DisturbanceModel {
     // harmonics of θ = πt/6: cos 3θ = 4c³ − 3c, cos 4θ = 2(2c² − 1)² − 1 with
     // c = cos θ, so one cosine serves all three (each within a few 1e-16 of the
     // direct evaluation; the test checks them against SPEC §3 to 1e-14).
-    const double c1 = std::cos(std::numbers::pi / 6.0 * t);
+    const double c1 = std::cos(std::numbers::pi / 6.0 * t + options_.external_phase);
     const double c2 = 2.0 * c1 * c1 - 1.0;
     const double c3 = (4.0 * c1 * c1 - 3.0) * c1;  // cos(πt/2)
     const double c4 = 2.0 * c2 * c2 - 1.0;         // cos(2πt/3)
@@ -198,7 +203,7 @@ class DisturbanceModel {
     const double rot = s * (7.0 + 2.0 * c4), yaw = s * (5.0 + 2.0 * c3), trans = s * (18.0 + 4.0 * c1);
     Vec6<double>& d = cache_d_[slot];
     d << rot, rot, yaw, -trans, trans, trans;
-    if (options_.aero_amplitude != 0.0) d.array() += options_.aero_amplitude * std::sin(2.0 * t);
+    if (options_.aero_amplitude != 0.0) d.array() += options_.aero_amplitude * std::sin(2.0 * t + options_.aero_phase);
     return d;
   }
 

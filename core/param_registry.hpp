@@ -21,7 +21,7 @@ enum class Param : int {
   // vehicle (QuadParams)
   m, Jxx, Jyy, Jzz, l, Jr, kf, km, K_tau, c0, c1, c2, T_m, T_s,
   // scenario (DisturbanceOptions)
-  s_en, A_ae, A_sn, wind, gust_start,
+  s_en, A_ae, A_sn, wind, gust_start, ext_phase, aero_phase,
   // identification model terms (design/identify.hpp ModelTerms)
   tau_bx, tau_by, tau_bz, delay,
 };
@@ -61,6 +61,10 @@ inline constexpr std::array<ParamInfo, kParamTotal> kParamRegistry = {{
     {Param::A_sn, "A_sn", "", ParamHome::disturbances, ParamSign::nonnegative, "sensor-noise amplitude"},
     {Param::wind, "wind", "m/s", ParamHome::disturbances, ParamSign::nonnegative, "gust peak speed"},
     {Param::gust_start, "gust_start", "s", ParamHome::disturbances, ParamSign::nonnegative, "gust start time"},
+    {Param::ext_phase, "ext_phase", "rad", ParamHome::disturbances, ParamSign::any,
+     "phase of the external disturbance's fundamental πt/6"},
+    {Param::aero_phase, "aero_phase", "rad", ParamHome::disturbances, ParamSign::any,
+     "phase of the aerodynamic disturbance sin(2t)"},
     {Param::tau_bx, "tau_bx", "N·m", ParamHome::model_term, ParamSign::any, "roll torque bias"},
     {Param::tau_by, "tau_by", "N·m", ParamHome::model_term, ParamSign::any, "pitch torque bias"},
     {Param::tau_bz, "tau_bz", "N·m", ParamHome::model_term, ParamSign::any, "yaw torque bias"},
@@ -139,6 +143,8 @@ inline double disturbance_value(const DisturbanceOptions& d, Param p) {
     case Param::A_sn: return d.sensor_amplitude;
     case Param::wind: return d.gust.peak;
     case Param::gust_start: return d.gust.start;
+    case Param::ext_phase: return d.external_phase;
+    case Param::aero_phase: return d.aero_phase;
     default: return 0.0;
   }
 }
@@ -153,6 +159,8 @@ inline void set_disturbance_value(DisturbanceOptions* d, Param p, double x) {
     case Param::A_sn: d->sensor_amplitude = x; break;
     case Param::wind: if (d->gust.enabled) d->gust.peak = x; break;
     case Param::gust_start: d->gust.start = x; break;
+    case Param::ext_phase: d->external_phase = x; break;
+    case Param::aero_phase: d->aero_phase = x; break;
     default: break;
   }
 }

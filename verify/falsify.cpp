@@ -64,7 +64,7 @@ bool SearchDimension::differentiable() const {
   if (kind == Kind::gust_heading) return false;
   switch (param) {
     case Param::m: case Param::Jxx: case Param::Jyy: case Param::Jzz: case Param::Jr: case Param::T_m:
-    case Param::s_en: case Param::A_ae: case Param::wind:
+    case Param::s_en: case Param::A_ae: case Param::wind: case Param::ext_phase: case Param::aero_phase:
       return true;
     default:
       return false;
@@ -254,13 +254,18 @@ FalsifyPoint evaluate_point(const FalsifyOptions& o, const std::vector<double>& 
 template <class T>
 class SearchDisturbance {
  public:
-  SearchDisturbance(const DisturbanceOptions& options, const QuadParamsTpl<T>& plant, const T& s_en, const T& a_ae,
-                    const T& wind, bool free_s_en, bool free_a_ae, bool free_wind)
-      : base_(stripped(options, free_s_en, free_a_ae, free_wind), plant),
+  /// The free amplitudes and phases; a free phase takes its term out of the
+  /// model as a free amplitude does.
+  struct Free {
+    T s_en, a_ae, wind, ext_phase, aero_phase;
+    bool s_en_free = false, a_ae_free = false, wind_free = false, ext_phase_free = false, aero_phase_free = false;
+  };
+  SearchDisturbance(const DisturbanceOptions& options, const QuadParamsTpl<T>& plant, const Free& f)
+      : base_(stripped(options, f), plant),
         gust_(options.gust),
         m_(plant.m), jxx_(plant.Jxx), jyy_(plant.Jyy),
-        s_en_(s_en), a_ae_(a_ae), wind_(wind),
-        free_s_en_(free_s_en), free_a_ae_(free_a_ae), free_wind_(free_wind && options.gust.enabled),
+        f_(f), free_ext_(f.s_en_free || f.ext_phase_free), free_aero_(f.a_ae_free || f.aero_phase_free),
+        free_wind_(f.wind_free && options.gust.enabled),
         base_has_drag_(options.dryden.enabled) {
     direction_ = options.gust.direction.normalized();
   }
@@ -268,19 +273,25 @@ class SearchDisturbance {
     using std::cos;
     using std::sin;
     Vec6<T> d = base_(t, x);
-    if (free_s_en_) {
-      const Vec6<double> e = external_disturbance<double>(t, 1.0);
-      for (int c = 0; c < kChannelCount; ++c) d(c) += s_en_ * T(e(c));
+    if (free_ext_) {
+      if (f_.ext_phase_free) {
+        const Vec6<T> e = external_disturbance<T>(T(t), 1.0, f_.ext_phase);
+        for (int c = 0; c < kChannelCount; ++c) d(c) += f_.s_en * e(c);
+      } else {
+        const Vec6<double> e = external_disturbance<double>(t, 1.0, value_of(f_.ext_phase));
+        for (int c = 0; c < kChannelCount; ++c) d(c) += f_.s_en * T(e(c));
+      }
     }
-    if (free_a_ae_) {
-      const double a = std::sin(2.0 * t);
-      for (int c = 0; c < kChannelCount; ++c) d(c) += a_ae_ * T(a);
+    if (free_aero_) {
+      const T a = f_.aero_phase_free ? T(sin(T(2.0 * t) + f_.aero_phase))
+                                     : T(std::sin(2.0 * t + value_of(f_.aero_phase)));
+      for (int c = 0; c < kChannelCount; ++c) d(c) += f_.a_ae * a;
     }
     if (free_wind_) {
       const double shape = gust_speed(t, 1.0, gust_.start, gust_.ramp);
       // r = wind − v; the model already has −v when it keeps a wind source.
-      const T wx = wind_ * T(shape * direction_.x()), wy = wind_ * T(shape * direction_.y()),
-              wz = wind_ * T(shape * direction_.z());
+      const T wx = f_.wind * T(shape * direction_.x()), wy = f_.wind * T(shape * direction_.y()),
+              wz = f_.wind * T(shape * direction_.z());
       const T rx = base_has_drag_ ? wx : wx - x(kXDot);
       const T ry = base_has_drag_ ? wy : wy - x(kYDot);
       const T rz = base_has_drag_ ? wz : wz - x(kZDot);
@@ -301,17 +312,17 @@ class SearchDisturbance {
   Vec12<T> measure(const Vec12<T>& x) { return base_.measure(x); }
 
  private:
-  static DisturbanceOptions stripped(DisturbanceOptions o, bool s_en, bool a_ae, bool wind) {
-    if (s_en) o.external_scale = 0.0;
-    if (a_ae) o.aero_amplitude = 0.0;
-    if (wind) o.gust.enabled = false;
+  static DisturbanceOptions stripped(DisturbanceOptions o, const Free& f) {
+    if (f.s_en_free || f.ext_phase_free) o.external_scale = 0.0;
+    if (f.a_ae_free || f.aero_phase_free) o.aero_amplitude = 0.0;
+    if (f.wind_free) o.gust.enabled = false;
     return o;
   }
   DisturbanceModel<T> base_;
   GustOptions gust_;
   T m_, jxx_, jyy_;
-  T s_en_, a_ae_, wind_;
-  bool free_s_en_, free_a_ae_, free_wind_, base_has_drag_;
+  Free f_;
+  bool free_ext_, free_aero_, free_wind_, base_has_drag_;
   Vec3<double> direction_;
 };
 
@@ -325,8 +336,9 @@ bool jet_pass(const FalsifyOptions& o, std::size_t r, const std::vector<double>&
   const FalsifyScenario s = scenario_at(o, x);
   QuadParamsTpl<Jet> plant = s.plant.cast<Jet>();
   Vec12<Jet> x0 = s.x0.cast<Jet>();
-  Jet s_en(s.disturbances.external_scale), a_ae(s.disturbances.aero_amplitude), wind(s.disturbances.gust.peak);
-  bool free_s_en = false, free_a_ae = false, free_wind = false;
+  SearchDisturbance<Jet>::Free free{Jet(s.disturbances.external_scale), Jet(s.disturbances.aero_amplitude),
+                                    Jet(s.disturbances.gust.peak), Jet(s.disturbances.external_phase),
+                                    Jet(s.disturbances.aero_phase)};
   for (std::size_t lane = 0; lane < seeded.size(); ++lane) {
     const std::size_t k = seeded[lane];
     const SearchDimension& d = o.space[k];
@@ -336,9 +348,11 @@ bool jet_pass(const FalsifyOptions& o, std::size_t r, const std::vector<double>&
       continue;
     }
     switch (d.param) {
-      case Param::s_en: s_en = v; free_s_en = true; break;
-      case Param::A_ae: a_ae = v; free_a_ae = true; break;
-      case Param::wind: wind = v; free_wind = true; break;
+      case Param::s_en: free.s_en = v; free.s_en_free = true; break;
+      case Param::A_ae: free.a_ae = v; free.a_ae_free = true; break;
+      case Param::wind: free.wind = v; free.wind_free = true; break;
+      case Param::ext_phase: free.ext_phase = v; free.ext_phase_free = true; break;
+      case Param::aero_phase: free.aero_phase = v; free.aero_phase_free = true; break;
       default: set_vehicle_value(&plant, d.param, v); break;
     }
   }
@@ -347,7 +361,7 @@ bool jet_pass(const FalsifyOptions& o, std::size_t r, const std::vector<double>&
     config.switching = Switching::tanh;
     config.boundary_layer = Jet(o.surrogate_layer);
   }
-  SearchDisturbance<Jet> dist(s.disturbances, plant, s_en, a_ae, wind, free_s_en, free_a_ae, free_wind);
+  SearchDisturbance<Jet> dist(s.disturbances, plant, free);
   const std::size_t n = run_signal_names(o.envelope.has_value()).size();
   SignalRecorder<Jet> rec(signals_used(o.requirements[r].formula, n), o.envelope ? &*o.envelope : nullptr);
   rec.reserve(std::size_t(s.sim.steps()) + 1);

@@ -19,7 +19,8 @@
 /// Reported robustness is always the exact one of a double run.
 ///
 /// Differentiable: the vehicle's m, Jxx, Jyy, Jzz, Jr, T_m (through the
-/// plant), s_en, A_ae, the gust's peak, and initial offsets. Searched by the
+/// plant), s_en, A_ae, the phases of the periodic terms, the gust's peak,
+/// and initial offsets. Searched by the
 /// screen only: l, kf, km (they move the rotor layout), A_sn (the noise
 /// draws are not smooth in it), the gust's start and heading.
 #include <atomic>

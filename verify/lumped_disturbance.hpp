@@ -26,7 +26,10 @@
 /// simulator's mixer inverts the plant's own rotor model.
 ///
 /// d_ext,i (SPEC §3), each with its amplitude a coordinate of the box:
-///  - periodic: s_en·external_disturbance(t, 1)_i + A_ae·aerodynamic_disturbance(t, 1)_i;
+///  - periodic: s_en·external_disturbance(t, 1, φ_ext)_i + A_ae·aerodynamic_disturbance(t, 1, φ_ae)_i,
+///    the phases coordinates too (fixed at 0, the seed's, unless the case
+///    ranges them; over a horizon of at least one period, 12 s and π s, the
+///    supremum does not depend on them);
 ///  - sensor noise: `noise` ∈ [0, A_sn] on every channel (the seed's rand);
 ///  - wind: the drag force c_w·(v_wind − v) of SPEC §3 as an acceleration, with
 ///    the gust speed `wind` ∈ [0, peak] a coordinate (the 1−cos gust passes
@@ -44,7 +47,7 @@
 /// Coordinates (the box of (t, x, u, p) of SPEC §8, plus the amplitudes) are
 /// numbered by BoundVar; a coordinate with lower == upper is a fixed value.
 /// d_i is the sum of three terms on disjoint coordinates — periodic(t, s_en,
-/// A_ae), noise, and plant(wind, c_w, c_wm, states, inputs, Ω̄, m, J, l, Jr) —
+/// A_ae, phases), noise, and plant(wind, c_w, c_wm, states, inputs, Ω̄, m, J, l, Jr) —
 /// so its supremum is the sum of the terms' suprema; the branch-and-bound
 /// uses that.
 #include <array>
@@ -65,6 +68,8 @@ enum BoundVar : int {
   kVarT = 0,      ///< time (s), [0, horizon]
   kVarSEn,        ///< scale s_en of the external disturbance
   kVarAAe,        ///< amplitude A_ae of the aerodynamic disturbance
+  kVarExtPhase,   ///< phase φ_ext (rad) of the external term's fundamental (core/disturbances.hpp)
+  kVarAeroPhase,  ///< phase φ_ae (rad) of the aerodynamic term sin(2t + φ_ae)
   kVarNoise,      ///< the sensor-noise term itself, in [0, A_sn]
   kVarWind,       ///< gust speed (m/s), in [0, peak]
   kVarCw,         ///< drag coefficient c_w (N·s/m)
@@ -90,7 +95,8 @@ constexpr int input_var(int u) { return int(kVarInput0) + u; }
 /// (core/param_registry.hpp). `noise` and `wind` are the terms' values,
 /// which range over [0, A_sn] and [0, peak].
 inline constexpr std::array<std::string_view, kVarCount> kVarNames = {
-    "t", param_name(Param::s_en), param_name(Param::A_ae), "noise", param_name(Param::wind), "c_w", "c_wm",
+    "t", param_name(Param::s_en), param_name(Param::A_ae), param_name(Param::ext_phase),
+    param_name(Param::aero_phase), "noise", param_name(Param::wind), "c_w", "c_wm",
     "phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot", "z", "z_dot", "x", "x_dot", "y", "y_dot",
     "u_z", "u_phi", "u_theta", "u_psi", "omega_bar", param_name(Param::m), param_name(Param::Jxx),
     param_name(Param::Jyy), param_name(Param::Jzz), param_name(Param::l), param_name(Param::Jr)};
@@ -110,6 +116,8 @@ constexpr int bound_var(Param p) {
     case Param::Jr: return kVarJr;
     case Param::s_en: return kVarSEn;
     case Param::A_ae: return kVarAAe;
+    case Param::ext_phase: return kVarExtPhase;
+    case Param::aero_phase: return kVarAeroPhase;
     case Param::A_sn: return kVarNoise;
     case Param::wind: return kVarWind;
     default: return -1;
@@ -121,7 +129,8 @@ enum class LumpedTerm : int { periodic = 0, noise = 1, plant = 2 };
 inline constexpr int kTermCount = 3;
 /// Which term a coordinate belongs to.
 inline constexpr LumpedTerm term_of(int var) {
-  if (var == kVarT || var == kVarSEn || var == kVarAAe) return LumpedTerm::periodic;
+  if (var == kVarT || var == kVarSEn || var == kVarAAe || var == kVarExtPhase || var == kVarAeroPhase)
+    return LumpedTerm::periodic;
   if (var == kVarNoise) return LumpedTerm::noise;
   return LumpedTerm::plant;
 }
@@ -138,8 +147,8 @@ using Coordinates = std::array<S, kVarCount>;
 /// Periodic term of channel ch: s_en·external + A_ae·aerodynamic (SPEC §3).
 template <class S>
 S periodic_term(Channel ch, const Coordinates<S>& z) {
-  const Vec6<S> ext = external_disturbance<S>(z[kVarT], 1.0);
-  const Vec6<S> aero = aerodynamic_disturbance<S>(z[kVarT], 1.0);
+  const Vec6<S> ext = external_disturbance<S>(z[kVarT], 1.0, z[kVarExtPhase]);
+  const Vec6<S> aero = aerodynamic_disturbance<S>(z[kVarT], 1.0, z[kVarAeroPhase]);
   return z[kVarSEn] * ext(ch) + z[kVarAAe] * aero(ch);
 }
 

@@ -60,6 +60,34 @@ TEST(Disturbances, ExternalTermMatchesSpecFormulas) {
   }
 }
 
+TEST(Disturbances, PhasesShiftThePeriodicTermsInTime) {
+  // φ_ext shifts the fundamental πt/6, so the whole external term is the
+  // seed's at t + 6φ/π; φ_ae is the phase of sin(2t), the seed's at t + φ/2.
+  DisturbanceOptions shifted = quiet();
+  shifted.external_scale = 0.3;
+  shifted.external_phase = 0.7;
+  DisturbanceOptions ext = shifted;
+  ext.external_phase = 0.0;
+  const DisturbanceModel<double> a(shifted, paper_params()), b(ext, paper_params());
+  DisturbanceOptions aero_shifted = quiet();
+  aero_shifted.aero_amplitude = 0.8;
+  aero_shifted.aero_phase = -1.1;
+  DisturbanceOptions aero = aero_shifted;
+  aero.aero_phase = 0.0;
+  const DisturbanceModel<double> c(aero_shifted, paper_params()), d(aero, paper_params());
+  for (double t : {0.0, 0.75, 2.9, 6.0, 10.2}) {
+    const Vec6<double> da = a(t, hover_state()), db = b(t + 6.0 * 0.7 / kPi, hover_state());
+    const Vec6<double> dc = c(t, hover_state()), dd = d(t - 1.1 / 2.0, hover_state());
+    for (int ch = 0; ch < 6; ++ch) {
+      EXPECT_NEAR(da(ch), db(ch), 1e-13) << "t = " << t << ", channel " << ch;
+      EXPECT_NEAR(dc(ch), dd(ch), 1e-14) << "t = " << t << ", channel " << ch;
+    }
+    // The templated formula the bounds and the search use agrees with the model.
+    const Vec6<double> f = external_disturbance<double>(t, 0.3, 0.7);
+    for (int ch = 0; ch < 6; ++ch) EXPECT_NEAR(f(ch), da(ch), 1e-13);
+  }
+}
+
 TEST(Disturbances, SensorTermIsUniformIndependentAndHeldPerPeriod) {
   DisturbanceOptions o = quiet();
   o.sensor_amplitude = 0.5;

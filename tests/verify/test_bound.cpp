@@ -175,6 +175,30 @@ TEST_F(PaperBox, EveryIpoptSolveIsRecordedWithItsStatus) {
         << kChannelNames[s.channel] << " start " << s.start << " status " << int(s.status);
 }
 
+TEST(WorstCaseBound, PhasesOfThePeriodicTermsAreCoordinates) {
+  // Over t ∈ [0, 1] and φ_ext ∈ [2, 3] the argument πt/6 + φ of the
+  // translational cosine covers [2, 3 + π/6] ∋ π, so d_x = 18 + 4cos(·) lies
+  // in [14, 18 + 4cos 2]: d⁺_x = 18 + 4cos 2 at t = 0, φ = 2 (with φ fixed at
+  // 0 it would be 22). A_ae = 0 leaves the aerodynamic term out.
+  BoundProblem p = BoundProblem::with_nominal(paper_params(), 1.0);
+  p.set(kVarAAe, 0.0, 0.0);
+  p.set(kVarExtPhase, 2.0, 3.0);
+  p.channels = {kChX, kChPsi};
+  BoundOptions o;
+  o.ipopt_starts = 4;
+  const BoundSummary s = worst_case_bound(p, o);
+  ASSERT_EQ(s.channels.size(), 2u) << s.message;
+  // ψ: 5 + 2cos(3ϑ) with 3ϑ ∈ [6, 9 + π/2] ∋ 2π: the cosine reaches 1, d⁺_ψ = 7.
+  for (const auto& c : s.channels) {
+    SCOPED_TRACE(std::string(kChannelNames[c.channel]));
+    const double expected = c.channel == kChX ? 18.0 + 4.0 * std::cos(2.0) : 7.0;
+    EXPECT_LE(c.lower, expected + 1e-12);
+    EXPECT_GE(c.upper, expected - 1e-12);
+    EXPECT_LE(c.gap, 1e-3);
+    if (c.channel == kChX) EXPECT_NEAR(c.witness[kVarExtPhase], 2.0, 1e-6);
+  }
+}
+
 TEST(WorstCaseBound, DerivativesMatchCentralDifferencesOnEveryChannel) {
   const BoundProblem p = sampled_box();
   std::mt19937_64 rng(31);

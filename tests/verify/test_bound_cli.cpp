@@ -101,8 +101,9 @@ TEST(BoundCommand, WritesBoundsJsonInTheSpecFormat) {
     for (const char* key : {"lower", "upper", "gap", "witness", "boxes", "seconds"}) EXPECT_TRUE(c.contains(key)) << key;
     EXPECT_LE(c["lower"].get<double>(), c["upper"].get<double>());
     EXPECT_LE(c["gap"].get<double>(), 1e-3);
-    EXPECT_EQ(c["witness"].size(), 30u);  // every coordinate by name
-    EXPECT_TRUE(c["witness"].contains("theta_dot") && c["witness"].contains("m"));
+    EXPECT_EQ(c["witness"].size(), std::size_t(verify::kVarCount));  // every coordinate by name
+    EXPECT_TRUE(c["witness"].contains("theta_dot") && c["witness"].contains("m") &&
+                c["witness"].contains("ext_phase") && c["witness"].contains("aero_phase"));
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "bounds.md"));
 }

@@ -71,9 +71,10 @@ TEST(Falsify, SmoothRobustnessGradientMatchesCentralDifferences) {
   gust.direction = Vec3<double>(1.0, 0.0, 0.5);
   o.requirements = {requirement("overshoot", "always[0, 3] (z <= 1.3)")};
   o.space = {parameter(Param::m, 0.9, 1.35),   parameter(Param::T_m, 0.0, 0.03), parameter(Param::s_en, 0.0, 0.3),
-             parameter(Param::A_ae, 0.0, 1.0), offset(kZ, -0.1, 0.1),          parameter(Param::wind, 0.0, 5.0)};
+             parameter(Param::A_ae, 0.0, 1.0), offset(kZ, -0.1, 0.1),          parameter(Param::wind, 0.0, 5.0),
+             parameter(Param::ext_phase, 0.0, 2 * M_PI), parameter(Param::aero_phase, 0.0, 2 * M_PI)};
   o.temperature = 1e-2;
-  const std::vector<double> x = {1.2, 0.012, 0.2, 0.5, 0.03, 2.5};
+  const std::vector<double> x = {1.2, 0.012, 0.2, 0.5, 0.03, 2.5, 1.3, 4.0};
   double value = 0.0, exact = 0.0;
   std::vector<double> grad;
   ASSERT_TRUE(smooth_robustness_at(o, 0, x, &value, &grad, &exact));

@@ -121,6 +121,34 @@ TEST(FalsifyCli, GustHeadingAndPeakAreSearched) {
   }
 }
 
+TEST(FalsifyCli, PhasesOfThePeriodicTermsAreSearched) {
+  // The external and aerodynamic terms on, their phases searched over a
+  // full turn each; both are differentiable dimensions (SPEC §11 as built).
+  const std::string dir = fresh_dir("falsify_phases");
+  const std::string c = variant(
+      kSource + "/tests/verify/cases/falsify_gentle.yaml",
+      {{"disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}",
+        "disturbances: {aero_amplitude: 0.5, sensor_amplitude: 0, external_scale: 0.05, seed: 1,\n"
+        "               external_phase: 1.0}"},
+       {"    m: {relative: 0.02}\n", "    m: {relative: 0.02}\n    ext_phase: [0, 6.283]\n    aero_phase: [0, 6.283]\n"},
+       {"screen: 6", "screen: 4"},
+       {"budget: {simulations: 20, seconds: 120}", "budget: {simulations: 8, seconds: 120}"}},
+      dir + "/case.yaml");
+  const auto r = run_qcd("falsify " + c + " --no-plots --out " + dir + "/out");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json j = json::parse(slurp(dir + "/out/falsification.json"));
+  std::map<std::string, bool> differentiable;
+  for (const auto& d : j["space"]) differentiable[d["name"].get<std::string>()] = d["differentiable"].get<bool>();
+  EXPECT_TRUE(differentiable.at("ext_phase"));
+  EXPECT_TRUE(differentiable.at("aero_phase"));
+  for (const auto& [name, q] : j["requirements"].items())
+    for (const char* p : {"ext_phase", "aero_phase"}) {
+      ASSERT_TRUE(q["point"].contains(p)) << name;
+      EXPECT_GE(q["point"][p].get<double>(), 0.0);
+      EXPECT_LE(q["point"][p].get<double>(), 6.283);
+    }
+}
+
 struct BadCase {
   const char* name;
   std::vector<std::pair<std::string, std::string>> edits;
