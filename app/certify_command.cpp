@@ -122,6 +122,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   co.falsification = cc.falsification;
   if (cc.falsification.points > 0 || !cc.margin.parameters.empty()) co.scenario = falsify_scenario(cc.simulation);
   for (const auto& q : read_requirements(cc.simulation).list) co.requirements.push_back({q.name, q.formula});
+  if (cc.simulation.closed_loop) co.max_tilt = cc.simulation.closed_loop->controller.max_tilt;
   ensure_output_dir(out_dir);  // after every input is read, before any work
   std::optional<SigintScope> sigint(std::in_place);
   co.interrupt = &interrupt_flag();
@@ -222,6 +223,25 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   const json first_exit = sum.first_exit_state.empty()
                               ? json(nullptr)
                               : json({{"state", sum.first_exit_state}, {"t", sum.first_exit_time}});
+  // SPEC §8's tilt feasibility over P (null when x and y are not certified).
+  json tilt = nullptr;
+  if (sum.tilt && sum.tilt->is_valid()) {
+    const TiltFeasibility& t = *sum.tilt;
+    const auto axis = [](const TiltAxis& a) {
+      return json{{"dplus_lower", a.dplus_lower}, {"dplus_upper", a.dplus_upper}, {"k_min", a.k_min},
+                  {"necessary", a.necessary}, {"violated", a.violated}, {"gain_room", a.gain_room}};
+    };
+    tilt = {{"a_g_min", t.a_g_min},
+            {"a_max", t.a_max},
+            {"margin", co.tilt_margin},
+            {"x", axis(t.x)},
+            {"y", axis(t.y)},
+            {"feasible", t.feasible()},
+            {"s_en_limit", std::isfinite(t.s_en_limit) ? json(t.s_en_limit) : json(nullptr)},
+            {"binding", t.binding.empty() ? json(nullptr) : json(t.binding)}};
+  } else if (sum.tilt) {
+    tilt = {{"message", sum.tilt->message}};
+  }
   json doc = {{"verdict", sum.verdict()},
               {"verdict_by_form", {{"seed", sum.verdict_text(cert.form_verdict[0])}, {"energy", sum.verdict_text(cert.form_verdict[1])}}},
               {"envelope", {{"falsification_runs", fs_sum.points.size()}, {"runs_leaving", sum.runs_leaving},
@@ -237,6 +257,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                 {"energy",
                  {{"holds", cert.volume[1][0]}, {"violated", cert.volume[1][1]}, {"undecided", cert.volume[1][2]}}}}},
               {"falsification", falsification},
+              {"tilt_feasibility", tilt},
               {"partial", sum.partial},
               {"inputs", {{"case", case_path}, {"box_lower", point_json(o.box.lower, o.box)},
                           {"box_upper", point_json(o.box.upper, o.box)}, {"width_limit", o.width_limit},
@@ -298,6 +319,22 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
             << " and undecided on " << pct(cert.volume[1][2]);
   verdict << (sum.partial ? " (PARTIAL: stopped before the paving finished)" : "") << ".";
   rep.paragraph(verdict.str());
+  if (sum.tilt && sum.tilt->is_valid()) {
+    const TiltFeasibility& t = *sum.tilt;
+    std::ostringstream tl;
+    tl << "Tilt limit (SPEC §8): the attitude loop delivers at most a_max = a_g,min·tan(max tilt) = "
+       << format_number(t.a_max, 4) << " m/s² (a_g,min = " << format_number(t.a_g_min, 4)
+       << " m/s² from the input box's smallest thrust); over P, d⁺_x ≤ " << format_number(t.x.dplus_upper, 4)
+       << " and d⁺_y ≤ " << format_number(t.y.dplus_upper, 4) << " m/s². ";
+    if (t.feasible())
+      tl << "Switching gains k_x ≥ " << format_number(t.x.k_min, 4) << ", k_y ≥ " << format_number(t.y.k_min, 4)
+         << " fit under the limit";
+    else
+      tl << t.binding;
+    if (std::isfinite(t.s_en_limit)) tl << "; d⁺ < a_max holds for s_en up to " << format_number(t.s_en_limit, 4);
+    tl << ". The rest of the x and y laws is not bounded here, so this is the necessary part of the condition.";
+    rep.paragraph(tl.str());
+  }
   for (const auto& [name, m] : sum.margins) {
     std::string s = "Margin (" + name + " inequalities): " +
                     (m.all.delta > 0.0 ? "certified for " + box_range_text(m.all.box, o.box) : std::string("none: the nominal point is not certified")) +

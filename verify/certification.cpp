@@ -2,6 +2,7 @@
 // margins and falsification, and the verdicts they give together.
 #include "verify/certification.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -135,6 +136,13 @@ std::string CertificationSummary::brief_report() const {
                   runs_leaving, falsification.points.size());
     s += line;
   }
+  if (tilt && tilt->is_valid()) {
+    std::snprintf(line, sizeof line,
+                  "tilt limit: a_max %.4g m/s², d⁺_x ≤ %.4g, d⁺_y ≤ %.4g m/s² — %s; feasible up to s_en = %.4g\n",
+                  tilt->a_max, tilt->x.dplus_upper, tilt->y.dplus_upper,
+                  tilt->feasible() ? "room for the switching gains" : tilt->binding.c_str(), tilt->s_en_limit);
+    s += line;
+  }
   for (const auto& [name, m] : margins) {
     std::snprintf(line, sizeof line, "margin (%s): delta %.6g — %s\n", name.c_str(), m.all.delta,
                   box_range_text(m.all.box, box).c_str());
@@ -216,6 +224,21 @@ CertificationSummary run_certification(const CertificationOptions& co) {
         m.per_parameter.push_back({co.margin.parameters[0], m.all});
       sum.margins.push_back({name, m});
     }
+  }
+
+  // Feasibility through the tilt limit (SPEC §8), over P.
+  const bool translational = std::any_of(o.channels.begin(), o.channels.end(),
+                                         [](Channel c) { return c == kChX || c == kChY; });
+  if (co.max_tilt && translational && !stop()) {
+    log("certify: tilt feasibility over P (d⁺_x, d⁺_y against a_max, and the largest s_en)");
+    TiltFeasibilityOptions t;
+    t.envelope = o.problem_over(o.box);
+    t.max_tilt = *co.max_tilt;
+    t.margin = co.tilt_margin;
+    t.bound = o.bound;
+    t.bound.interrupt = co.interrupt;
+    t.bound.physical_only = true;
+    sum.tilt = tilt_feasibility(t);
   }
 
   // Falsification over P: the case's requirements and the envelope X.

@@ -15,6 +15,7 @@
 #include "core/status.hpp"
 #include "verify/certify.hpp"
 #include "verify/falsify.hpp"
+#include "verify/tilt_feasibility.hpp"
 
 namespace qcd::verify {
 
@@ -61,6 +62,10 @@ struct CertificationOptions {
   /// The closed loop flown by the falsification (none: no falsification).
   std::optional<FalsifyScenario> scenario;
   std::vector<NamedRequirement> requirements;  ///< the case's; the envelope's is always added
+  /// SPEC §8's tilt feasibility over P (verify/tilt_feasibility.hpp), checked
+  /// when x or y is certified and a tilt limit is given (rad, the controller's).
+  std::optional<double> max_tilt;
+  double tilt_margin = 0.05;
   const std::atomic<bool>* interrupt = nullptr;
   std::function<void(const std::string&)> log;  ///< progress lines (stderr)
 
@@ -76,6 +81,7 @@ struct CertificationSummary {
   ParamBox nominal_box;
   std::vector<NominalChannel> channels;  ///< at p̂, in the order certified
   std::vector<std::pair<std::string, MarginSet>> margins;  ///< "selected", then "seed" and "energy" when both are
+  std::optional<TiltFeasibility> tilt;   ///< over P, when checked
   FalsifyOptions falsification_options;  ///< the search as run: its space is P's parameters (box order)
   FalsifySummary falsification;
   std::size_t envelope_requirement = 0;  ///< index of the envelope's requirement in the falsification

@@ -216,6 +216,9 @@ struct CertifyOptions {
   bool is_valid(std::string* error) const;
   /// The nominal point p̂ (vehicle and the envelope's amplitudes).
   ParamPoint nominal() const;
+  /// The envelope with a box's parameters set (the noise term over
+  /// [0, A_sn], the gust speed over [0, peak]): what d⁺ over that box is taken over.
+  BoundProblem problem_over(const ParamBox& b) const;
 };
 
 struct Certificate {

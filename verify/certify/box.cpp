@@ -82,6 +82,18 @@ ParamPoint beta_minimiser(Channel ch, const ParamBox& b) {
   return p;
 }
 
+BoundProblem CertifyOptions::problem_over(const ParamBox& b) const {
+  BoundProblem p = envelope;
+  for (int j = 0; j < kParamCount; ++j) {
+    if (!enters(j)) continue;
+    if (is_range_param(j))
+      p.set(BoundVar(var_of(j)), 0.0, b.upper[j]);
+    else
+      p.set(BoundVar(var_of(j)), b.lower[j], b.upper[j]);
+  }
+  return p;
+}
+
 ParamPoint CertifyOptions::nominal() const {
   const QuadParams& n = envelope.model.nominal;
   // Vehicle parameters from the controller's vehicle, disturbance scales

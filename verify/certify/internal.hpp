@@ -35,17 +35,7 @@ inline bool stop_requested(const CertifyOptions& o) { return o.interrupt && o.in
 
 /// The envelope with the box's parameters: the noise term ranges over
 /// [0, A_sn] and the gust speed over [0, peak] (sup |d| is monotone in both).
-inline BoundProblem problem_for(const CertifyOptions& o, const ParamBox& b) {
-  BoundProblem p = o.envelope;
-  for (int j = 0; j < kParamCount; ++j) {
-    if (!enters(j)) continue;
-    if (is_range_param(j))
-      p.set(BoundVar(var_of(j)), 0.0, b.upper[j]);
-    else
-      p.set(BoundVar(var_of(j)), b.lower[j], b.upper[j]);
-  }
-  return p;
-}
+inline BoundProblem problem_for(const CertifyOptions& o, const ParamBox& b) { return o.problem_over(b); }
 
 inline Coordinates<double> midpoint_of(const BoundProblem& p) {
   Coordinates<double> z;
