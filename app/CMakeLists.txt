@@ -9,6 +9,7 @@ add_library(qcd_app
   falsify_case.cpp
   falsify_command.cpp
   motor_lag_sweep.cpp
+  report_command.cpp
   requirements_case.cpp
   reproduce_command.cpp
   csv.cpp

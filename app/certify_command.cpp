@@ -490,8 +490,6 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   write_file_atomic(out_dir + "/certificate.json", doc.dump(2) + "\n");
   write_file_atomic(out_dir + "/report.md", rep.markdown());
   write_file_atomic(out_dir + "/index.html", rep.html());
-  const fs::path root = fs::path(out_dir).lexically_normal().parent_path();
-  if (fs::exists(root / "reproduction" / "index.html")) write_top_index(root);
   std::printf("%s", sum.brief_report().c_str());
   return kExitOk;
 }

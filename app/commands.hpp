@@ -2,6 +2,7 @@
 /// One function per `qcd` command; main.cpp only parses arguments and dispatches.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace qcd::app {
 
@@ -15,11 +16,12 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
 
 /// `qcd reproduce [--out DIR] [--cases DIR] [--threads N]`: runs every seed
 /// scenario of cases/paper and writes DIR/reproduction.json (SPEC §10),
-/// DIR/report.md and DIR/index.html, and the top-level index beside DIR.
+/// DIR/report.md and DIR/index.html (nothing outside DIR).
 int run_reproduce(const std::string& out_dir, const std::string& cases_dir, int threads, bool plots = true);
-/// Writes ROOT/index.html linking every known report present under ROOT
-/// (reports/index_page.hpp); `qcd reproduce` calls it for its parent folder.
-void write_top_index(const std::filesystem::path& root);
+/// `qcd report --out DIR REPORT_DIR…` (issue 19): DIR/index.html linking each
+/// report folder with its one-line verdict from the folder's result file.
+/// The only command that writes an index of other commands' outputs.
+int run_report(const std::vector<std::string>& report_dirs, const std::string& out_dir);
 
 /// `qcd bound CASE.yaml --out DIR`: brackets d⁺ per channel (SPEC §8), writes
 /// DIR/bounds.json (SPEC §10) and DIR/bounds.md; Ctrl-C keeps what it has ("partial": true).

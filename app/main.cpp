@@ -4,6 +4,7 @@
 #include <iostream>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -75,6 +76,13 @@ int main(int argc, char** argv) {
   identify->add_option("--data", ident_data, "flight log (CSV)")->required()->check(CLI::ExistingFile);
   identify->add_option("--out", ident_out, "output directory")->required();
 
+  std::vector<std::string> report_dirs;
+  std::string report_out;
+  auto* report = app.add_subcommand(
+      "report", "write DIR/index.html linking report folders written by other commands, each with its verdict");
+  report->add_option("reports", report_dirs, "report folders (each with an index.html and its result file)")->required();
+  report->add_option("--out", report_out, "output directory for index.html")->required();
+
   double frac_order = 0.0, frac_dt = 0.0, frac_tol = 1e-6;
   std::string frac_kind, frac_method;
   auto* fracop = app.add_subcommand(
@@ -123,6 +131,7 @@ int main(int argc, char** argv) {
     if (*falsify) return run_falsify(fals_case, fals_out, !fals_no_plots);
     if (*synthesize) return run_synthesize(synth_case, synth_out, synth_fit);
     if (*identify) return run_identify(ident_case, ident_data, ident_out);
+    if (*report) return run_report(report_dirs, report_out);
   } catch (const InputError& e) {
     std::cerr << "qcd: error: " << e.what() << "\n";
     return kExitBadInput;

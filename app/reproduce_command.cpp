@@ -453,17 +453,9 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   if (!sweep.runs.empty()) write_file_atomic((out_dir / "motor_lag.json").string(), motor_lag_json(sweep).dump(2) + "\n");
   write_file_atomic((out_dir / "report.md").string(), doc.markdown());
   write_file_atomic((out_dir / "index.html").string(), doc.html());
-  write_top_index(out_dir.parent_path().empty() ? fs::path(".") : out_dir.parent_path());
   std::printf("qcd reproduce: %zu scenarios, %zu table cells; wrote %s/reproduction.json, report.md, index.html%s\n",
               scenarios.size(), rows.size(), out_dir.string().c_str(), interrupted ? " (interrupted: partial)" : "");
   return kExitOk;
-}
-
-void write_top_index(const std::filesystem::path& root) {
-  std::vector<reports::IndexEntry> present;
-  for (const auto& e : reports::known_reports())
-    if (std::filesystem::exists(root / e.target)) present.push_back(e);
-  write_file_atomic((root / "index.html").string(), reports::top_index_html(present));
 }
 
 }  // namespace qcd::app

@@ -4,14 +4,6 @@
 
 namespace qcd::reports {
 
-std::vector<IndexEntry> known_reports() {
-  return {
-      {"Reproduction of the seed paper", "reproduction/index.html",
-       "Tables 3 and 4 of Kumar & Dewan cell by cell against our runs, Figs. 4 and 5, the headline claim, SPEC section 9 deviations"},
-      {"Certificate", "certificate/index.html", "stability conditions of SPEC section 8 over the parameter box"},
-  };
-}
-
 std::string top_index_html(const std::vector<IndexEntry>& entries) {
   std::string h = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>qcd reports</title>\n"
                   "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;}li{margin:0.5em 0;}</style>"

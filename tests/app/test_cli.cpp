@@ -3,7 +3,10 @@
 // message naming the path, exit 2, before any work and with nothing written.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <iterator>
+#include <vector>
 #include <cmath>
 #include <filesystem>
 #include <bit>
@@ -90,6 +93,82 @@ TEST(Cli, WrittenNumbersAreShortestAndReadBackBitIdentical) {
   const std::string yaml = qcd::app::gains_yaml(gains, "test");
   EXPECT_NE(yaml.find("kd: 0.33,"), std::string::npos) << yaml;
   EXPECT_EQ(yaml.find("0.33000000000000002"), std::string::npos) << yaml;
+}
+
+}  // namespace
+
+namespace {
+
+void write_text(const fs::path& file, const std::string& text) {
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << text;
+}
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(Cli, ReportIndexesFoldersWithTheVerdictOfTheirResultFiles) {
+  // Two report folders whose result files are written here by hand, so the
+  // expected one-liners follow from their fields alone.
+  const fs::path dir = fresh_dir("cli_report");
+  write_text(dir / "runs" / "cert" / "index.html", "<html></html>");
+  write_text(dir / "runs" / "cert" / "certificate.json",
+             R"({"verdict": "holds, envelope violated", "partial": false,
+                 "volume_by_form": {"seed": {"holds": 0.25}, "energy": {"holds": 0.75}},
+                 "tilt_feasibility": {"feasible": false}})");
+  write_text(dir / "runs" / "fals" / "index.html", "<html></html>");
+  write_text(dir / "runs" / "fals" / "falsification.json",
+             R"({"requirements": {"settle_x": {"counterexample": true}, "tilt": {"counterexample": false}},
+                 "simulations": 42, "partial": true})");
+  const fs::path out = dir / "site";
+  const auto r = run_qcd("report --out " + out.string() + " " + (dir / "runs" / "cert").string() + " " +
+                         (dir / "runs" / "fals").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string html = read_text(out / "index.html");
+  EXPECT_NE(html.find("href=\"../runs/cert/index.html\""), std::string::npos) << html;
+  EXPECT_NE(html.find("href=\"../runs/fals/index.html\""), std::string::npos) << html;
+  EXPECT_NE(html.find("verdict holds, envelope violated; energy form holds on 75 % of P, seed form on 25 %; "
+                      "tilt limit: no gains can hold"),
+            std::string::npos)
+      << html;
+  EXPECT_NE(html.find("counterexamples to 1 of 2 requirements (settle_x) in 42 simulations (PARTIAL"),
+            std::string::npos)
+      << html;
+  // Nothing but the index was written.
+  std::size_t files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(out)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u);
+}
+
+TEST(Cli, ReportRefusesAFolderThatIsNoReport) {
+  const fs::path dir = fresh_dir("cli_report_bad");
+  fs::create_directories(dir / "empty");
+  const auto r = run_qcd("report --out " + (dir / "site").string() + " " + (dir / "empty").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("empty: not a qcd report folder (no index.html)"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "site"));
+  write_text(dir / "other" / "index.html", "<html></html>");
+  const auto s = run_qcd("report --out " + (dir / "site").string() + " " + (dir / "other").string());
+  EXPECT_EQ(s.status, 2) << s.output;
+  EXPECT_NE(s.output.find("other: no qcd result file"), std::string::npos) << s.output;
+  EXPECT_FALSE(fs::exists(dir / "site"));
+}
+
+TEST(Cli, NoCommandWritesBesideItsOutputFolder) {
+  // qcd falsify (a short search) into DIR/out leaves DIR with out alone,
+  // even when DIR already holds an index.html of the user's.
+  const fs::path dir = fresh_dir("cli_no_outside");
+  write_text(dir / "index.html", "mine");
+  const std::string c = std::string(QCD_SOURCE_DIR) + "/tests/verify/cases/falsify_gentle.yaml";
+  const auto r = run_qcd("falsify " + c + " --no-plots --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::vector<std::string> entries;
+  for (const auto& e : fs::directory_iterator(dir)) entries.push_back(e.path().filename().string());
+  std::sort(entries.begin(), entries.end());
+  EXPECT_EQ(entries, (std::vector<std::string>{"index.html", "out"}));
+  EXPECT_EQ(read_text(dir / "index.html"), "mine");
 }
 
 }  // namespace

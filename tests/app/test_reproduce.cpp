@@ -335,7 +335,7 @@ TEST(Reproduce, WritesEveryCellOfTheSeedTables) {
   EXPECT_TRUE(found4 && found3);
   EXPECT_TRUE(fs::exists(out + "/reproduction/report.md"));
   EXPECT_TRUE(fs::exists(out + "/reproduction/index.html"));
-  EXPECT_TRUE(fs::exists(out + "/index.html"));
+  EXPECT_FALSE(fs::exists(out + "/index.html"));  // nothing beside --out: `qcd report` writes the index (issue 19)
   const std::string md = slurp(out + "/reproduction/report.md");
   EXPECT_NE(md.find("27.9"), std::string::npos);
   EXPECT_NE(md.find("Deviations from the seed"), std::string::npos);

@@ -166,8 +166,12 @@ TEST(CertifyCli, HoldsWithTheEnvelopeLeftSaysSo) {
 TEST(CertifyCli, SmallCaseWritesTheCertificateAndARenderableReport) {
   const fs::path dir = scratch("small"), file = dir / "small.yaml", out = dir / "out";
   write(file, small_case("{Jxx: {relative: 0.2}, s_en: [0.5, 1.0]}", kPsiGains));
+  // A reproduction beside the output: certify used to rewrite DIR/../index.html then (issue 19).
+  fs::create_directories(dir / "reproduction");
+  write(dir / "reproduction" / "index.html", "<html></html>");
   const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "index.html"));  // nothing written beside --out
   const nlohmann::json j = nlohmann::json::parse(read(out / "certificate.json"));
   // SPEC §10 shape.
   for (const char* key : {"verdict", "channels", "boxes", "margin"}) EXPECT_TRUE(j.contains(key)) << key;

@@ -1,0 +1,124 @@
+// `qcd report --out DIR REPORT_DIR…` (issue 19): the top index that links
+// report folders written by other commands, each with its one-line verdict
+// read from the folder's result file. No other command writes outside its
+// own --out; this one writes DIR/index.html only.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/commands.hpp"
+#include "app/csv.hpp"
+#include "app/errors.hpp"
+#include "reports/document.hpp"
+#include "reports/index_page.hpp"
+
+namespace qcd::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using reports::format_number;
+
+json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": not a readable result file (" + e.what() + ")");
+  }
+}
+
+std::string percent(double v) { return format_number(100.0 * v, 3) + " %"; }
+
+/// Title and verdict of a report folder from the result file it holds.
+reports::IndexEntry describe(const fs::path& dir) {
+  reports::IndexEntry e;
+  if (fs::exists(dir / "certificate.json")) {
+    const json j = read_json(dir / "certificate.json");
+    e.title = "Certificate";
+    e.description = "verdict " + j.value("verdict", std::string("?"));
+    if (j.contains("volume_by_form"))
+      e.description += "; energy form holds on " + percent(j["volume_by_form"]["energy"].value("holds", 0.0)) +
+                       " of P, seed form on " + percent(j["volume_by_form"]["seed"].value("holds", 0.0));
+    if (j.contains("tilt_feasibility") && j["tilt_feasibility"].is_object() &&
+        j["tilt_feasibility"].contains("feasible"))
+      e.description += j["tilt_feasibility"]["feasible"].get<bool>() ? "; tilt limit: room for the switching gains"
+                                                                     : "; tilt limit: no gains can hold";
+  } else if (fs::exists(dir / "falsification.json")) {
+    const json j = read_json(dir / "falsification.json");
+    e.title = "Falsification";
+    std::vector<std::string> broken;
+    std::size_t n = 0;
+    for (const auto& [name, q] : j["requirements"].items()) {
+      ++n;
+      if (q.value("counterexample", false)) broken.push_back(name);
+    }
+    std::string list;
+    for (const auto& b : broken) list += (list.empty() ? "" : ", ") + b;
+    e.description = broken.empty() ? "no counterexample to " + std::to_string(n) + " requirements"
+                                   : "counterexamples to " + std::to_string(broken.size()) + " of " +
+                                         std::to_string(n) + " requirements (" + list + ")";
+    e.description += " in " + std::to_string(j.value("simulations", 0L)) + " simulations";
+  } else if (fs::exists(dir / "reproduction.json")) {
+    const json j = read_json(dir / "reproduction.json");
+    e.title = "Reproduction of the seed paper";
+    std::size_t ours = 0;
+    for (const auto& c : j) ours += !c["ours"].is_null();
+    e.description = std::to_string(j.size()) + " published table cells, " + std::to_string(ours) +
+                    " with our value beside the seed's (SPEC §9 deviations listed)";
+  } else if (fs::exists(dir / "bounds.json")) {
+    const json j = read_json(dir / "bounds.json");
+    e.title = "Worst-case disturbance bound";
+    std::string list;
+    for (const auto& [ch, c] : j["channels"].items())
+      list += (list.empty() ? "" : ", ") + ch + " ≤ " + format_number(c.value("upper", 0.0), 4);
+    e.description = "d⁺ " + list;
+  } else if (fs::exists(dir / "identification.json")) {
+    e.title = "Identification";
+    e.description = "vehicle parameters fitted to a flight log";
+  } else if (fs::exists(dir / "synthesis.json")) {
+    const json j = read_json(dir / "synthesis.json");
+    e.title = "Gain synthesis";
+    e.description = "cost " + format_number(j.value("initial_cost", 0.0), 4) + " → " +
+                    format_number(j.value("final_cost", 0.0), 4);
+  } else {
+    throw InputError(dir.string() + ": no qcd result file (certificate.json, falsification.json, reproduction.json, "
+                                    "bounds.json, identification.json or synthesis.json)");
+  }
+  for (const char* f : {"certificate.json", "falsification.json", "synthesis.json", "bounds.json"})
+    if (fs::exists(dir / f)) {
+      const json j = read_json(dir / f);
+      if (j.is_object() && j.value("partial", false)) e.description += " (PARTIAL: the run was stopped)";
+      break;
+    }
+  return e;
+}
+
+}  // namespace
+
+int run_report(const std::vector<std::string>& report_dirs, const std::string& out_dir) {
+  if (report_dirs.empty()) throw InputError("qcd report: no report folder given (qcd report --out DIR REPORT_DIR...)");
+  std::vector<reports::IndexEntry> entries;
+  const fs::path out = fs::absolute(out_dir).lexically_normal();
+  for (const std::string& d : report_dirs) {
+    const fs::path dir = fs::absolute(d).lexically_normal();
+    if (!fs::is_directory(dir)) throw InputError(d + ": not a folder");
+    if (!fs::exists(dir / "index.html")) throw InputError(d + ": not a qcd report folder (no index.html)");
+    reports::IndexEntry e = describe(dir);
+    e.target = (fs::relative(dir, out) / "index.html").generic_string();
+    entries.push_back(e);
+  }
+  ensure_output_dir(out_dir);  // after every input is read
+  write_file_atomic((fs::path(out_dir) / "index.html").string(), reports::top_index_html(entries));
+  std::printf("qcd report: %zu reports; wrote %s/index.html\n", entries.size(), out_dir.c_str());
+  for (const auto& e : entries) std::printf("  %s: %s\n", e.title.c_str(), e.description.c_str());
+  return kExitOk;
+}
+
+}  // namespace qcd::app
