@@ -95,22 +95,34 @@ TEST(FalsifyCli, SameFileTwiceAndForOneOrTwoThreads) {
   EXPECT_EQ(a, c);
 }
 
+/// Whether each searched dimension of a falsification.json is differentiable, by name.
+std::map<std::string, bool> differentiable_dimensions(const json& j) {
+  std::map<std::string, bool> out;
+  for (const auto& d : j["space"]) out[d["name"].get<std::string>()] = d["differentiable"].get<bool>();
+  return out;
+}
+
+/// The gentle case with `disturbances` and extra `space` lines, a 4-point screen and 8 simulations.
+std::string short_variant(const std::string& dir, const std::string& disturbances, const std::string& space) {
+  return variant(kSource + "/tests/verify/cases/falsify_gentle.yaml",
+                 {{"disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}", disturbances},
+                  {"    m: {relative: 0.02}\n", "    m: {relative: 0.02}\n" + space},
+                  {"screen: 6", "screen: 4"},
+                  {"budget: {simulations: 20, seconds: 120}", "budget: {simulations: 8, seconds: 120}"}},
+                 dir + "/case.yaml");
+}
+
 TEST(FalsifyCli, GustHeadingAndPeakAreSearched) {
   const std::string dir = fresh_dir("falsify_gust");
-  const std::string c = variant(
-      kSource + "/tests/verify/cases/falsify_gentle.yaml",
-      {{"disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}",
-        "disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1,\n"
-        "               gust: {enabled: true, peak: 2.0, start: 9.0, ramp: 1.0, direction: [1, 0, 0], drag: 0.3}}"},
-       {"    m: {relative: 0.02}\n", "    m: {relative: 0.02}\n    wind: [0, 3]\n    gust_heading: [0, 360]\n"},
-       {"screen: 6", "screen: 4"},
-       {"budget: {simulations: 20, seconds: 120}", "budget: {simulations: 8, seconds: 120}"}},
-      dir + "/case.yaml");
+  const std::string c = short_variant(
+      dir,
+      "disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1,\n"
+      "               gust: {enabled: true, peak: 2.0, start: 9.0, ramp: 1.0, direction: [1, 0, 0], drag: 0.3}}",
+      "    wind: [0, 3]\n    gust_heading: [0, 360]\n");
   const auto r = run_qcd("falsify " + c + " --no-plots --out " + dir + "/out");
   ASSERT_EQ(r.status, 0) << r.output;
   const json j = json::parse(slurp(dir + "/out/falsification.json"));
-  std::map<std::string, bool> differentiable;
-  for (const auto& d : j["space"]) differentiable[d["name"].get<std::string>()] = d["differentiable"].get<bool>();
+  const std::map<std::string, bool> differentiable = differentiable_dimensions(j);
   EXPECT_TRUE(differentiable.at("wind"));
   EXPECT_FALSE(differentiable.at("gust_heading"));  // searched by the screen only
   for (const auto& [name, q] : j["requirements"].items()) {
@@ -125,20 +137,14 @@ TEST(FalsifyCli, PhasesOfThePeriodicTermsAreSearched) {
   // The external and aerodynamic terms on, their phases searched over a
   // full turn each; both are differentiable dimensions (SPEC §11 as built).
   const std::string dir = fresh_dir("falsify_phases");
-  const std::string c = variant(
-      kSource + "/tests/verify/cases/falsify_gentle.yaml",
-      {{"disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}",
-        "disturbances: {aero_amplitude: 0.5, sensor_amplitude: 0, external_scale: 0.05, seed: 1,\n"
-        "               external_phase: 1.0}"},
-       {"    m: {relative: 0.02}\n", "    m: {relative: 0.02}\n    ext_phase: [0, 6.283]\n    aero_phase: [0, 6.283]\n"},
-       {"screen: 6", "screen: 4"},
-       {"budget: {simulations: 20, seconds: 120}", "budget: {simulations: 8, seconds: 120}"}},
-      dir + "/case.yaml");
+  const std::string c = short_variant(
+      dir, "disturbances: {aero_amplitude: 0.5, sensor_amplitude: 0, external_scale: 0.05, seed: 1,\n"
+           "               external_phase: 1.0}",
+      "    ext_phase: [0, 6.283]\n    aero_phase: [0, 6.283]\n");
   const auto r = run_qcd("falsify " + c + " --no-plots --out " + dir + "/out");
   ASSERT_EQ(r.status, 0) << r.output;
   const json j = json::parse(slurp(dir + "/out/falsification.json"));
-  std::map<std::string, bool> differentiable;
-  for (const auto& d : j["space"]) differentiable[d["name"].get<std::string>()] = d["differentiable"].get<bool>();
+  const std::map<std::string, bool> differentiable = differentiable_dimensions(j);
   EXPECT_TRUE(differentiable.at("ext_phase"));
   EXPECT_TRUE(differentiable.at("aero_phase"));
   for (const auto& [name, q] : j["requirements"].items())
