@@ -43,6 +43,7 @@ include(GNUInstallDirs)
 add_subdirectory(core)
 add_subdirectory(verify)
 add_subdirectory(design)
+add_subdirectory(loop)
 add_subdirectory(reports)
 add_subdirectory(app)
 

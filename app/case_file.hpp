@@ -47,7 +47,7 @@ struct Case {
 /// gains a section). A key that is neither is an error.
 inline const std::vector<std::string> kSectionKeys = {
     "trajectory", "disturbances", "gains", "scenarios", "synthesis", "fit",
-    "identification", "bound", "certify", "falsification", "seed", "reproduction", "requirements"};
+    "identification", "bound", "certify", "falsification", "seed", "reproduction", "requirements", "design"};
 
 /// Throws InputError unless the case has a closed-loop controller; `purpose`
 /// ends the message ("whose gains are certified", "to falsify").

@@ -1,4 +1,6 @@
 #include "app/certify_case.hpp"
+#include "app/requirements_case.hpp"
+#include "app/falsify_case.hpp"
 
 #include <filesystem>
 #include <tuple>
@@ -113,6 +115,17 @@ CertifyCase load_certify_case(const std::string& path) {
   std::string why;
   if (!o.is_valid(&why)) throw InputError(path + ": certify: " + why);
   return cc;
+}
+
+verify::CertificationOptions certification_options(const CertifyCase& cc) {
+  verify::CertificationOptions co;
+  co.paving = cc.options;
+  co.margin = cc.margin;
+  co.falsification = cc.falsification;
+  if (cc.falsification.points > 0 || !cc.margin.parameters.empty()) co.scenario = falsify_scenario(cc.simulation);
+  for (const auto& q : read_requirements(cc.simulation).list) co.requirements.push_back({q.name, q.formula});
+  if (cc.simulation.closed_loop) co.max_tilt = cc.simulation.closed_loop->controller.max_tilt;
+  return co;
 }
 
 }  // namespace qcd::app

@@ -43,4 +43,9 @@ struct CertifyCase {
 
 CertifyCase load_certify_case(const std::string& path);
 
+/// What `qcd certify` runs for a loaded case: the paving, margins, the
+/// falsification over P of the case's requirements (and the envelope), and
+/// the tilt feasibility at the controller's tilt limit.
+verify::CertificationOptions certification_options(const CertifyCase& c);
+
 }  // namespace qcd::app

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/certificate_json.hpp"
 #include "app/certify_case.hpp"
 #include "app/closed_loop_case.hpp"
 #include "app/commands.hpp"
@@ -114,35 +115,10 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
 
 }  // namespace
 
-int run_certify(const std::string& case_path, const std::string& out_dir) {
-  const CertifyCase cc = load_certify_case(case_path);
-  CertificationOptions co;
-  co.paving = cc.options;
-  co.margin = cc.margin;
-  co.falsification = cc.falsification;
-  if (cc.falsification.points > 0 || !cc.margin.parameters.empty()) co.scenario = falsify_scenario(cc.simulation);
-  for (const auto& q : read_requirements(cc.simulation).list) co.requirements.push_back({q.name, q.formula});
-  if (cc.simulation.closed_loop) co.max_tilt = cc.simulation.closed_loop->controller.max_tilt;
-  ensure_output_dir(out_dir);  // after every input is read, before any work
-  std::optional<SigintScope> sigint(std::in_place);
-  co.interrupt = &interrupt_flag();
-  co.paving.interrupt = co.interrupt;
-  co.paving.progress = [](const CertifyProgress& p) {
-    std::fprintf(stderr, "certify: %ld boxes, volume holds %.4f violated %.4f undecided %.4f, %.1f s\n", p.boxes,
-                 p.holds, p.violated, p.undecided, p.seconds);
-  };
-  co.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
-  const CertificationSummary sum = run_certification(co);
-  sigint.reset();
-  if (sum.certificate.boxes.empty()) {
-    std::fprintf(stderr, "qcd certify: %s\n", sum.message.c_str());
-    return 1;
-  }
-  if (sum.falsification.status() == Termination::invalid_options)
-    std::fprintf(stderr, "certify: no falsification: %s\n", sum.falsification.message.c_str());
+nlohmann::json certificate_json(const verify::CertificationSummary& sum, const verify::CertificationOptions& co,
+                                const std::string& case_path) {
   const CertifyOptions& o = co.paving;
   const Certificate& cert = sum.certificate;
-
   // certificate.json
   json channels = json::object();
   for (const NominalChannel& n : sum.channels) {
@@ -242,7 +218,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   } else if (sum.tilt) {
     tilt = {{"message", sum.tilt->message}};
   }
-  json doc = {{"verdict", sum.verdict()},
+  return {{"verdict", sum.verdict()},
               {"verdict_by_form", {{"seed", sum.verdict_text(cert.form_verdict[0])}, {"energy", sum.verdict_text(cert.form_verdict[1])}}},
               {"envelope", {{"falsification_runs", fs_sum.points.size()}, {"runs_leaving", sum.runs_leaving},
                             {"first_exit", first_exit}}},
@@ -272,6 +248,34 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
               // (the paving is deterministic: width limit and box budgets;
               // the falsification: its simulation budget).
               {"wall_seconds", cert.seconds}};
+}
+
+int run_certify(const std::string& case_path, const std::string& out_dir) {
+  const CertifyCase cc = load_certify_case(case_path);
+  CertificationOptions co = certification_options(cc);
+  ensure_output_dir(out_dir);  // after every input is read, before any work
+  std::optional<SigintScope> sigint(std::in_place);
+  co.interrupt = &interrupt_flag();
+  co.paving.interrupt = co.interrupt;
+  co.paving.progress = [](const CertifyProgress& p) {
+    std::fprintf(stderr, "certify: %ld boxes, volume holds %.4f violated %.4f undecided %.4f, %.1f s\n", p.boxes,
+                 p.holds, p.violated, p.undecided, p.seconds);
+  };
+  co.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  const CertificationSummary sum = run_certification(co);
+  sigint.reset();
+  if (sum.certificate.boxes.empty()) {
+    std::fprintf(stderr, "qcd certify: %s\n", sum.message.c_str());
+    return 1;
+  }
+  if (sum.falsification.status() == Termination::invalid_options)
+    std::fprintf(stderr, "certify: no falsification: %s\n", sum.falsification.message.c_str());
+  const CertifyOptions& o = co.paving;
+  const Certificate& cert = sum.certificate;
+
+  json doc = certificate_json(sum, co, case_path);
+  const FalsifySummary& fs_sum = sum.falsification;
+  const FalsifyOptions& fo = sum.falsification_options;
 
   // Report
   fs::create_directories(out_dir);

@@ -36,6 +36,11 @@ int run_certify(const std::string& case_path, const std::string& out_dir);
 /// DIR/report.md and DIR/index.html. Ctrl-C keeps the best so far ("partial").
 int run_falsify(const std::string& case_path, const std::string& out_dir, bool plots = true);
 
+/// `qcd design CASE.yaml --out DIR` (issue 17): SPEC §12's certified design loop; writes
+/// DIR/gains.yaml, DIR/certificate.json, DIR/falsification.json, DIR/design.json, DIR/report.md
+/// and DIR/index.html. Ctrl-C keeps the best certified gains so far, or none ("partial").
+int run_design(const std::string& case_path, const std::string& out_dir);
+
 /// `qcd synthesize CASE.yaml --out DIR [--fit DATA.csv]` (issue 5): gain synthesis over the
 /// case's scenarios, or (with DATA.csv) fitting gains and orders to a recorded response;
 /// writes DIR/gains.yaml, DIR/report.md, DIR/index.html and DIR/synthesis.json (fit.json).

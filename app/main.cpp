@@ -57,6 +57,15 @@ int main(int argc, char** argv) {
   falsify->add_option("--out", fals_out, "output directory")->required();
   falsify->add_flag("--no-plots", fals_no_plots, "skip the SVG figures");
 
+  std::string design_case, design_out;
+  auto* design = app.add_subcommand(
+      "design", "the certified design loop of SPEC 12: gains certified over the box and falsification-clean: "
+                "DIR/design.json, DIR/gains.yaml");
+  design->add_option("case", design_case, "case file (YAML) with 'bound', 'certify', 'scenarios' and 'synthesis'")
+      ->required()
+      ->check(CLI::ExistingFile);
+  design->add_option("--out", design_out, "output directory")->required();
+
   std::string synth_case, synth_out, synth_fit;
   auto* synthesize = app.add_subcommand(
       "synthesize", "optimise controller gains (and fractional orders) over the case's scenarios: DIR/gains.yaml, DIR/report.md");
@@ -130,6 +139,7 @@ int main(int argc, char** argv) {
     if (*certify) return run_certify(cert_case, cert_out);
     if (*falsify) return run_falsify(fals_case, fals_out, !fals_no_plots);
     if (*synthesize) return run_synthesize(synth_case, synth_out, synth_fit);
+    if (*design) return run_design(design_case, design_out);
     if (*identify) return run_identify(ident_case, ident_data, ident_out);
     if (*report) return run_report(report_dirs, report_out);
   } catch (const InputError& e) {

@@ -195,7 +195,9 @@ TEST(WorstCaseBound, PhasesOfThePeriodicTermsAreCoordinates) {
     EXPECT_LE(c.lower, expected + 1e-12);
     EXPECT_GE(c.upper, expected - 1e-12);
     EXPECT_LE(c.gap, 1e-3);
-    if (c.channel == kChX) EXPECT_NEAR(c.witness[kVarExtPhase], 2.0, 1e-6);
+    if (c.channel == kChX) {
+      EXPECT_NEAR(c.witness[kVarExtPhase], 2.0, 1e-6);
+    }
   }
 }
 

@@ -23,17 +23,9 @@ using qcd::testing::slurp;
 
 const std::string kSource = QCD_SOURCE_DIR;
 
-/// The file with each (from, to) replacement applied once (the test's variants of shipped cases).
 std::string variant(const std::string& path, const std::vector<std::pair<std::string, std::string>>& edits,
                     const std::string& out) {
-  std::string text = slurp(path);
-  for (const auto& [from, to] : edits) {
-    const auto at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    if (at != std::string::npos) text.replace(at, from.size(), to);
-  }
-  std::ofstream(out) << text;
-  return out;
+  return qcd::testing::edited_copy(path, edits, out);
 }
 
 /// falsification.json without its wall-clock field.

@@ -1,0 +1,30 @@
+#pragma once
+/// A design case (issue 17): a certify case (vehicle, controller with the
+/// starting gains, trajectory, disturbances, requirements, `bound` with X and
+/// U, `certify` with P) plus the synthesis's `scenarios` and `synthesis`
+/// sections (app/synthesize_case.hpp: which gains are free and their bounds)
+/// and
+///
+///   design:
+///     form: energy        # or seed: the §8 inequalities the synthesis keeps
+///     margin: 0.05        # k ≥ (1 + margin)·d⁺/min β over P
+///     max_rounds: 3
+///     envelope_growth: 1.25
+///
+/// Errors are InputError naming file, line and key.
+#include <string>
+
+#include "app/certify_case.hpp"
+#include "loop/design_loop.hpp"
+
+namespace qcd::app {
+
+struct DesignCase {
+  std::string path, name;
+  CertifyCase certify;
+  loop::DesignLoopOptions options;
+};
+
+DesignCase load_design_case(const std::string& path);
+
+}  // namespace qcd::app

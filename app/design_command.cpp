@@ -1,0 +1,213 @@
+// `qcd design CASE.yaml --out DIR` (issue 17): loads a design case, runs
+// loop::design_loop (SPEC §12's rounds) and writes DIR/gains.yaml,
+// DIR/certificate.json, DIR/falsification.json, DIR/design.json (SPEC §10),
+// DIR/report.md and DIR/index.html. Ctrl-C keeps the best certified gains so
+// far (or none), marked "partial".
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "app/certificate_json.hpp"
+#include "app/closed_loop_case.hpp"
+#include "app/commands.hpp"
+#include "app/csv.hpp"
+#include "app/design_case.hpp"
+#include "app/gains_file.hpp"
+#include "app/interrupt.hpp"
+#include "reports/document.hpp"
+
+namespace qcd::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using reports::format_number;
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string g(double v) { return std::isfinite(v) ? format_number(v, 4) : "—"; }
+
+json per_channel(const std::array<double, kChannelCount>& v) {
+  json j = json::object();
+  for (int c = 0; c < kChannelCount; ++c)
+    if (std::isfinite(v[std::size_t(c)])) j[std::string(kChannelNames[std::size_t(c)])] = v[std::size_t(c)];
+  return j;
+}
+
+std::string slug(const std::string& name) {
+  std::string s;
+  for (char ch : name) s += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+  return s;
+}
+
+/// SPEC §12's falsification.json of the final round's search over P, with
+/// each counterexample's trajectory written beside it.
+json falsification_json(const verify::CertificationSummary& cs, const std::string& out_dir) {
+  const verify::FalsifySummary& fs_sum = cs.falsification;
+  const verify::FalsifyOptions& fo = cs.falsification_options;
+  json reqs = json::object();
+  for (const verify::RequirementOutcome& q : fs_sum.requirements) {
+    json j = {{"formula", q.formula}, {"worst_robustness", num(q.worst)}, {"counterexample", q.counterexample},
+              {"point", nullptr}, {"trajectory", nullptr}};
+    if (!std::isfinite(q.worst)) j["worst_robustness_text"] = q.worst < 0 ? "-inf" : "+inf";
+    if (!fs_sum.points.empty()) {
+      const verify::FalsifyPoint& p = fs_sum.points[q.point];
+      json point = json::object();
+      for (std::size_t k = 0; k < fo.space.size(); ++k)
+        if (fo.space[k].upper > fo.space[k].lower) point[fo.space[k].name()] = p.x[k];
+      j["point"] = point;
+      if (q.counterexample) {
+        ClosedLoopRecord record;
+        verify::record_at(fo, p.x, &record);
+        const std::string rel = "counterexamples/" + slug(q.name) + "/trajectory.csv";
+        fs::create_directories(fs::path(out_dir) / "counterexamples" / slug(q.name));
+        write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), closed_loop_rows(record)));
+        j["trajectory"] = rel;
+      }
+    }
+    reqs[q.name] = j;
+  }
+  return {{"requirements", reqs},
+          {"simulations", fs_sum.simulations},
+          {"jet_simulations", fs_sum.jet_simulations},
+          {"termination", std::string(termination_name(fs_sum.termination))},
+          {"partial", fs_sum.partial()},
+          {"plant", plant_description(fo.scenario.plant)},
+          {"seconds", fs_sum.seconds}};
+}
+
+}  // namespace
+
+int run_design(const std::string& case_path, const std::string& out_dir) {
+  const DesignCase dc = load_design_case(case_path);
+  loop::DesignLoopOptions o = dc.options;
+  ensure_output_dir(out_dir);  // after every input is read, before any work
+  std::optional<SigintScope> sigint(std::in_place);
+  o.interrupt = &interrupt_flag();
+  o.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  o.synthesis.progress = true;
+  const loop::DesignLoopSummary sum = loop::design_loop(o);
+  sigint.reset();
+  if (!sum.is_valid()) {
+    std::fprintf(stderr, "qcd design: %s: %s\n", case_path.c_str(), sum.message.c_str());
+    return kExitBadInput;
+  }
+  fs::create_directories(out_dir);
+
+  // gains.yaml: the loop's gains — never presented as certified when they are not.
+  const bool write_gains = !sum.partial() || sum.final_certified;
+  if (write_gains) {
+    std::string comment = "qcd design " + case_path + ": " + sum.status_text() +
+                          (sum.partial() ? " (PARTIAL: interrupted)" : "") + "; gains of round " +
+                          std::to_string(sum.final_round) +
+                          (sum.final_certified ? ", certified over P" : ", NOT certified over P");
+    if (!sum.achieved && !sum.binding.empty()) comment += "\n" + sum.binding;
+    comment += "\ndrop-in for a case: put this 'gains:' mapping under 'controller:'";
+    write_file_atomic(out_dir + "/gains.yaml", gains_yaml(sum.final.gains, comment));
+  }
+  const bool certified_round = sum.final_round > 0 && !sum.certification.certificate.boxes.empty();
+  if (certified_round) {
+    write_file_atomic(out_dir + "/certificate.json",
+                      certificate_json(sum.certification, sum.certification_options, case_path).dump(1) + "\n");
+    write_file_atomic(out_dir + "/falsification.json", falsification_json(sum.certification, out_dir).dump(1) + "\n");
+  }
+
+  // design.json (SPEC §12).
+  json rounds = json::array();
+  for (const loop::DesignRound& r : sum.rounds) {
+    json tilt = nullptr;
+    if (r.tilt && r.tilt->is_valid())
+      tilt = {{"a_max", r.tilt->a_max}, {"feasible", r.tilt->feasible()}, {"s_en_limit", num(r.tilt->s_en_limit)},
+              {"binding", r.tilt->binding.empty() ? json(nullptr) : json(r.tilt->binding)}};
+    rounds.push_back({{"d_plus", per_channel(r.d_plus_upper)},
+                      {"d_plus_lower", per_channel(r.d_plus_lower)},
+                      {"k_required", per_channel(r.k_required)},
+                      {"tilt", tilt},
+                      {"cost", r.synthesized ? json(r.cost_after) : json(nullptr)},
+                      {"cost_before", r.synthesized ? json(r.cost_before) : json(nullptr)},
+                      {"synthesis", r.synthesis_termination},
+                      {"certificate", r.verdict.empty() ? json(nullptr) : json(r.verdict)},
+                      {"certified_fraction", r.verdict.empty() ? json(nullptr) : json(r.certified_fraction)},
+                      {"counterexamples", r.counterexamples},
+                      {"envelope_grown", r.grown}});
+  }
+  const json doc = {{"status", sum.status_text()},
+                    {"binding", sum.achieved || sum.binding.empty() ? json(nullptr) : json(sum.binding)},
+                    {"rounds", rounds},
+                    {"gains", write_gains ? json("gains.yaml") : json(nullptr)},
+                    {"gains_round", sum.final_round},
+                    {"gains_certified", sum.final_certified},
+                    {"certificate", certified_round ? json("certificate.json") : json(nullptr)},
+                    {"falsification", certified_round ? json("falsification.json") : json(nullptr)},
+                    {"form", o.form == loop::LoopForm::energy ? "energy" : "seed"},
+                    {"margin", o.margin},
+                    {"inputs_assumed",
+                     "U is the case's input box (bound.inputs): assumed by d⁺, not derived from the gains and not "
+                     "checked by the falsification, which checks the state envelope X"},
+                    {"partial", sum.partial()},
+                    {"inputs", {{"case", case_path}, {"max_rounds", o.max_rounds},
+                                {"envelope_growth", o.envelope_growth}}},
+                    // The only field that differs between two runs of the same case.
+                    {"wall_seconds", sum.seconds}};
+  write_file_atomic(out_dir + "/design.json", doc.dump(1) + "\n");
+
+  // Report: the verdict in one sentence first.
+  reports::Document rep("Design — " + dc.name);
+  std::string verdict = "Verdict: " + sum.status_text();
+  if (sum.achieved)
+    verdict += " in round " + std::to_string(sum.final_round) +
+               ": the designed gains are certified on all of P and the falsification found no counterexample in " +
+               std::to_string(sum.certification.falsification.simulations) + " simulations";
+  else if (!sum.binding.empty())
+    verdict += " — " + sum.binding;
+  verdict += sum.partial() ? " (PARTIAL: interrupted; " +
+                                 std::string(sum.final_certified ? "the best certified gains so far are written)"
+                                                                 : "no certified gains, none written)")
+                           : "";
+  rep.paragraph(verdict + ".");
+  rep.paragraph("Each round: d⁺ over P × X × U by interval branch-and-bound; synthesis with k ≥ (1 + margin)·d⁺/min β "
+                "over P (" + std::string(o.form == loop::LoopForm::energy ? "energy form" : "seed form, with λ") +
+                ") and, for x and y, k ≤ a_max; certification and falsification over P; a run that leaves X grows "
+                "it. U is the case's input box: assumed by d⁺, not derived from the gains and not checked by the "
+                "falsification (which checks X).");
+  std::vector<std::vector<std::string>> rows;
+  for (const loop::DesignRound& r : sum.rounds) {
+    std::string dp, cx, grown;
+    for (int c = 0; c < kChannelCount; ++c)
+      if (std::isfinite(r.d_plus_upper[std::size_t(c)]))
+        dp += (dp.empty() ? "" : ", ") + std::string(kChannelNames[std::size_t(c)]) + " " +
+              g(r.d_plus_upper[std::size_t(c)]);
+    for (const auto& n : r.counterexamples) cx += (cx.empty() ? "" : ", ") + n;
+    for (const auto& s : r.grown) grown += (grown.empty() ? "" : "; ") + s;
+    rows.push_back({std::to_string(r.index), dp,
+                    r.synthesized ? g(r.cost_before) + " → " + g(r.cost_after) : "—",
+                    r.verdict.empty() ? "—" : r.verdict + " (" + g(100.0 * r.certified_fraction) + " %)",
+                    cx.empty() ? "none" : cx, grown.empty() ? "—" : grown});
+  }
+  rep.heading(2, "Rounds");
+  rep.table({"round", "d⁺ upper (rad/s², m/s²)", "cost", "certificate (holds on % of P)", "counterexamples",
+             "X grown"},
+            rows);
+  rep.heading(2, "Gains");
+  std::vector<std::vector<std::string>> grows;
+  for (int c = 0; c < kChannelCount; ++c) {
+    const ChannelGains<double>& a = sum.initial.gains[std::size_t(c)];
+    const ChannelGains<double>& b = sum.final.gains[std::size_t(c)];
+    grows.push_back({std::string(kChannelNames[std::size_t(c)]), g(a.lambda) + " → " + g(b.lambda),
+                     g(a.k) + " → " + g(b.k), g(a.kd) + " → " + g(b.kd), g(a.kp) + " → " + g(b.kp)});
+  }
+  rep.table({"channel", "λ", "k", "kd", "kp"}, grows);
+  rep.paragraph("Files: design.json (SPEC §12), gains.yaml, certificate.json and falsification.json of the final "
+                "round. Command: qcd design " + case_path + " --out " + out_dir + ".");
+  write_file_atomic(out_dir + "/report.md", rep.markdown());
+  write_file_atomic(out_dir + "/index.html", rep.html());
+  std::printf("%s", sum.brief_report().c_str());
+  return kExitOk;
+}
+
+}  // namespace qcd::app

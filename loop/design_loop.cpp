@@ -1,0 +1,333 @@
+#include "loop/design_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "core/timing.hpp"
+#include "verify/bound.hpp"
+
+namespace qcd::loop {
+
+namespace {
+
+using design::Gain;
+using design::ParameterBound;
+using verify::CertificationSummary;
+using verify::Label;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+bool certified(const verify::CertifyOptions& o, Channel c) {
+  return std::find(o.channels.begin(), o.channels.end(), c) != o.channels.end();
+}
+
+ParameterBound& bound_of(design::SynthesisOptions* s, Channel c, Gain gain) {
+  return s->space.gains[std::size_t(c)][std::size_t(gain)];
+}
+
+/// The closed loop of a counterexample, as a synthesis scenario.
+design::DesignScenario scenario_of(const verify::FalsifyOptions& fo, const verify::FalsifyPoint& p,
+                                   const std::string& name) {
+  const verify::FalsifyScenario s = verify::scenario_at(fo, p.x);
+  design::DesignScenario d;
+  d.name = name;
+  d.plant = s.plant;
+  d.trajectory = s.trajectory;
+  d.disturbances = s.disturbances;
+  d.sim = s.sim;
+  d.x0 = s.x0;
+  return d;
+}
+
+/// Grows the ranges of X that the worst envelope run left: each side moves to
+/// `growth` times the excursion past the range's centre. Returns the states grown.
+std::vector<std::string> grow_envelope(verify::BoundProblem* envelope, const ClosedLoopRecord& record, double growth) {
+  std::vector<std::string> grown;
+  for (int st = 0; st < kStateSize; ++st) {
+    const auto var = verify::BoundVar(verify::state_var(st));
+    const double lo = envelope->lower[var], hi = envelope->upper[var];
+    if (!(lo < hi)) continue;  // not constrained
+    double vmin = lo, vmax = hi;
+    for (const auto& x : record.state) {
+      vmin = std::min(vmin, x(st));
+      vmax = std::max(vmax, x(st));
+    }
+    if (vmin >= lo && vmax <= hi) continue;
+    const double c = 0.5 * (lo + hi);
+    double nlo = vmin < lo ? c - growth * (c - vmin) : lo, nhi = vmax > hi ? c + growth * (vmax - c) : hi;
+    if (st == kPhi || st == kTheta) {  // d⁺ needs |φ|, |θ| < π/2
+      const double cap = M_PI / 2 - 1e-3;
+      nlo = std::max(nlo, -cap);
+      nhi = std::min(nhi, cap);
+    }
+    envelope->set(var, nlo, nhi);
+    grown.push_back(std::string(kStateNames[std::size_t(st)]) + " → [" + g(nlo) + ", " + g(nhi) + "]");
+  }
+  return grown;
+}
+
+}  // namespace
+
+bool DesignLoopOptions::is_valid(std::string* error) const {
+  std::ostringstream why;
+  std::string e;
+  if (!synthesis.is_valid(&e)) why << "synthesis: " << e << "; ";
+  if (!certification.is_valid(&e)) why << "certification: " << e << "; ";
+  if (!certification.scenario) why << "certification: a falsification scenario is needed (the loop checks X); ";
+  if (!(margin >= 0.0) || !std::isfinite(margin)) why << "margin must be a finite number >= 0; ";
+  if (max_rounds < 1) why << "max_rounds must be >= 1; ";
+  if (!(envelope_growth > 1.0) || !std::isfinite(envelope_growth)) why << "envelope_growth must be finite and > 1; ";
+  const std::string s = why.str();
+  if (error) *error = s.empty() ? "" : s.substr(0, s.size() - 2);
+  return s.empty();
+}
+
+std::string DesignLoopSummary::brief_report() const {
+  std::ostringstream out;
+  out << "design: " << status_text();
+  if (!achieved && !binding.empty()) out << " — " << binding;
+  if (partial()) out << " (PARTIAL: interrupted)";
+  out << "\n";
+  for (const DesignRound& r : rounds) {
+    out << "round " << r.index << ": d⁺ ≤";
+    for (int c = 0; c < kChannelCount; ++c)
+      if (std::isfinite(r.d_plus_upper[std::size_t(c)]))
+        out << " " << kChannelNames[std::size_t(c)] << " " << g(r.d_plus_upper[std::size_t(c)]);
+    if (r.synthesized) out << "; cost " << g(r.cost_before) << " → " << g(r.cost_after);
+    out << "; certificate " << (r.verdict.empty() ? "not run" : r.verdict) << " on " << g(100.0 * r.certified_fraction)
+        << " % of P";
+    out << "; counterexamples " << r.counterexamples.size();
+    for (const auto& n : r.counterexamples) out << " " << n;
+    if (!r.grown.empty()) out << "; X grown:";
+    for (const auto& s : r.grown) out << " " << s;
+    out << "; " << g(r.seconds) << " s\n";
+  }
+  return out.str();
+}
+
+DesignLoopSummary design_loop(const DesignLoopOptions& o) {
+  DesignLoopSummary sum;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  if (!o.is_valid(&why)) {
+    sum.termination = Termination::invalid_options;
+    sum.message = "invalid options: " + why;
+    return sum;
+  }
+  auto log = [&](const std::string& line) {
+    if (o.log) o.log(line);
+  };
+  auto stop = [&] { return o.interrupt && o.interrupt->load(); };
+
+  ControllerConfig<double> gains = o.synthesis.space.initial;
+  sum.initial = sum.final = gains;
+  verify::CertificationOptions cert = o.certification;
+  cert.margin.enabled = false;
+  cert.max_tilt.reset();  // the loop checks the tilt limit itself, once per round
+  cert.interrupt = o.interrupt;
+  cert.paving.interrupt = o.interrupt;
+  cert.log = o.log;
+  std::vector<design::DesignScenario> scenarios = o.synthesis.scenarios;
+  const verify::ParamBox& box = cert.paving.box;
+  const verify::ParamPoint nominal = cert.paving.nominal();
+  const std::optional<double> max_tilt = o.certification.max_tilt;
+  const bool translational = certified(cert.paving, kChX) || certified(cert.paving, kChY);
+
+  std::string stopped_by;  // what ended the loop before its round limit (a binding no round can change)
+  for (int round = 1; round <= o.max_rounds && !stop(); ++round) {
+    const auto tr = std::chrono::steady_clock::now();
+    DesignRound r;
+    r.index = round;
+    r.envelope = verify::state_envelope(cert.paving.envelope);
+    r.d_plus_lower.fill(kNaN);
+    r.d_plus_upper.fill(kNaN);
+    r.k_required.fill(kNaN);
+
+    // (1) d⁺ over P × X × U.
+    log("design: round " + std::to_string(round) + ": d⁺ over P × X × U");
+    verify::BoundProblem problem = cert.paving.problem_over(box);
+    problem.channels = cert.paving.channels;
+    verify::BoundOptions bo = cert.paving.bound;
+    bo.interrupt = o.interrupt;
+    bo.physical_only = true;
+    const verify::BoundSummary bs = verify::worst_case_bound(problem, bo);
+    if (bs.channels.empty()) {
+      sum.termination = stop() ? Termination::interrupted : Termination::invalid_options;
+      sum.message = "d⁺: " + bs.message;
+      break;
+    }
+    if (bs.interrupted) break;
+    for (const verify::ChannelBound& c : bs.channels) {
+      r.d_plus_lower[std::size_t(c.channel)] = c.lower;
+      r.d_plus_upper[std::size_t(c.channel)] = c.upper;
+    }
+    if (max_tilt && translational) {
+      verify::TiltFeasibilityOptions t;
+      t.envelope = problem;
+      t.max_tilt = *max_tilt;
+      t.margin = o.margin;
+      t.bound = bo;
+      t.find_s_en_limit = round == 1;
+      r.tilt = verify::tilt_feasibility(t);
+      if (r.tilt->is_valid() && !r.tilt->feasible()) {
+        stopped_by = r.tilt->binding;
+        r.seconds = seconds_since(tr);
+        sum.rounds.push_back(r);
+        break;
+      }
+    }
+
+    // (2) synthesis with the inequalities over P as bounds on the gains.
+    design::SynthesisOptions so = o.synthesis;
+    so.space.initial = gains;
+    so.scenarios = scenarios;
+    so.interrupt = o.interrupt;
+    double beta_ratio = 1.0;
+    for (Channel c : cert.paving.channels) {
+      const double beta_min = verify::channel_beta(c, box).lower();
+      const double beta_nom = verify::channel_beta(c, nominal);
+      beta_ratio = std::max(beta_ratio, beta_nom / beta_min);
+      const double need = (1.0 + o.margin) * r.d_plus_upper[std::size_t(c)] / beta_min;
+      r.k_required[std::size_t(c)] = need;
+      ParameterBound& k = bound_of(&so, c, Gain::k);
+      const std::string n(kChannelNames[std::size_t(c)]);
+      if (!k.free && !(gains.gains[std::size_t(c)].k >= need)) {
+        stopped_by = "k_" + n + " is fixed at " + g(gains.gains[std::size_t(c)].k) + " < (1 + margin)·d⁺_" + n +
+                      "/min β = " + g(need) + ": free it (synthesis.free)";
+        break;
+      }
+      if (k.free && k.upper < need) {
+        stopped_by = "k_" + n + "'s upper bound " + g(k.upper) + " < (1 + margin)·d⁺_" + n + "/min β = " + g(need);
+        break;
+      }
+      if (k.free) k.lower = std::max(k.lower, need);
+      if ((c == kChX || c == kChY) && r.tilt && r.tilt->is_valid()) {
+        if (k.free) k.upper = std::min(k.upper, r.tilt->a_max);
+        else if (gains.gains[std::size_t(c)].k > r.tilt->a_max) {
+          stopped_by = "k_" + n + " is fixed at " + g(gains.gains[std::size_t(c)].k) + " > a_max = " +
+                        g(r.tilt->a_max) + ": the switching term does not fit under the tilt limit";
+          break;
+        }
+      }
+      ParameterBound& lambda = bound_of(&so, c, Gain::lambda);
+      if (lambda.free) lambda.lower = std::max(lambda.lower, 1e-6);  // λ > 0 (energy form)
+    }
+    if (!stopped_by.empty()) {
+      r.seconds = seconds_since(tr);
+      sum.rounds.push_back(r);
+      break;
+    }
+    if (o.form == LoopForm::seed) {
+      // ParameterSpace keeps λ > (1 + m')/(β̂ kd) and k > (1 + m') d⁺/β̂ at the nominal β̂;
+      // with 1 + m' = (1 + margin)·max β̂/min β they hold over P.
+      so.space.enforce_stability = true;
+      so.space.margin = (1.0 + o.margin) * beta_ratio - 1.0;
+      for (int c = 0; c < kChannelCount; ++c)
+        so.space.d_plus(c) = std::isfinite(r.d_plus_upper[std::size_t(c)]) ? r.d_plus_upper[std::size_t(c)] : 0.0;
+    } else {
+      so.space.enforce_stability = false;
+    }
+    std::string invalid;
+    if (!so.is_valid(&invalid)) {
+      stopped_by = "the synthesis has no gains that satisfy the inequalities over P within its bounds: " + invalid;
+      r.seconds = seconds_since(tr);
+      sum.rounds.push_back(r);
+      break;
+    }
+    log("design: round " + std::to_string(round) + ": synthesis over " + std::to_string(scenarios.size()) +
+        " scenarios");
+    const design::SynthesisSummary ss = design::synthesize(so);
+    r.synthesized = ss.usable;
+    r.synthesis_termination = ss.termination;
+    r.cost_before = ss.initial_cost;
+    r.cost_after = ss.final_cost;
+    if (ss.usable) gains = ss.final;
+    r.gains = gains;
+    if (stop()) {
+      r.seconds = seconds_since(tr);
+      sum.rounds.push_back(r);
+      break;
+    }
+
+    // (3) certification and (4) falsification over P.
+    log("design: round " + std::to_string(round) + ": certification and falsification over P");
+    for (Channel c : cert.paving.channels) {
+      const ChannelGains<double>& cg = gains.gains[std::size_t(c)];
+      cert.paving.gains[std::size_t(c)] = {cg.lambda, cg.k, cg.kd};
+    }
+    cert.scenario->controller = gains;
+    CertificationSummary cs = verify::run_certification(cert);
+    if (cs.certificate.boxes.empty()) {
+      sum.termination = stop() ? Termination::interrupted : Termination::invalid_options;
+      sum.message = "certification: " + cs.message;
+      r.seconds = seconds_since(tr);
+      sum.rounds.push_back(r);
+      break;
+    }
+    r.verdict = cs.verdict();
+    r.certified_fraction = cs.certificate.volume[2][0];
+    const verify::FalsifySummary& fs = cs.falsification;
+    for (const verify::RequirementOutcome& q : fs.requirements)
+      if (q.counterexample) r.counterexamples.push_back(q.name);
+    const bool holds = cs.certificate.verdict == Label::holds;
+    // A search that spent its budget is a finished search; an interrupted or invalid one is not.
+    const bool searched = fs.status() == Termination::completed || fs.status() == Termination::out_of_budget;
+    const bool clean = r.counterexamples.empty() && searched && !fs.points.empty();
+    sum.final = gains;
+    sum.final_round = round;
+    sum.final_certified = holds;
+    sum.certification_options = cert;
+    if (holds && clean && !cs.partial) {
+      sum.achieved = true;
+      sum.certification = std::move(cs);
+      r.seconds = seconds_since(tr);
+      sum.rounds.push_back(r);
+      break;
+    }
+    // Counterexamples join the scenarios; a left envelope grows.
+    for (const verify::RequirementOutcome& q : fs.requirements) {
+      if (!q.counterexample || fs.points.empty()) continue;
+      if (q.name == "envelope") continue;  // X grows instead
+      scenarios.push_back(scenario_of(cs.falsification_options, fs.points[q.point],
+                                      "counterexample " + std::to_string(round) + " " + q.name));
+    }
+    const std::size_t env = cs.envelope_requirement;
+    if (env < fs.requirements.size() && fs.requirements[env].counterexample && !fs.points.empty()) {
+      ClosedLoopRecord record;
+      verify::record_at(cs.falsification_options, fs.points[fs.requirements[env].point].x, &record);
+      r.grown = grow_envelope(&cert.paving.envelope, record, o.envelope_growth);
+    }
+    // What binds if this was the last round.
+    std::string b;
+    if (!holds) {
+      b = "the certificate is " + cs.verdict() + " (holds on " + g(100.0 * r.certified_fraction) + " % of P)";
+      if (!cs.reasons.empty()) b += ": " + cs.reasons.front() + " " + cs.reasons_where;
+    } else if (!r.counterexamples.empty()) {
+      b = "the certificate holds but falsification finds counterexamples to";
+      for (const auto& n : r.counterexamples) b += " " + n;
+    } else {
+      b = "the certificate holds but the falsification did not complete (" + fs.message + ")";
+    }
+    sum.binding = b + " after " + std::to_string(round) + (round == 1 ? " round" : " rounds");
+    sum.certification = std::move(cs);
+    r.seconds = seconds_since(tr);
+    sum.rounds.push_back(r);
+  }
+  if (stop() && sum.termination == Termination::completed) sum.termination = Termination::interrupted;
+  if (!stopped_by.empty()) sum.binding = stopped_by;
+  if (sum.achieved) sum.binding.clear();
+  sum.seconds = seconds_since(t0);
+  return sum;
+}
+
+}  // namespace qcd::loop

@@ -1,0 +1,3 @@
+qcd_add_test(test_design_loop LABEL loop SOURCES test_design_loop.cpp LIBS qcd::app)
+target_compile_definitions(test_design_loop PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
+add_dependencies(test_design_loop qcd)

@@ -1,0 +1,190 @@
+// The certified design loop (issue 17, loop/design_loop.hpp): a small case
+// reaches `achieved`, and its gains are re-checked here against d⁺ computed
+// independently (a dense grid in t for the periodic terms and the closed-form
+// thrust mismatch), at the certificate's boxes and at 10⁴ random points of P;
+// a fresh falsification with twice the budget finds nothing; a case beyond
+// the tilt limit ends `not achieved` naming it; the outputs are deterministic.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "app/design_case.hpp"
+#include "tests/support/files.hpp"
+#include "tests/support/run_qcd.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using qcd::testing::fresh_dir;
+using qcd::testing::run_qcd;
+using qcd::testing::slurp;
+
+const std::string kSmall = std::string(QCD_SOURCE_DIR) + "/tests/loop/cases/design_small.yaml";
+const double kPi = std::numbers::pi;
+
+/// sup over t ∈ [0, T] of f on a grid of 2·10⁵ steps, plus the grid's
+/// worst error (step × a bound of |f'| / 2) so the value is an upper bound.
+template <class F>
+double grid_sup(F f, double T, double slope) {
+  const int n = 200000;
+  double best = -1e300;
+  for (int i = 0; i <= n; ++i) best = std::max(best, f(T * i / n));
+  return best + 0.5 * (T / n) * slope;
+}
+
+/// The case's d_i without model mismatch (s_en = 0.05, A_ae = 0.5, no noise, no wind):
+/// sup over t of ±(periodic term) (SPEC §3), per sign.
+struct PeriodicSups {
+  double rot, yaw;          // sup |·| of the roll/pitch and yaw terms
+  double z_up, z_down;      // sup of d_z and of −d_z
+};
+
+PeriodicSups periodic_sups(double s, double a, double T) {
+  PeriodicSups p{};
+  const double slope_rot = s * 4 * kPi / 3 + 2 * a, slope_yaw = s * kPi + 2 * a, slope_z = s * 4 * kPi / 6 + 2 * a;
+  auto rot = [&](double t) { return s * (7 + 2 * std::cos(2 * kPi * t / 3)) + a * std::sin(2 * t); };
+  auto yaw = [&](double t) { return s * (5 + 2 * std::cos(kPi * t / 2)) + a * std::sin(2 * t); };
+  auto dz = [&](double t) { return -s * (18 + 4 * std::cos(kPi * t / 6)) + a * std::sin(2 * t); };
+  p.rot = std::max(grid_sup(rot, T, slope_rot), grid_sup([&](double t) { return -rot(t); }, T, slope_rot));
+  p.yaw = std::max(grid_sup(yaw, T, slope_yaw), grid_sup([&](double t) { return -yaw(t); }, T, slope_yaw));
+  p.z_up = grid_sup(dz, T, slope_z);
+  p.z_down = grid_sup([&](double t) { return -dz(t); }, T, slope_z);
+  return p;
+}
+
+/// sup |d_z| at mass m: the thrust mismatch cφcθ·u_z·(1/m − 1/m̂) over
+/// u_z ∈ [0, 20] N and cφcθ ∈ [cos²0.3, 1] ranges over [min(0, 20Δ), max(0, 20Δ)].
+double dz_sup(const PeriodicSups& p, double m, double m_hat) {
+  const double delta = 20.0 * (1.0 / m - 1.0 / m_hat);
+  return std::max(p.z_up + std::max(0.0, delta), p.z_down + std::max(0.0, -delta));
+}
+
+TEST(DesignLoop, SmallCaseIsAchievedAndItsGainsPassAnIndependentCheck) {
+  const qcd::app::DesignCase dc = qcd::app::load_design_case(kSmall);
+  const qcd::loop::DesignLoopSummary s = qcd::loop::design_loop(dc.options);
+  std::printf("%s", s.brief_report().c_str());
+  ASSERT_TRUE(s.is_valid()) << s.message;
+  ASSERT_TRUE(s.achieved) << s.binding;
+  EXPECT_LE(s.rounds.size(), 3u);
+  EXPECT_TRUE(s.final_certified);
+  EXPECT_DOUBLE_EQ(s.rounds.back().certified_fraction, 1.0);
+  EXPECT_EQ(s.rounds.back().verdict, "holds");
+  // Where the envelope grew, d⁺ of the next round is at least the previous
+  // (its box contains the previous one).
+  for (std::size_t i = 1; i < s.rounds.size(); ++i) {
+    if (s.rounds[i - 1].grown.empty()) continue;
+    for (int c = 0; c < qcd::kChannelCount; ++c) {
+      if (!std::isfinite(s.rounds[i].d_plus_upper[std::size_t(c)])) continue;
+      EXPECT_GE(s.rounds[i].d_plus_upper[std::size_t(c)], s.rounds[i - 1].d_plus_lower[std::size_t(c)]);
+    }
+  }
+  // The starting k_z = 2 could not hold: the loop raised it.
+  EXPECT_GT(s.final.gains[qcd::kChZ].k, 2.0);
+
+  const qcd::QuadParams nominal = qcd::paper_params();
+  const PeriodicSups p = periodic_sups(0.05, 0.5, 4.0);
+  const double beta_phi = nominal.l / nominal.Jxx, beta_theta = nominal.l / nominal.Jyy, beta_psi = 1.0 / nominal.Jzz;
+  const auto& gn = s.final.gains;
+  // Attitude channels: the mass does not enter their d_i or β.
+  EXPECT_GT(gn[qcd::kChPhi].k * beta_phi, p.rot);
+  EXPECT_GT(gn[qcd::kChTheta].k * beta_theta, p.rot);
+  EXPECT_GT(gn[qcd::kChPsi].k * beta_psi, p.yaw);
+  for (const qcd::Channel c : {qcd::kChPhi, qcd::kChTheta, qcd::kChPsi, qcd::kChZ}) EXPECT_GT(gn[c].lambda, 0.0);
+  // z on every leaf of the certificate: |1/m − 1/m̂| is largest at an end of the box.
+  const auto& cert = s.certification.certificate;
+  ASSERT_FALSE(cert.boxes.empty());
+  const int km = qcd::verify::kPM;
+  for (const auto& b : cert.boxes) {
+    const double worst = std::max(dz_sup(p, b.box.lower[km], nominal.m), dz_sup(p, b.box.upper[km], nominal.m));
+    EXPECT_GT(gn[qcd::kChZ].k, worst) << "box m ∈ [" << b.box.lower[km] << ", " << b.box.upper[km] << "]";
+  }
+  // z at 10⁴ random masses of P = m̂·[0.9, 1.1].
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> mass(0.9 * nominal.m, 1.1 * nominal.m);
+  for (int i = 0; i < 10000; ++i) {
+    const double m = mass(rng);
+    ASSERT_GT(gn[qcd::kChZ].k, dz_sup(p, m, nominal.m)) << "m = " << m;
+  }
+
+  // A fresh falsification with twice the budget (another seed) finds nothing.
+  qcd::verify::FalsifyOptions fo = s.certification.falsification_options;
+  fo.max_simulations *= 2;
+  fo.screen *= 2;
+  fo.seed += 1;
+  fo.progress = nullptr;
+  fo.interrupt = nullptr;
+  const qcd::verify::FalsifySummary f = qcd::verify::falsify(fo);
+  ASSERT_TRUE(f.is_valid()) << f.message;
+  for (const auto& q : f.requirements) EXPECT_FALSE(q.counterexample) << q.name << ": " << q.worst;
+}
+
+std::string variant(const std::vector<std::pair<std::string, std::string>>& edits, const std::string& out) {
+  return qcd::testing::edited_copy(kSmall, edits, out);
+}
+
+TEST(DesignLoop, ACaseBeyondTheTiltLimitIsNotAchievedAndSaysWhy) {
+  // x certified with s_en = 0.5: d⁺_x ≥ 0.5·22 = 11, far above a_max =
+  // 9·cos²0.3/m̂·tan 35° ≈ 5.1 (u_z ≥ 9 N): no gains can hold.
+  const std::string dir = fresh_dir("design_tilt");
+  const std::string c = variant({{"disturbances: {s_en: 0.05, A_ae: 0.5}", "disturbances: {s_en: 0.5, A_ae: 0.5}"},
+                                 {"  channels: [phi, theta, psi, z]\n  disturbances",
+                                  "  channels: [phi, theta, psi, z, x]\n  disturbances"},
+                                 {"u_z: [0.0, 20.0]", "u_z: [9.0, 20.0]"},
+                                 {"certify:\n  channels: [phi, theta, psi, z]", "certify:\n  channels: [phi, theta, psi, z, x]"}},
+                                dir + "/case.yaml");
+  const auto r = run_qcd("design " + c + " --out " + dir + "/out");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json j = json::parse(slurp(dir + "/out/design.json"));
+  EXPECT_EQ(j["status"], "not achieved");
+  const std::string binding = j["binding"].get<std::string>();
+  EXPECT_NE(binding.find("d⁺_x = "), std::string::npos) << binding;
+  EXPECT_NE(binding.find("> a_max = 5.1"), std::string::npos) << binding;
+  EXPECT_NE(binding.find("no gains can hold at s_en = 0.5"), std::string::npos) << binding;
+  EXPECT_NE(r.output.find("design: not achieved — d⁺_x"), std::string::npos) << r.output;
+  EXPECT_NE(slurp(dir + "/out/report.md").find("Verdict: not achieved — d⁺_x"), std::string::npos);
+}
+
+json without_wall_time(const std::string& text) {
+  json j = json::parse(text);
+  j.erase("wall_seconds");
+  return j;
+}
+
+TEST(DesignLoop, SameCaseTwiceGivesTheSameFiles) {
+  const std::string dir = fresh_dir("design_twice");
+  for (const char* out : {"/a", "/b"}) {
+    const auto r = run_qcd("design " + kSmall + " --out " + dir + out);
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  EXPECT_EQ(without_wall_time(slurp(dir + "/a/design.json")), without_wall_time(slurp(dir + "/b/design.json")));
+  EXPECT_EQ(slurp(dir + "/a/gains.yaml"), slurp(dir + "/b/gains.yaml"));
+  // gains.yaml drops into a case: the designed k_z is loadable.
+  EXPECT_NE(slurp(dir + "/a/gains.yaml").find("achieved"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir + "/a/certificate.json"));
+  EXPECT_TRUE(fs::exists(dir + "/a/falsification.json"));
+  const json d = json::parse(slurp(dir + "/a/design.json"));
+  EXPECT_EQ(d["status"], "achieved");
+  EXPECT_TRUE(d["binding"].is_null());
+  EXPECT_EQ(d["gains"], "gains.yaml");
+}
+
+TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
+  const std::string dir = fresh_dir("design_bad");
+  const std::string c = variant({{"design:\n  max_rounds: 3", "design:\n  max_rounds: 3\n  form: bogus"}},
+                                dir + "/case.yaml");
+  const auto r = run_qcd("design " + c + " --out " + dir + "/out");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("form"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("energy or seed"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/out"));
+}
+
+}  // namespace
