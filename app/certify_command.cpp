@@ -345,7 +345,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                     " (δ = " + g(m.all.delta) + (m.all.saturated ? ", the largest δ tried" : "") + ").";
     rep.paragraph(s);
   }
-  rep.heading(2, "Per channel at the nominal point");
+  rep.heading(1, "Per channel at the nominal point");
   {
     std::vector<std::vector<std::string>> rows;
     for (const NominalChannel& n : sum.channels) {
@@ -361,7 +361,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                 "it stops anywhere in |s| ≤ (βk + d⁺)/(βλ) (last column), so s need not reach 0; the seed's proof "
                 "(V = ½s² + ½ṡ²) does not see this (SPEC §8).");
   if (!sum.margins.empty()) {
-    rep.heading(2, "Margins (bisection, tolerance " + g(co.margin.tolerance) + ")");
+    rep.heading(1, "Margins (bisection, tolerance " + g(co.margin.tolerance) + ")");
     std::vector<std::vector<std::string>> rows;
     for (const auto& [name, m] : sum.margins) {
       rows.push_back({name, "all together", g(m.all.delta), box_range_text(m.all.box, o.box)});
@@ -370,13 +370,13 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     }
     rep.table({"inequalities", "parameters", "δ", "certified box"}, rows);
   }
-  rep.heading(2, "Paving");
+  rep.heading(1, "Paving");
   rep.paragraph(std::to_string(cert.boxes.size()) + " leaves, " + std::to_string(cert.boxes_examined) +
                 " boxes examined, " + std::to_string(cert.bound_calls) + " d⁺ computations, " + g(cert.seconds) +
                 " s; width limit " + g(o.width_limit) + " of P per dimension.");
   for (const auto& f : plots) rep.image(f, "2-D projection of the paving (" + f + ")");
   for (const auto& n : notes) rep.paragraph("Projection: " + n + ".");
-  rep.heading(2, "Witnesses");
+  rep.heading(1, "Witnesses");
   {
     std::vector<std::vector<std::string>> rows;
     for (const CertBox& b : cert.boxes)
@@ -388,7 +388,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
     if (rows.empty()) rep.paragraph("No violated inequality was found.");
     else rep.table({"form", "channel", "inequality", "point", "left side (λ or kβ)", "right side (1/(βkd) or |d|)"}, rows);
   }
-  rep.heading(2, "Falsification (closed-loop simulations over P, SPEC §11)");
+  rep.heading(1, "Falsification (closed-loop simulations over P, SPEC §11)");
   rep.paragraph("The inequalities above are about the Euler channel model with its inputs as applied (SPEC section 8: no "
                 "actuator lag enters d+). These simulations fly the case's plant: " +
                 plant_description(cc.simulation.vehicle) + ". The search (qcd falsify's: the centre, P's corners, the "
@@ -430,7 +430,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                   " " + std::to_string(fs_sum.simulations) + " simulations (" + std::to_string(fs_sum.jet_simulations) +
                   " of them Jet passes of the descents), " + g(fs_sum.seconds) + " s.");
   }
-  rep.heading(2, "Seed Table 5 side by side with ours (nominal point)");
+  rep.heading(1, "Seed Table 5 side by side with ours (nominal point)");
   {
     // cases/paper/table5_stability.csv (SPEC §9 item 6: its λ = 20, k do not match Table 2).
     const fs::path t5 = fs::path(cc.simulation.base_dir).parent_path() / "paper" / "table5_stability.csv";
@@ -489,7 +489,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                           : "cases/paper/table5_stability.csv not found next to the case folder; the Table 5 columns "
                             "are empty.");
   }
-  rep.heading(2, "Reproduce");
+  rep.heading(1, "Reproduce");
   rep.code("qcd certify " + case_path + " --out " + out_dir);
   write_file_atomic(out_dir + "/certificate.json", doc.dump(2) + "\n");
   write_file_atomic(out_dir + "/report.md", rep.markdown());

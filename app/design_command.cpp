@@ -189,11 +189,11 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                     r.verdict.empty() ? "—" : r.verdict + " (" + g(100.0 * r.certified_fraction) + " %)",
                     cx.empty() ? "none" : cx, grown.empty() ? "—" : grown});
   }
-  rep.heading(2, "Rounds");
+  rep.heading(1, "Rounds");
   rep.table({"round", "d⁺ upper (rad/s², m/s²)", "cost", "certificate (holds on % of P)", "counterexamples",
              "X grown"},
             rows);
-  rep.heading(2, "Gains");
+  rep.heading(1, "Gains");
   std::vector<std::vector<std::string>> grows;
   for (int c = 0; c < kChannelCount; ++c) {
     const ChannelGains<double>& a = sum.initial.gains[std::size_t(c)];

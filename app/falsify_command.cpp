@@ -198,7 +198,7 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
   rep.paragraph("Plant flown: " + plant_description(o.scenario.plant) + ". Robustness is SPEC §11's exact value of a "
                 "double run (> 0: satisfied); the descents follow the smooth robustness (τ = " +
                 g(o.temperature) + ") with its Jet gradient and every point they reach is re-scored exactly.");
-  rep.heading(2, "Requirements");
+  rep.heading(1, "Requirements");
   rep.table({"requirement", "formula", "worst robustness", "screen's best", "counterexample", "found by",
              "first counterexample (simulation)", "point"},
             rows);
@@ -206,7 +206,7 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
   if (sum.skipped_unphysical > 0)
     rep.paragraph(std::to_string(sum.skipped_unphysical) + " screen points were not flown: their inertias break "
                   "Jxx + Jyy >= Jzz or a companion (no such vehicle exists, SPEC §8).");
-  rep.heading(2, "Search space");
+  rep.heading(1, "Search space");
   {
     std::vector<std::vector<std::string>> srows;
     for (const auto& d : o.space)
@@ -240,7 +240,7 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
     else if (!error.empty())
       rep.paragraph("Plot skipped: " + error);
   }
-  rep.heading(2, "Reproduce");
+  rep.heading(1, "Reproduce");
   rep.code("qcd falsify " + case_path + " --out " + out_dir);
   write_file_atomic(out_dir + "/falsification.json", doc.dump(2) + "\n");
   write_file_atomic(out_dir + "/report.md", rep.markdown());

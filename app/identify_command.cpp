@@ -185,7 +185,7 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
              "wall time " + fmt(s.seconds, "%.3f") + " s (Ceres " + fmt(s.solver_seconds, "%.3f") + " s, covariance " +
                  fmt(s.covariance_seconds, "%.3f") + " s)",
              "uncertainty: " + s.covariance_message});
-  d.heading(2, "Parameters");
+  d.heading(1, "Parameters");
   std::vector<std::vector<std::string>> rows;
   for (const auto& e : s.parameters)
     rows.push_back({e.name, fmt(e.initial), fmt(e.equation_error), fmt(e.value), e.identifiable ? fmt(e.std, "%.3g") : "—",
@@ -194,7 +194,7 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
                         (e.held ? " (held at its start value)" : "")});
   d.table({"parameter", "start", "equation error", "output error", "std", "95% CI", "identifiable"}, rows);
   if (!s.unidentifiable.empty()) {
-    d.heading(3, "Not separable by these data");
+    d.heading(2, "Not separable by these data");
     std::vector<std::string> items;
     for (const auto& u : s.unidentifiable) {
       std::string item = u.reason;
@@ -204,14 +204,14 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
     }
     d.bullets(items);
   }
-  d.heading(2, "Residuals per signal");
+  d.heading(1, "Residuals per signal");
   std::vector<std::vector<std::string>> sr;
   for (const auto& st : s.signals)
     sr.push_back({st.name, st.unit, fmt(st.sigma, "%.4g"), fmt(st.rms_initial, "%.4g"), fmt(st.rms, "%.4g"),
                   fmt(st.mean, "%.3g"), std::to_string(st.samples)});
   d.table({"signal", "unit", "noise sigma (whitening)", "RMS at start", "RMS fitted", "mean", "samples"}, sr);
 
-  d.heading(2, "Thrust curve against the literature");
+  d.heading(1, "Thrust curve against the literature");
   d.paragraph("Per-rotor thrust f = c0 + c1 u + c2 u^2 (N) against the normalised command u. The hover command solves "
               "4 f(u) = m g; the RMS column is the specific-force residual of each static curve on the lagged logged "
               "commands (fitted T_m) over the fitted segments.");
@@ -233,7 +233,7 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   d.paragraph("Mean motor command while the log hovers (|a_z - g| < 1 m/s^2, |omega| < 0.5 rad/s), 5th to 95th "
               "percentile: [" + fmt(range.first, "%.4f") + ", " + fmt(range.second, "%.4f") + "].");
 
-  d.heading(2, "Rigid-body and motor parameters against the case's vehicle");
+  d.heading(1, "Rigid-body and motor parameters against the case's vehicle");
   d.paragraph("The case's vehicle values (for the crazyflie2 preset: Foerster 2015 inertias, the Bitcraze firmware "
               "thrustToTorque) next to the fit. Vehicle source: " + c.options.vehicle.source);
   {
@@ -254,14 +254,14 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   }
 
   if (!plots.empty()) {
-    d.heading(2, "Measured and predicted signals");
+    d.heading(1, "Measured and predicted signals");
     for (const auto& p : plots) d.image(p.file, p.caption);
   }
   if (!notes.empty()) {
-    d.heading(2, "Notes");
+    d.heading(1, "Notes");
     d.bullets(notes);
   }
-  d.heading(2, "Outputs");
+  d.heading(1, "Outputs");
   d.bullets({"identification.json (SPEC section 10)", "vehicle.yaml: the fitted vehicle, `vehicle:` mapping for case files",
              "fit.csv: per used sample, measured and predicted gyro and specific force"});
   return d;

@@ -153,7 +153,7 @@ nlohmann::json motor_lag_json(const LagSweep& sweep) {
 
 void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& out_dir, bool plots,
                             reports::Document* doc, std::vector<std::string>* notes) {
-  doc->heading(2, "With a motor lag");
+  doc->heading(1, "With a motor lag");
   doc->paragraph(
       "The seed's plant has no actuator dynamics: the tables above apply each rotor's thrust as commanded and lag only "
       "the rotor speeds that enter Omega-bar (SPEC section 2, the speed lag of 20 ms). A physical vehicle's thrust "
@@ -164,7 +164,7 @@ void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& 
       std::string(sweep.interrupted ? " INTERRUPTED: runs marked 'not run' are missing." : ""));
   for (std::size_t gi = 0; gi < sweep.groups.size(); ++gi) {
     const std::string& g = sweep.groups[gi];
-    doc->heading(3, g);
+    doc->heading(2, g);
     doc->paragraph(sweep.group_notes[gi]);
     std::vector<std::vector<std::string>> rows;
     for (const char* c : kControllers)

@@ -39,7 +39,14 @@ std::string percent(double v) { return format_number(100.0 * v, 3) + " %"; }
 /// Title and verdict of a report folder from the result file it holds.
 reports::IndexEntry describe(const fs::path& dir) {
   reports::IndexEntry e;
-  if (fs::exists(dir / "certificate.json")) {
+  if (fs::exists(dir / "design.json")) {
+    const json j = read_json(dir / "design.json");
+    e.title = "Certified design";
+    e.description = j.value("status", std::string("?"));
+    if (j.contains("binding") && j["binding"].is_string()) e.description += " — " + j["binding"].get<std::string>();
+    const std::size_t n = j.value("rounds", json::array()).size();
+    e.description += " (" + std::to_string(n) + (n == 1 ? " round)" : " rounds)");
+  } else if (fs::exists(dir / "certificate.json")) {
     const json j = read_json(dir / "certificate.json");
     e.title = "Certificate";
     e.description = "verdict " + j.value("verdict", std::string("?"));
@@ -88,10 +95,10 @@ reports::IndexEntry describe(const fs::path& dir) {
     e.description = "cost " + format_number(j.value("initial_cost", 0.0), 4) + " → " +
                     format_number(j.value("final_cost", 0.0), 4);
   } else {
-    throw InputError(dir.string() + ": no qcd result file (certificate.json, falsification.json, reproduction.json, "
-                                    "bounds.json, identification.json or synthesis.json)");
+    throw InputError(dir.string() + ": no qcd result file (design.json, certificate.json, falsification.json, "
+                                    "reproduction.json, bounds.json, identification.json or synthesis.json)");
   }
-  for (const char* f : {"certificate.json", "falsification.json", "synthesis.json", "bounds.json"})
+  for (const char* f : {"design.json", "certificate.json", "falsification.json", "synthesis.json", "bounds.json"})
     if (fs::exists(dir / f)) {
       const json j = read_json(dir / f);
       if (j.is_object() && j.value("partial", false)) e.description += " (PARTIAL: the run was stopped)";

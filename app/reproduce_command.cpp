@@ -323,7 +323,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
       "The plant of these tables is the seed's (SPEC section 2, section 9 item 8): ideal rotors whose thrust and "
       "torques act as commanded, with only the rotor speeds that enter Omega-bar lagged (speed lag T_s = 20 ms). "
       "The section 'With a motor lag' flies the same gains with the thrust itself lagged.");
-  doc.heading(2, "Runs");
+  doc.heading(1, "Runs");
   {
     std::vector<std::vector<std::string>> t;
     for (const auto& s : scenarios) {
@@ -345,7 +345,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   }
 
   // Headline claim.
-  doc.heading(2, "The seed's headline claim");
+  doc.heading(1, "The seed's headline claim");
   doc.paragraph(
       "The seed states that PFOID-SMC-BS's RMSE on trajectory 2 is 27.9 % below SMC-BS's and 31.7 % below PID-SMC's, "
       "without saying how the channels are combined. We compare the sum of the x, y, z RMSEs (m) and list every "
@@ -389,7 +389,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     return fmt(seed) + " / " + fmt(*mine) + " (" + (*mine - seed >= 0 ? "+" : "") + fmt(*mine - seed) + ")";
   };
   for (double s_en : kScales) {
-    doc.heading(2, "Table 3 (trajectory 1), s_en = " + fmt(s_en) + ": seed / ours (difference)");
+    doc.heading(1, "Table 3 (trajectory 1), s_en = " + fmt(s_en) + ": seed / ours (difference)");
     std::vector<std::vector<std::string>> t;
     for (const SeedRow& r : table3) {
       const Scenario* s = find(scenarios, 3, r.controller, r.condition, r.uncertainty, s_en);
@@ -399,7 +399,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
       t.push_back(row);
     }
     doc.table({"metric", "controller", "condition", "mass %", "x", "y", "z", "phi", "theta", "psi"}, t);
-    doc.heading(2, "Table 4 (trajectory 2, RMSE), s_en = " + fmt(s_en) + ": seed / ours (difference)");
+    doc.heading(1, "Table 4 (trajectory 2, RMSE), s_en = " + fmt(s_en) + ": seed / ours (difference)");
     std::vector<std::vector<std::string>> t4;
     for (const SeedRow& r : table4) {
       const Scenario* s = find(scenarios, 4, r.controller, r.condition, r.uncertainty, s_en);
@@ -414,7 +414,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   // Figures like the seed's Figs. 4 and 5: the three controllers per channel.
   std::vector<std::string> notes;
   if (plots) {
-    doc.heading(2, "Figures");
+    doc.heading(1, "Figures");
     struct Figure {
       int table;
       std::string condition, title, prefix;
@@ -446,7 +446,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     if (!lag_notes.empty()) doc.bullets(lag_notes);
   }
 
-  doc.heading(2, "Deviations from the seed (SPEC section 9)");
+  doc.heading(1, "Deviations from the seed (SPEC section 9)");
   doc.bullets(deviations());
 
   write_file_atomic((out_dir / "reproduction.json").string(), rows.dump(2) + "\n");

@@ -183,13 +183,13 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
     doc.paragraph("Jacobian check at the first iterate: worst relative difference between the automatic-differentiation "
                   "Jacobian and central differences " + num(s.gradient_check.worst_relative_difference) + " (" +
                   s.gradient_check.worst_parameter + "), " + num(s.gradient_check.seconds) + " s.");
-  doc.heading(2, "Parameters");
+  doc.heading(1, "Parameters");
   {
     std::vector<std::vector<std::string>> rows;
     for (std::size_t i = 0; i < s.names.size(); ++i) rows.push_back({s.names[i], num(s.initial_values[i]), num(s.final_values[i])});
     doc.table({"parameter", "start", "synthesised"}, rows);
   }
-  doc.heading(2, "Scenarios: RMSE before and after");
+  doc.heading(1, "Scenarios: RMSE before and after");
   {
     std::vector<std::vector<std::string>> rows;
     for (std::size_t i = 0; i < s.before.size(); ++i)
@@ -203,10 +203,10 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
       }
     doc.table({"scenario", "gains", "status", "RMSE phi", "theta", "psi", "z", "x", "y", "sum"}, rows);
   }
-  doc.heading(2, "Cost per iteration");
+  doc.heading(1, "Cost per iteration");
   cost_plot(s.iterations, out_dir, &doc);
   iteration_table(s.iterations, &doc);
-  doc.heading(2, "Nominal stability inequalities (SPEC §8)");
+  doc.heading(1, "Nominal stability inequalities (SPEC §8)");
   doc.paragraph("d+ per channel from the case: " + [&] {
     std::string t;
     for (int ch = 0; ch < kChannelCount; ++ch)
@@ -214,7 +214,7 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
     return t;
   }() + ". Margin = value/bound − 1.");
   inequality_table(s.inequalities_before, s.inequalities_after, &doc);
-  doc.heading(2, "Ceres FullReport");
+  doc.heading(1, "Ceres FullReport");
   doc.code(s.full_report);
   write_report(out_dir, doc);
   std::fprintf(stderr, "synthesize: summed RMSE %.4g -> %.4g (%.1f %% lower)%s; wrote %s\n", before_sum, after_sum, reduction,
@@ -263,10 +263,10 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   for (std::size_t i = 0; i < s.names.size(); ++i)
     rows.push_back({s.names[i], num(s.initial_values[i]), num(s.values[i]), num(s.std[i])});
   doc.table({"parameter", "start", "fitted", "std"}, rows);
-  doc.heading(2, "Cost per iteration");
+  doc.heading(1, "Cost per iteration");
   cost_plot(s.iterations, out_dir, &doc);
   iteration_table(s.iterations, &doc);
-  doc.heading(2, "Ceres FullReport");
+  doc.heading(1, "Ceres FullReport");
   doc.code(s.full_report);
   write_report(out_dir, doc);
   return kExitOk;

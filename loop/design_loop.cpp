@@ -104,8 +104,8 @@ std::string DesignLoopSummary::brief_report() const {
       if (std::isfinite(r.d_plus_upper[std::size_t(c)]))
         out << " " << kChannelNames[std::size_t(c)] << " " << g(r.d_plus_upper[std::size_t(c)]);
     if (r.synthesized) out << "; cost " << g(r.cost_before) << " → " << g(r.cost_after);
-    out << "; certificate " << (r.verdict.empty() ? "not run" : r.verdict) << " on " << g(100.0 * r.certified_fraction)
-        << " % of P";
+    if (r.verdict.empty()) out << "; no certificate";
+    else out << "; certificate " << r.verdict << " on " << g(100.0 * r.certified_fraction) << " % of P";
     out << "; counterexamples " << r.counterexamples.size();
     for (const auto& n : r.counterexamples) out << " " << n;
     if (!r.grown.empty()) out << "; X grown:";

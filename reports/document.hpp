@@ -10,6 +10,7 @@ class Document {
  public:
   explicit Document(std::string title) : title_(std::move(title)) {}
 
+  /// A section heading under the title (h1): level 1 is a section (h2), 2 its subsection (h3).
   void heading(int level, const std::string& text);
   /// Plain text; blank lines separate paragraphs. HTML-escaped in the page.
   void paragraph(const std::string& text);
