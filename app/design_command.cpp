@@ -103,7 +103,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   const bool write_gains = !sum.partial() || sum.final_certified;
   if (write_gains) {
     std::string comment = "qcd design " + case_path + ": " + sum.status_text() +
-                          (sum.partial() ? " (PARTIAL: interrupted)" : "") + "; gains of round " +
+                          (sum.partial() ? " PARTIAL (interrupted)" : "") + "; gains of round " +
                           std::to_string(sum.final_round) +
                           (sum.final_certified ? ", certified over P" : ", NOT certified over P");
     if (!sum.achieved && !sum.binding.empty()) comment += "\n" + sum.binding;

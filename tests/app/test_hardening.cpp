@@ -324,6 +324,30 @@ TEST(Hardening, SigintDuringFalsificationKeepsTheWorstSoFarMarkedPartial) {
   EXPECT_FALSE(has_nonfinite_token(slurp(out / "falsification.json")));
 }
 
+TEST(Hardening, SigintDuringDesignKeepsTheBestCertifiedGainsMarkedPartial) {
+  const fs::path dir = scratch("sigint_design");
+  // The small design case with a requirement no gains meet (settle within
+  // 0.1 % by 1 s) and 50 rounds: round 1's gains are certified (k_z raised
+  // above d⁺_z), and the loop goes on; the signal lands in round 2.
+  std::string text = with(slurp(kSource + "/tests/loop/cases/design_small.yaml"), "settle(z, 10 %, 3 s)",
+                          "settle(z, 0.1 %, 1 s)");
+  write(dir / "case.yaml", with(text, "max_rounds: 3", "max_rounds: 50"));
+  const fs::path out = dir / "out";
+  const nlohmann::json j = interrupted_run({"design", (dir / "case.yaml").string(), "--out", out.string()}, dir, out,
+                                           "design: round 2: synthesis", "design.json");
+  ASSERT_TRUE(j.contains("partial")) << j.dump(2);
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_EQ(j["status"], "not achieved");
+  EXPECT_TRUE(j["gains_certified"].get<bool>());
+  EXPECT_EQ(j["gains_round"], 1);
+  EXPECT_LT(j["rounds"].size(), 50u);
+  EXPECT_EQ(j["gains"], "gains.yaml");
+  EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
+  EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
+  EXPECT_NE(slurp(out / "gains.yaml").find("certified over P"), std::string::npos);
+  EXPECT_NE(slurp(out / "report.md").find("PARTIAL"), std::string::npos);
+}
+
 TEST(Hardening, SigintDuringBoundKeepsTheBracketsSoFarMarkedPartial) {
   const fs::path dir = scratch("sigint_bound");
   // 2000 Ipopt starts per channel and sign: minutes of work, so the signal
