@@ -1,5 +1,5 @@
 // `qcd bound CASE.yaml --out DIR` (issue 7): brackets d⁺_i per channel and
-// writes DIR/bounds.json (SPEC §10) and DIR/bounds.md. Ctrl-C stops the
+// writes DIR/bounds.json (SPEC §10), DIR/bounds.md and DIR/index.html. Ctrl-C stops the
 // search and writes the brackets reached so far, marked "partial": true.
 #include <atomic>
 #include <optional>
@@ -15,6 +15,7 @@
 #include "app/commands.hpp"
 #include "app/interrupt.hpp"
 #include "app/csv.hpp"
+#include "reports/document.hpp"
 
 namespace qcd::app {
 
@@ -53,46 +54,59 @@ const char* status_name(Ipopt::ApplicationReturnStatus st) {
   }
 }
 
-std::string bounds_markdown(const BoundCase& c, const verify::BoundSummary& s) {
-  std::ostringstream o;
+/// The report: the brackets, the witnesses, Ipopt's statuses (Markdown and HTML).
+reports::Document bounds_report(const BoundCase& c, const verify::BoundSummary& s) {
+  reports::Document d("Worst-case lumped disturbance d+ — " + c.name);
   char line[512];
-  o << "# Worst-case lumped disturbance d+ — " << c.name << "\n\n";
-  if (s.interrupted) o << "**Partial: interrupted before every channel reached its gap.**\n\n";
-  o << "Case `" << c.path << "`, relative gap target " << c.options.relative_gap
-    << ". Lower bounds are attained at the witness (re-evaluated in interval arithmetic); upper bounds are "
-       "proved by interval branch-and-bound (SPEC §8).\n\n";
-  o << (c.options.physical_only
-            ? "Only physical vehicles count: where the box ranges over inertias, the part with Jxx + Jyy >= Jzz, "
-              "Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy (SPEC §8; `bound.options.physical_only: false` bounds the "
-              "whole box).\n\n"
-            : "The whole box counts, vehicles that violate the inertia triangle inequalities included "
-              "(`bound.options.physical_only: false`).\n\n");
-  o << "| channel | lower | upper | gap | boxes | Ipopt solves | seconds | stop |\n";
-  o << "|---|---|---|---|---|---|---|---|\n";
+  if (s.interrupted) d.paragraph("**Partial: interrupted before every channel reached its gap.**");
+  std::ostringstream intro;
+  intro << "Case `" << c.path << "`, relative gap target " << c.options.relative_gap
+        << ". Lower bounds are attained at the witness (re-evaluated in interval arithmetic); upper bounds are "
+           "proved by interval branch-and-bound (SPEC §8).";
+  d.paragraph(intro.str());
+  d.paragraph(c.options.physical_only
+                  ? "Only physical vehicles count: where the box ranges over inertias, the part with Jxx + Jyy >= Jzz, "
+                    "Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy (SPEC §8; `bound.options.physical_only: false` bounds the "
+                    "whole box)."
+                  : "The whole box counts, vehicles that violate the inertia triangle inequalities included "
+                    "(`bound.options.physical_only: false`).");
+  std::vector<std::vector<std::string>> rows;
   for (const auto& ch : s.channels) {
-    std::snprintf(line, sizeof line, "| %s | %.9g | %.9g | %.2e | %ld | %d | %.3f | %s |\n",
-                  std::string(kChannelNames[ch.channel]).c_str(), ch.lower, ch.upper, ch.gap, ch.boxes,
-                  ch.ipopt_solves, ch.seconds, ch.termination.c_str());
-    o << line;
+    std::vector<std::string> row{std::string(kChannelNames[ch.channel])};
+    for (double v : {ch.lower, ch.upper}) {
+      std::snprintf(line, sizeof line, "%.9g", v);
+      row.push_back(line);
+    }
+    std::snprintf(line, sizeof line, "%.2e", ch.gap);
+    row.push_back(line);
+    row.push_back(std::to_string(ch.boxes));
+    row.push_back(std::to_string(ch.ipopt_solves));
+    std::snprintf(line, sizeof line, "%.3f", ch.seconds);
+    row.push_back(line);
+    row.push_back(ch.termination);
+    rows.push_back(row);
   }
-  o << "\n## Witnesses (coordinates d_i depends on)\n\n";
+  d.table({"channel", "lower (rad/s², m/s²)", "upper", "gap", "boxes", "Ipopt solves", "seconds", "stop"}, rows);
+  d.heading(1, "Witnesses (coordinates d_i depends on)");
+  std::vector<std::string> items;
   for (const auto& ch : s.channels) {
-    o << "- **" << kChannelNames[ch.channel] << "** (" << (ch.witness_sign > 0 ? "max d" : "max −d") << "): ";
+    std::string item = std::string(kChannelNames[ch.channel]) + " (" + (ch.witness_sign > 0 ? "max d" : "max −d") + "): ";
     bool first = true;
     for (int v : ch.active) {
       std::snprintf(line, sizeof line, "%s%s = %.9g", first ? "" : ", ", std::string(verify::kVarNames[v]).c_str(),
                     ch.witness[v]);
-      o << line;
+      item += line;
       first = false;
     }
-    o << (first ? "no free coordinate" : "") << "\n";
+    items.push_back(item + (first ? "no free coordinate" : ""));
   }
+  d.bullets(items);
   std::map<std::string, int> statuses;
   for (const auto& solve : s.ipopt) ++statuses[status_name(solve.status)];
-  o << "\nIpopt statuses:";
-  for (const auto& [name, n] : statuses) o << " " << name << " × " << n << ";";
-  o << "\n";
-  return o.str();
+  std::string st = "Ipopt statuses:";
+  for (const auto& [name, n] : statuses) st += " " + name + " × " + std::to_string(n) + ";";
+  d.paragraph(st);
+  return d;
 }
 
 }  // namespace
@@ -116,7 +130,9 @@ int run_bound(const std::string& case_path, const std::string& out_dir) {
   }
   std::filesystem::create_directories(out_dir);
   write_file_atomic(out_dir + "/bounds.json", bounds_json(s, c.options.physical_only).dump(2) + "\n");
-  write_file_atomic(out_dir + "/bounds.md", bounds_markdown(c, s));
+  const reports::Document report = bounds_report(c, s);
+  write_file_atomic(out_dir + "/bounds.md", report.markdown());
+  write_file_atomic(out_dir + "/index.html", report.html());
   std::printf("%s", s.brief_report().c_str());
   return kExitOk;
 }

@@ -24,7 +24,7 @@ int run_reproduce(const std::string& out_dir, const std::string& cases_dir, int 
 int run_report(const std::vector<std::string>& report_dirs, const std::string& out_dir);
 
 /// `qcd bound CASE.yaml --out DIR`: brackets d⁺ per channel (SPEC §8), writes
-/// DIR/bounds.json (SPEC §10) and DIR/bounds.md; Ctrl-C keeps what it has ("partial": true).
+/// DIR/bounds.json (SPEC §10), DIR/bounds.md and DIR/index.html; Ctrl-C keeps what it has ("partial": true).
 int run_bound(const std::string& case_path, const std::string& out_dir);
 
 /// `qcd certify CASE.yaml --out DIR` (issue 8): paving, margins and falsification of SPEC §8;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "app/errors.hpp"
 
@@ -190,6 +191,17 @@ std::string format_csv(const std::vector<std::string>& columns, const std::vecto
     out += '\n';
   }
   return out;
+}
+
+void remove_stale_figures(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  std::vector<fs::path> stale;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file() && e.path().extension() == ".svg") stale.push_back(e.path());
+  for (const fs::path& f : stale)
+    if (!fs::remove(f, ec) && ec) throw OutputError(f.string() + ": cannot remove the earlier run's figure (" + ec.message() + ")");
 }
 
 }  // namespace qcd::app

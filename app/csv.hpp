@@ -57,6 +57,11 @@ void write_file_atomic(const std::string& path, const std::string& text);
 /// naming the path otherwise.
 void ensure_output_dir(const std::string& dir);
 
+/// Removes the SVG figures directly in `dir` (none there, or no `dir`: nothing
+/// to do): a run with --no-plots must not leave an earlier run's figures
+/// beside its own results.
+void remove_stale_figures(const std::string& dir);
+
 /// Formats a table as CSV with every value printed as %.17g.
 std::string format_csv(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows);
 

@@ -83,6 +83,7 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
     return kExitBadInput;
   }
   fs::create_directories(out_dir);
+  if (!plots) remove_stale_figures(out_dir);
 
   // Each counterexample's trajectory, flown again in double at its point.
   json reqs = json::object();

@@ -91,9 +91,12 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   return j;
 }
 
-std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, const std::string& source) {
+std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, const std::string& source,
+                         bool partial) {
   std::ostringstream y;
   y.precision(17);
+  if (partial)
+    y << "# PARTIAL (interrupted): the best iterate when the identification was stopped, not a converged fit.\n";
   y << "# Vehicle identified by `qcd identify`; load it with `vehicle:` in a case file.\n";
   y << "vehicle:\n";
   y << "  name: \"" << p.name << "_identified\"\n";
@@ -322,7 +325,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
                                rows));
   if (vehicle_ok) {
     write_file_atomic(out_dir + "/vehicle.yaml",
-                      vehicle_yaml(s.fitted, s.fitted_terms, "qcd identify " + case_path + " --data " + data_path));
+                      vehicle_yaml(s.fitted, s.fitted_terms, "qcd identify " + case_path + " --data " + data_path,
+                                   s.partial));
   } else {
     std::error_code ec;
     fs::remove(out_dir + "/vehicle.yaml", ec);

@@ -413,6 +413,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
 
   // Figures like the seed's Figs. 4 and 5: the three controllers per channel.
   std::vector<std::string> notes;
+  if (!plots) remove_stale_figures((out_dir / "figures").string());
   if (plots) {
     doc.heading(1, "Figures");
     struct Figure {

@@ -160,6 +160,7 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
   }
   summary["warnings"] = c.closed_loop->warnings;
   std::vector<std::string> notes;
+  if (!plots) remove_stale_figures(out_dir + "/plots");
   if (plots) {
     const auto files = reports::plot_run(run_signals(run.record, std::string(to_string(c.closed_loop->controller.type))),
                                          out_dir + "/plots", &notes);

@@ -172,3 +172,22 @@ TEST(Cli, NoCommandWritesBesideItsOutputFolder) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, NoPlotsRemovesTheFiguresOfAnEarlierRun) {
+  const fs::path dir = fresh_dir("cli_no_plots");
+  const std::string out = (dir / "out").string();
+  ASSERT_EQ(run_qcd("simulate " + kCase + " --out " + out).status, 0);
+  std::size_t before = 0;
+  for (const auto& e : fs::directory_iterator(dir / "out" / "plots")) before += e.path().extension() == ".svg";
+  ASSERT_GT(before, 0u);  // gnuplot drew them
+  const auto r = run_qcd("simulate " + kCase + " --no-plots --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::size_t after = 0;
+  for (const auto& e : fs::directory_iterator(dir / "out" / "plots")) after += e.path().extension() == ".svg";
+  EXPECT_EQ(after, 0u);
+  EXPECT_TRUE(fs::exists(dir / "out" / "trajectory.csv"));
+}
+
+}  // namespace

@@ -291,6 +291,7 @@ TEST(Hardening, SigintDuringIdentificationKeepsTheBestIterateMarkedPartial) {
     EXPECT_TRUE(j["vehicle_problem"].is_string()) << j.dump(2);
   } else {
     EXPECT_NO_THROW((void)read_vehicle(YamlReader::open((out / "vehicle.yaml").string()), "vehicle"));
+    EXPECT_EQ(slurp(out / "vehicle.yaml").rfind("# PARTIAL (interrupted)", 0), 0u);  // marked, first line
   }
   EXPECT_NO_THROW((void)read_csv((out / "fit.csv").string()));
   EXPECT_NE(slurp(out / "report.md").find("interrupted"), std::string::npos);

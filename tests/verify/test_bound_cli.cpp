@@ -12,6 +12,7 @@
 
 #include "app/bound_case.hpp"
 #include "app/errors.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
 namespace qcd::app {
@@ -19,6 +20,7 @@ namespace {
 
 using qcd::testing::CommandRun;
 using qcd::testing::run_qcd;
+using qcd::testing::slurp;
 
 std::filesystem::path scratch(const std::string& name) {
   const auto dir = std::filesystem::path(QCD_BINARY_DIR) / "test_scratch" / ("bound_" + name);
@@ -106,6 +108,10 @@ TEST(BoundCommand, WritesBoundsJsonInTheSpecFormat) {
                 c["witness"].contains("ext_phase") && c["witness"].contains("aero_phase"));
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "bounds.md"));
+  // The same report as a page (issue 19: bound wrote Markdown only).
+  const std::string html = slurp((dir / "out" / "index.html").string());
+  EXPECT_NE(html.find("<table"), std::string::npos);
+  EXPECT_NE(html.find("Witnesses"), std::string::npos);
 }
 
 TEST(BoundCase, PaperBoxIsTheIssueSevenBox) {
