@@ -1,5 +1,6 @@
 #include "app/case_file.hpp"
 
+#include <cstdio>
 #include <filesystem>
 
 #include "app/csv.hpp"
@@ -193,6 +194,7 @@ Case read_case(const YamlReader& root, const std::string& origin, const std::fil
   c.sim.substeps = int(root.integer("substeps", 1, 1, 1000));
   std::string why;
   if (!c.sim.is_valid(&why)) throw InputError(root.where("duration") + ": " + why);
+  check_run_length(c.sim, root.where("duration"));
   if (root.has("limits")) {  // SPEC §10: beyond these a run is `diverged`
     const YamlReader lim = root.map("limits");
     c.sim.max_position_error = lim.positive_number("position_error", c.sim.max_position_error);
@@ -244,6 +246,18 @@ Case parse_case(const std::string& text, const std::string& origin, const std::s
 Case load_case(const std::string& path) {
   const YamlReader root = YamlReader::open(path);
   return read_case(root, path, std::filesystem::path(path).parent_path());
+}
+
+void check_run_length(const SimOptions& sim, const std::string& where) {
+  const long steps = sim.steps();
+  if (steps <= kMaxRunSteps) return;
+  char msg[400];
+  std::snprintf(msg, sizeof msg,
+                ": expected at most %ld control steps (duration / dt_ctrl), found %ld (duration %g s at dt_ctrl %g s); "
+                "a run is held in memory, about 2 KB per step, so this one would need about %.0f GB — split it or "
+                "lengthen dt_ctrl",
+                kMaxRunSteps, steps, sim.duration, sim.dt_ctrl, 2e3 * double(steps) / 1e9);
+  throw InputError(where + msg);
 }
 
 }  // namespace qcd::app

@@ -42,6 +42,13 @@ struct Case {
   bool has_section(const std::string& key) const { return static_cast<bool>(document[key]); }
 };
 
+/// The most control steps (duration / dt_ctrl) one run may take: a run's
+/// record, the rows of its trajectory.csv and their text are held in memory
+/// (about 2 KB per step), so 2·10⁶ steps (2000 s at 1 ms) need about 4 GB.
+inline constexpr long kMaxRunSteps = 2'000'000;
+/// Throws InputError at `where` when `sim` would take more than kMaxRunSteps.
+void check_run_length(const SimOptions& sim, const std::string& where);
+
 /// Top-level keys that belong to a command's own section parser rather than
 /// to the common part read by load_case (add a key here when a command
 /// gains a section). A key that is neither is an error.

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -258,8 +259,9 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   co.interrupt = &interrupt_flag();
   co.paving.interrupt = co.interrupt;
   co.paving.progress = [](const CertifyProgress& p) {
-    std::fprintf(stderr, "certify: %ld boxes, volume holds %.4f violated %.4f undecided %.4f, %.1f s\n", p.boxes,
-                 p.holds, p.violated, p.undecided, p.seconds);
+    std::fprintf(stderr, "certify: %ld boxes, share of P decided: holds %.1f %%, violated %.1f %%, undecided %.1f %% "
+                 "(selected forms together), %.1f s\n", p.boxes, 100.0 * p.holds, 100.0 * p.violated, 100.0 * p.undecided,
+                 p.seconds);
   };
   co.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   const CertificationSummary sum = run_certification(co);
@@ -378,15 +380,30 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   for (const auto& n : notes) rep.paragraph("Projection: " + n + ".");
   rep.heading(1, "Witnesses");
   {
-    std::vector<std::vector<std::string>> rows;
+    // One row per (form, channel, inequality): the witness that fails it by
+    // the most (largest rhs − lhs), and how many leaves have such a witness
+    // (issue 19: the table listed 40 near-identical rows).
+    struct Worst {
+      const Witness* w = nullptr;
+      int leaves = 0;
+    };
+    std::map<std::tuple<int, int, std::string>, Worst> worst;
     for (const CertBox& b : cert.boxes)
       for (const Witness& w : b.witnesses) {
-        if (rows.size() >= 40) break;
-        rows.push_back({std::string(kFormNames[w.form]), std::string(kChannelNames[w.channel]), w.inequality,
-                        box_range_text(ParamBox{w.point, w.point}, o.box), g(w.lhs), g(w.rhs)});
+        Worst& e = worst[{w.form, int(w.channel), w.inequality}];
+        ++e.leaves;
+        if (!e.w || w.rhs - w.lhs > e.w->rhs - e.w->lhs) e.w = &w;
       }
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& [key, e] : worst)
+      rows.push_back({std::string(kFormNames[e.w->form]), std::string(kChannelNames[e.w->channel]), e.w->inequality,
+                      box_range_text(ParamBox{e.w->point, e.w->point}, o.box), g(e.w->lhs), g(e.w->rhs),
+                      std::to_string(e.leaves)});
     if (rows.empty()) rep.paragraph("No violated inequality was found.");
-    else rep.table({"form", "channel", "inequality", "point", "left side (λ or kβ)", "right side (1/(βkd) or |d|)"}, rows);
+    else
+      rep.table({"form", "channel", "inequality", "worst point", "left side (λ or kβ)", "right side (1/(βkd) or |d|)",
+                 "leaves with a witness"},
+                rows);
   }
   rep.heading(1, "Falsification (closed-loop simulations over P, SPEC §11)");
   rep.paragraph("The inequalities above are about the Euler channel model with its inputs as applied (SPEC section 8: no "

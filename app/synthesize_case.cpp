@@ -152,6 +152,7 @@ std::vector<design::DesignScenario> read_scenarios(const Case& c) {
     s.sim.duration = e.positive_number("duration", c.sim.duration);
     std::string why;
     if (!s.sim.is_valid(&why)) e.fail("duration", why);
+    check_run_length(s.sim, e.where("duration"));
     s.plant = c.vehicle;
     s.plant.m *= e.positive_number("mass_scale", 1.0);
     s.weight = e.positive_number("weight", 1.0);

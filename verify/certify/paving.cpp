@@ -186,15 +186,18 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
 }
 
 std::string Certificate::brief_report() const {
-  char line[320];
+  // The volumes per form and for the selected forms together, each named, so
+  // that the line agrees with the report (issue 19).
+  char line[640];
   std::snprintf(line, sizeof line,
                 "verdict %s (seed form %s, energy form %s); %zu leaves, %ld boxes examined, %ld d+ brackets "
-                "(%ld sub-searches, %ld branch-and-bound boxes), %.2f s; volume holds %.4f violated %.4f "
-                "undecided %.4f%s\n",
+                "(%ld sub-searches, %ld branch-and-bound boxes), %.2f s; share of P where the selected forms "
+                "together hold %.1f %%, are violated %.1f %%, undecided %.1f %% (seed form holds %.1f %%, energy "
+                "form %.1f %%)%s\n",
                 std::string(label_name(verdict)).c_str(), std::string(label_name(form_verdict[0])).c_str(),
                 std::string(label_name(form_verdict[1])).c_str(), boxes.size(), boxes_examined, bound_calls,
-                bound_entries, bound_boxes, seconds, volume[2][0], volume[2][1], volume[2][2],
-                partial ? " (partial)" : "");
+                bound_entries, bound_boxes, seconds, 100.0 * volume[2][0], 100.0 * volume[2][1],
+                100.0 * volume[2][2], 100.0 * volume[0][0], 100.0 * volume[1][0], partial ? " (partial)" : "");
   return line;
 }
 
