@@ -96,9 +96,19 @@ std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, co
     p.title = title + ": " + kNames[c];
     p.xlabel = "t (s)";
     p.ylabel = std::string(kNames[c]) + " (" + kUnits[c] + ")";
-    p.series.push_back(series("reference", runs.front().t, runs.front().reference[c], "#000000"));
-    for (std::size_t r = 0; r < runs.size(); ++r)
+    // Position channels share the trajectory (one black reference); each
+    // controller's attitude reference is its own command (issue 19: the
+    // first controller's command was drawn for all), dashed in its colour.
+    const bool own_command = c < 3;
+    if (!own_command) p.series.push_back(series("reference", runs.front().t, runs.front().reference[c], "#000000"));
+    for (std::size_t r = 0; r < runs.size(); ++r) {
       p.series.push_back(series(runs[r].label, runs[r].t, runs[r].output[c], kColors[r % 4]));
+      if (own_command) {
+        Series cmd = series(runs[r].label + " command", runs[r].t, runs[r].reference[c], kColors[r % 4]);
+        cmd.style = "lines dashtype 2";
+        p.series.push_back(cmd);
+      }
+    }
     render(p, dir, prefix + "_" + kNames[c] + ".svg", &written, notes);
   }
   if (runs.front().t.size() > 1) {

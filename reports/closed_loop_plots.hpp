@@ -20,8 +20,9 @@ struct RunSignals {
 /// (relative to DIR); problems (no gnuplot) are appended to *notes.
 std::vector<std::string> plot_run(const RunSignals& run, const std::string& dir, std::vector<std::string>* notes);
 
-/// One plot per channel with every run's output and the first run's
-/// reference (the seed's Figs. 4 and 5): DIR/<prefix>_<channel>.svg.
+/// One plot per channel with every run's output (the seed's Figs. 4 and 5):
+/// DIR/<prefix>_<channel>.svg; z, x, y with the first run's reference (the
+/// trajectory all share), φ, θ, ψ with each run's own command, dashed.
 std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, const std::string& dir,
                                          const std::string& prefix, const std::string& title,
                                          std::vector<std::string>* notes);

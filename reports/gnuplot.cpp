@@ -74,8 +74,11 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
     for (std::size_t k = 0; k < plot.series.size(); ++k) {
       const Series& s = plot.series[k];
       gp << (k ? ", " : "") << quote(data_path) << " index " << k << (plot.three_d ? " using 1:2:3" : " using 1:2")
-         << " with " << s.style << " title " << quote(s.title) << " noenhanced";
+         << " with " << s.style;
+      // Line properties (the style's dashtype, the colour) before the title:
+      // gnuplot rejects a colour after it when the style carries a dashtype.
       if (!s.color.empty()) gp << " lc rgb " << quote(s.color);
+      gp << " title " << quote(s.title) << " noenhanced";
     }
     gp << "\n";
   }
@@ -89,7 +92,10 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
   fs::remove(data_path);
   fs::remove(script_path);
   fs::remove(svg_path + ".log");
-  if (rc != 0 || !fs::exists(svg)) {
+  // gnuplot exits 0 after some script errors and leaves an empty file: that is a failure too.
+  std::error_code ec;
+  if (rc != 0 || !fs::exists(svg) || fs::file_size(svg, ec) == 0) {
+    fs::remove(svg, ec);
     if (error) *error = "gnuplot failed for " + svg_path + ": " + log;
     return false;
   }

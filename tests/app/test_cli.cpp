@@ -17,6 +17,8 @@
 #include <string>
 
 #include "app/gains_file.hpp"
+#include "reports/closed_loop_plots.hpp"
+#include "reports/gnuplot.hpp"
 #include "app/yaml_reader.hpp"
 
 #include "tests/support/files.hpp"
@@ -188,6 +190,39 @@ TEST(Cli, NoPlotsRemovesTheFiguresOfAnEarlierRun) {
   for (const auto& e : fs::directory_iterator(dir / "out" / "plots")) after += e.path().extension() == ".svg";
   EXPECT_EQ(after, 0u);
   EXPECT_TRUE(fs::exists(dir / "out" / "trajectory.csv"));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Reports, ComparisonPlotsDrawEachControllersOwnAttitudeCommand) {
+  // Two runs whose φ commands differ: the φ figure must carry both commands
+  // (each in its run's colour), not the first run's as "reference"; z keeps
+  // the one shared trajectory.
+  if (!qcd::reports::gnuplot_available()) GTEST_SKIP() << "gnuplot not installed";
+  std::vector<qcd::reports::RunSignals> runs(2);
+  for (int r = 0; r < 2; ++r) {
+    runs[std::size_t(r)].label = r == 0 ? "ALPHA" : "BRAVO";
+    for (int k = 0; k <= 100; ++k) {
+      const double t = 0.01 * k;
+      runs[std::size_t(r)].t.push_back(t);
+      for (int c = 0; c < 6; ++c) {
+        runs[std::size_t(r)].output[std::size_t(c)].push_back(0.5 * t);
+        runs[std::size_t(r)].reference[std::size_t(c)].push_back(c < 3 ? (r + 1) * 0.1 : 1.0);
+      }
+    }
+  }
+  const fs::path dir = fresh_dir("reports_comparison");
+  std::vector<std::string> notes;
+  const auto files = qcd::reports::plot_comparison(runs, dir.string(), "cmp", "test", &notes);
+  ASSERT_FALSE(files.empty());
+  const std::string phi = read_text(dir / "cmp_phi.svg"), z = read_text(dir / "cmp_z.svg");
+  EXPECT_NE(phi.find("ALPHA command"), std::string::npos);
+  EXPECT_NE(phi.find("BRAVO command"), std::string::npos);
+  EXPECT_EQ(phi.find("reference"), std::string::npos);
+  EXPECT_NE(z.find("reference"), std::string::npos);
+  EXPECT_EQ(z.find("command"), std::string::npos);
 }
 
 }  // namespace
