@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   simulate->add_option("--out", out_dir, "output directory")->required();
   bool no_plots = false;
   simulate->add_flag("--no-plots", no_plots, "skip the gnuplot SVG plots of closed-loop runs");
+  int sim_every = 1;
+  simulate->add_option("--every", sim_every, "write every N-th control step to trajectory.csv (and the last); metrics use all")
+      ->check(CLI::Range(1, 1000000));
 
   std::string repro_out = "reports/out/reproduction", repro_cases;
   int repro_threads = 2;
@@ -133,7 +136,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*fracop) return run_fracop(frac_order, frac_kind, frac_method, frac_dt, frac_tol);
-    if (*simulate) return run_simulate(case_path, out_dir, !no_plots);
+    if (*simulate) return run_simulate(case_path, out_dir, !no_plots, sim_every);
     if (*reproduce) return run_reproduce(repro_out, repro_cases, repro_threads, !repro_no_plots);
     if (*bound) return run_bound(bound_case, bound_out);
     if (*certify) return run_certify(cert_case, cert_out);

@@ -51,7 +51,18 @@ nlohmann::json optional_json(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
-int simulate_open_loop(const Case& c, const std::string& out_dir) {
+/// Every `every`-th row from the first, and the last whatever its index: what
+/// trajectory.csv holds with --every N (the metrics use every step).
+std::vector<std::vector<double>> every_nth(const std::vector<std::vector<double>>& rows, int every) {
+  if (every <= 1) return rows;
+  std::vector<std::vector<double>> out;
+  out.reserve(rows.size() / std::size_t(every) + 2);
+  for (std::size_t i = 0; i < rows.size(); i += std::size_t(every)) out.push_back(rows[i]);
+  if (!rows.empty() && (rows.size() - 1) % std::size_t(every) != 0) out.push_back(rows.back());
+  return out;
+}
+
+int simulate_open_loop(const Case& c, const std::string& out_dir, int every) {
   std::vector<std::vector<double>> rows;
   rows.reserve(std::size_t(c.sim.steps()) + 1);
   OpenLoopInputs<double> inputs(c.inputs.times, c.inputs.inputs);
@@ -65,9 +76,10 @@ int simulate_open_loop(const Case& c, const std::string& out_dir) {
     for (int i = 0; i < 4; ++i) row.push_back(s.rotors.speeds(i));
     rows.push_back(std::move(row));
   });
-  write_file_atomic(out_dir + "/trajectory.csv", format_csv(open_loop_columns(), rows));
+  write_file_atomic(out_dir + "/trajectory.csv", format_csv(open_loop_columns(), every_nth(rows, every)));
   nlohmann::json summary = summary_json(result, nlohmann::json::object());
   summary["plant"] = plant_description(c.vehicle);
+  if (every > 1) summary["trajectory_every"] = every;
   write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
   if (result.status == SimStatus::diverged) {
     std::printf("%s: diverged at t = %.6g s (%s); trajectory up to then in %s/trajectory.csv\n", c.name.c_str(),
@@ -139,15 +151,15 @@ reports::RunSignals run_signals(const ClosedLoopRecord& r, const std::string& la
   return s;
 }
 
-int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots) {
+int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots, int every) {
   const Case c = load_case(case_path);
   const CaseRequirements requirements = read_requirements(c);  // validated before any output
   ensure_output_dir(out_dir);
-  if (!c.closed_loop) return simulate_open_loop(c, out_dir);
+  if (!c.closed_loop) return simulate_open_loop(c, out_dir, every);
   for (const auto& w : c.closed_loop->warnings) std::cerr << "qcd: " << w << "\n";
   const ClosedLoopOutcome run = run_closed_loop_case(c);
   const std::vector<std::vector<double>> rows = closed_loop_rows(run.record);
-  write_file_atomic(out_dir + "/trajectory.csv", format_csv(closed_loop_columns(), rows));
+  write_file_atomic(out_dir + "/trajectory.csv", format_csv(closed_loop_columns(), every_nth(rows, every)));
   // A diverged run has no metrics (SPEC §10): every value null, never a number.
   const bool diverged = run.result.status == SimStatus::diverged;
   nlohmann::json summary = summary_json(run.result, metrics_json(diverged ? std::array<ChannelMetrics, kChannelCount>{} : run.metrics));
@@ -159,6 +171,7 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
     summary["requirements"] = req;
   }
   summary["warnings"] = c.closed_loop->warnings;
+  if (every > 1) summary["trajectory_every"] = every;  // trajectory.csv keeps every N-th step
   std::vector<std::string> notes;
   if (!plots) remove_stale_figures(out_dir + "/plots");
   if (plots) {

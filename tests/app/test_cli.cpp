@@ -226,3 +226,36 @@ TEST(Reports, ComparisonPlotsDrawEachControllersOwnAttitudeCommand) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, EveryNthStepKeepsThoseRowsOfTheFullTrajectoryAndTheSameMetrics) {
+  const fs::path dir = fresh_dir("cli_every");
+  ASSERT_EQ(run_qcd("simulate " + kCase + " --no-plots --out " + (dir / "full").string()).status, 0);
+  const auto r = run_qcd("simulate " + kCase + " --no-plots --every 7 --out " + (dir / "sparse").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::vector<std::string> full, sparse;
+  {
+    std::ifstream a(dir / "full" / "trajectory.csv"), b(dir / "sparse" / "trajectory.csv");
+    for (std::string line; std::getline(a, line);) full.push_back(line);
+    for (std::string line; std::getline(b, line);) sparse.push_back(line);
+  }
+  ASSERT_GT(full.size(), 100u);
+  // Header, then data rows 0, 7, 14, … and the last one, byte for byte.
+  const std::size_t data = full.size() - 1;
+  const std::size_t expected = (data - 1) / 7 + 1 + ((data - 1) % 7 != 0 ? 1 : 0);
+  ASSERT_EQ(sparse.size(), 1 + expected);
+  EXPECT_EQ(sparse[0], full[0]);
+  for (std::size_t k = 0; k + 1 < expected; ++k) EXPECT_EQ(sparse[1 + k], full[1 + 7 * k]) << k;
+  EXPECT_EQ(sparse.back(), full.back());
+  // The metrics are those of the whole run.
+  const std::string fj = read_text(dir / "full" / "summary.json"), sj = read_text(dir / "sparse" / "summary.json");
+  EXPECT_NE(sj.find("\"trajectory_every\": 7"), std::string::npos) << sj;
+  const auto metrics = [](const std::string& j) { return j.substr(j.find("\"metrics\""), j.find("\"plant\"") - j.find("\"metrics\"")); };
+  EXPECT_EQ(metrics(fj), metrics(sj));
+  const auto bad = run_qcd("simulate " + kCase + " --every 0 --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--every"), std::string::npos) << bad.output;
+}
+
+}  // namespace
