@@ -119,20 +119,37 @@ nlohmann::json metrics_json(const std::array<ChannelMetrics, kChannelCount>& met
   return j;
 }
 
+/// The terminal's metrics table: every cell with its unit (issue 19: the
+/// overshoot column mixed % of the step with rad of a regulated channel).
 std::string metrics_table(const std::array<ChannelMetrics, kChannelCount>& metrics) {
+  const auto with_unit = [](const std::optional<double>& v, const char* unit) {
+    return v ? cell(v) + " " + unit : std::string("-");
+  };
   std::string out;
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%-8s %10s %10s %10s %10s %10s %12s %12s %10s\n", "channel", "rise_s", "overshoot",
-                "settle_s", "ss_error", "rmse", "effort", "chattering", "resid_p2p");
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "%-8s %-10s %10s %12s %10s %12s %12s %14s %14s %12s\n", "channel", "kind", "rise",
+                "overshoot", "settle", "ss_error", "rmse", "effort", "chattering", "resid_p2p");
   out += buf;
   for (int ch : {kChX, kChY, kChZ, kChPhi, kChTheta, kChPsi}) {
     const ChannelMetrics& m = metrics[ch];
-    std::snprintf(buf, sizeof buf, "%-8s %10s %10s %10s %10s %10s %12s %12s %10s\n", std::string(kChannelNames[ch]).c_str(),
-                  cell(m.rise_time).c_str(), cell(m.overshoot).c_str(), cell(m.settling_time).c_str(),
-                  cell(m.steady_state_error).c_str(), cell(m.rmse).c_str(), cell(m.control_effort).c_str(),
-                  cell(m.chattering).c_str(), cell(m.residual_oscillation).c_str());
+    const bool angle = ch == kChPhi || ch == kChTheta || ch == kChPsi;
+    const char* unit = angle ? "rad" : "m";
+    // The channel law's output: m/s² for z, x, y; N·m for the attitude torques.
+    const char* effort = angle ? "N²·m²·s" : "m²/s³";
+    const char* chatter = angle ? "N·m/s" : "m/s³";
+    const char* kind = m.kind == ReferenceKind::step ? "step" : m.kind == ReferenceKind::regulation ? "regulation"
+                                                                                                    : "tracking";
+    const std::string overshoot =
+        m.kind == ReferenceKind::regulation ? with_unit(m.overshoot, unit) : with_unit(m.overshoot, "%");
+    std::snprintf(buf, sizeof buf, "%-8s %-10s %10s %12s %10s %12s %12s %14s %14s %12s\n",
+                  std::string(kChannelNames[ch]).c_str(), kind, with_unit(m.rise_time, "s").c_str(), overshoot.c_str(),
+                  with_unit(m.settling_time, "s").c_str(), with_unit(m.steady_state_error, unit).c_str(),
+                  with_unit(m.rmse, unit).c_str(), with_unit(m.control_effort, effort).c_str(),
+                  with_unit(m.chattering, chatter).c_str(), with_unit(m.residual_oscillation, unit).c_str());
     out += buf;
   }
+  out += "overshoot: % of the step (step channels) or the peak deviation (regulated channels); effort ∫u² dt and "
+         "chattering Σ|Δu| per second of the channel law's output u\n";
   return out;
 }
 
