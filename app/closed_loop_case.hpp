@@ -12,6 +12,7 @@
 #include "core/disturbance_model.hpp"
 #include "core/metrics.hpp"
 #include "core/trajectories.hpp"
+#include "reports/closed_loop_plots.hpp"
 
 namespace qcd::app {
 
@@ -53,6 +54,9 @@ struct ClosedLoopOutcome {
 
 /// Runs a closed-loop case (c.closed_loop must be set) in double.
 ClosedLoopOutcome run_closed_loop_case(const Case& c);
+
+/// The signals of a run for the plots (reports/closed_loop_plots.hpp), with `label` as its legend.
+reports::RunSignals run_signals(const ClosedLoopRecord& record, const std::string& label);
 
 /// Which of SPEC §2's plants a vehicle is, for reports and summaries: the
 /// speed-lag plant of ideal rotors (thrust as commanded) or a motor lag.

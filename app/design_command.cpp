@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -18,6 +19,8 @@
 #include "app/design_case.hpp"
 #include "app/gains_file.hpp"
 #include "app/interrupt.hpp"
+#include "app/motor_lag_sweep.hpp"
+#include "reports/closed_loop_plots.hpp"
 #include "reports/document.hpp"
 
 namespace qcd::app {
@@ -202,6 +205,51 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                      g(a.k) + " → " + g(b.k), g(a.kd) + " → " + g(b.kd), g(a.kp) + " → " + g(b.kp)});
   }
   rep.table({"channel", "λ", "k", "kd", "kp"}, grows);
+  if (sum.final_round > 0 && !sum.partial()) {
+    // Before and after: the starting gains and the loop's, on the nominal
+    // vehicle, on trajectory 1 (the case's) and the helix (SPEC §4, 50 s).
+    Case before = dc.certify.simulation, after = dc.certify.simulation;
+    before.closed_loop->controller = sum.initial;
+    after.closed_loop->controller = sum.final;
+    const auto helix = [](Case c) {
+      c.closed_loop->trajectory = HelixTrajectory(1.0, 0.5, 0.1, 0.0);
+      c.sim.duration = 50.0;
+      return c;
+    };
+    rep.heading(1, "Starting and designed gains in flight (nominal vehicle)");
+    std::vector<std::string> notes;
+    std::vector<std::vector<std::string>> rmse_rows;
+    for (const auto& [name, b, a] : {std::tuple<std::string, Case, Case>{"trajectory 1", before, after},
+                                     std::tuple<std::string, Case, Case>{"helix", helix(before), helix(after)}}) {
+      const ClosedLoopOutcome rb = run_closed_loop_case(b), ra = run_closed_loop_case(a);
+      const auto summed = [](const ClosedLoopOutcome& o) {
+        if (o.result.status != SimStatus::ok) return std::string("diverged");
+        double s = 0.0;
+        for (const auto& m : o.metrics) s += m.rmse.value_or(0.0);
+        return g(s);
+      };
+      rmse_rows.push_back({name, summed(rb), summed(ra)});
+      const std::string prefix = name == "helix" ? "helix" : "t1";
+      const auto files = reports::plot_comparison({run_signals(rb.record, "starting gains"),
+                                                   run_signals(ra.record, "designed gains")},
+                                                  out_dir + "/figures", prefix, name, &notes);
+      for (const auto& f : files) rep.image("figures/" + f, name + ": " + f);
+    }
+    rep.table({"run", "summed RMSE, starting gains (m + rad)", "designed gains"}, rmse_rows);
+    for (const auto& n : notes) rep.paragraph("Plots: " + n + ".");
+    // The motor-lag sweep of SPEC §2 for both gain sets.
+    std::vector<LagSweepGroup> groups(2);
+    groups[0].name = "trajectory 1";
+    groups[0].note = "The case's trajectory and disturbances on the nominal vehicle.";
+    groups[0].cases = {{"starting", before}, {"designed", after}};
+    groups[1].name = "helix";
+    groups[1].note = "The helix (50 s) with the case's disturbances on the nominal vehicle.";
+    groups[1].cases = {{"starting", helix(before)}, {"designed", helix(after)}};
+    const LagSweep sweep = run_motor_lag_sweep(groups, kMotorLagGrid, 2);
+    std::vector<std::string> lag_notes;
+    report_motor_lag_sweep(sweep, out_dir, true, &rep, &lag_notes, "with the starting and the designed gains");
+    for (const auto& n : lag_notes) rep.paragraph(n);
+  }
   rep.paragraph("Files: design.json (SPEC §12), gains.yaml, certificate.json and falsification.json of the final "
                 "round. Command: qcd design " + case_path + " --out " + out_dir + ".");
   write_file_atomic(out_dir + "/report.md", rep.markdown());

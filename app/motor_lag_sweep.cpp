@@ -18,8 +18,7 @@ namespace qcd::app {
 
 namespace {
 
-constexpr const char* kControllers[3] = {"PFOIDSMCBS", "SMCBS", "PIDSMC"};
-constexpr const char* kColors[3] = {"#1f77b4", "#d62728", "#2ca02c"};
+constexpr const char* kColors[4] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
 
 std::string fmt(double v) { return reports::format_number(v, 4); }
 std::string fmt(const std::optional<double>& v) { return v ? fmt(*v) : std::string("—"); }
@@ -92,6 +91,9 @@ LagSweep run_motor_lag_sweep(const std::vector<LagSweepGroup>& groups, const std
     sweep.groups.push_back(g.name);
     sweep.group_notes.push_back(g.note);
     for (const auto& [controller, c] : g.cases)
+      if (std::find(sweep.controllers.begin(), sweep.controllers.end(), controller) == sweep.controllers.end())
+        sweep.controllers.push_back(controller);
+    for (const auto& [controller, c] : g.cases)
       for (double lag : lags) {
         Job j{&c, {}};
         j.run.group = g.name;
@@ -146,19 +148,19 @@ nlohmann::json motor_lag_json(const LagSweep& sweep) {
   }
   nlohmann::json largest = nlohmann::json::object();
   for (const auto& g : sweep.groups)
-    for (const char* c : kControllers) largest[g][c] = opt_json(sweep.largest_settling_lag(g, c));
+    for (const std::string& c : sweep.controllers) largest[g][c] = opt_json(sweep.largest_settling_lag(g, c));
   return {{"motor_lags", sweep.lags}, {"runs", runs}, {"largest_settling_motor_lag", largest},
           {"partial", sweep.interrupted}};
 }
 
 void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& out_dir, bool plots,
-                            reports::Document* doc, std::vector<std::string>* notes) {
+                            reports::Document* doc, std::vector<std::string>* notes, const std::string& flown) {
   doc->heading(1, "With a motor lag");
   doc->paragraph(
       "The seed's plant has no actuator dynamics: the tables above apply each rotor's thrust as commanded and lag only "
       "the rotor speeds that enter Omega-bar (SPEC section 2, the speed lag of 20 ms). A physical vehicle's thrust "
       "follows its command through a motor lag T_m (20-80 ms on real vehicles, about 60-70 ms on a Crazyflie). Here "
-      "the same cases, with the seed's gains, fly with T_m = 0 (the seed's plant) up to 50 ms. Residual oscillation "
+      "the same cases, " + flown + ", fly with T_m = 0 (the seed's plant) up to 50 ms. Residual oscillation "
       "is the peak-to-peak tracking error over the last 3 s of the run; the 2 % band of the 1 m step is 0.02 m wide "
       "on either side. A run settles when x, y and z are inside their 2 % band from some time to the end." +
       std::string(sweep.interrupted ? " INTERRUPTED: runs marked 'not run' are missing." : ""));
@@ -167,7 +169,7 @@ void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& 
     doc->heading(2, g);
     doc->paragraph(sweep.group_notes[gi]);
     std::vector<std::vector<std::string>> rows;
-    for (const char* c : kControllers)
+    for (const std::string& c : sweep.controllers)
       for (double lag : sweep.lags) {
         const LagSweepRun* r = sweep.find(g, c, lag);
         if (!r) continue;
@@ -181,9 +183,10 @@ void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& 
                 "settle y (s)", "settle z (s)", "RMSE x (m)", "RMSE y (m)", "RMSE z (m)"},
                rows);
     std::vector<std::string> largest;
-    for (const char* c : kControllers) {
+    for (const std::string& c : sweep.controllers) {
       const auto l = sweep.largest_settling_lag(g, c);
-      largest.push_back(std::string(c) + ": " +
+      if (!sweep.find(g, c, 0.0)) continue;  // not flown in this group
+      largest.push_back(c + ": " +
                         (l ? "settles for every T_m up to " + ms(*l) : std::string("does not settle even at T_m = 0")));
     }
     doc->paragraph("Largest motor lag of the grid up to which each controller settles in x, y and z:");
@@ -194,14 +197,14 @@ void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& 
     p.xlabel = "motor lag T_m (ms)";
     p.ylabel = "peak-to-peak error over the last 3 s (m)";
     p.logy = true;
-    for (int k = 0; k < 3; ++k)
+    for (std::size_t k = 0; k < sweep.controllers.size(); ++k)
       for (int ch : {kChX, kChY}) {
         reports::Series s;
-        s.title = std::string(kControllers[k]) + " " + std::string(kChannelNames[ch]);
+        s.title = sweep.controllers[k] + " " + std::string(kChannelNames[ch]);
         s.style = ch == kChX ? "linespoints" : "points";
-        s.color = kColors[k];
+        s.color = kColors[k % 4];
         for (double lag : sweep.lags) {
-          const LagSweepRun* r = sweep.find(g, kControllers[k], lag);
+          const LagSweepRun* r = sweep.find(g, sweep.controllers[k], lag);
           if (!r || !ok(*r) || !r->metrics[ch].residual_oscillation) continue;
           s.x.push_back(1000.0 * lag);
           s.y.push_back(std::max(*r->metrics[ch].residual_oscillation, 1e-6));
@@ -212,7 +215,7 @@ void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& 
     lost.title = "diverged (no metrics)";
     lost.style = "points";
     lost.color = "#000000";
-    for (const char* c : kControllers)
+    for (const std::string& c : sweep.controllers)
       for (double lag : sweep.lags)
         if (const LagSweepRun* r = sweep.find(g, c, lag); r && r->done && r->result.status == SimStatus::diverged) {
           lost.x.push_back(1000.0 * lag);

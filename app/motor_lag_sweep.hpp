@@ -2,7 +2,8 @@
 /// The motor-lag sweep of SPEC §2 and §9 item 8: the same closed-loop cases
 /// flown on the seed's plant (thrust as commanded, speed lag only) and with a
 /// physical motor lag T_m, to show where the x/y switching terms turn into a
-/// limit cycle. Used by `qcd reproduce` (the seed's gains).
+/// limit cycle. Used by `qcd reproduce` (the seed's gains) and `qcd design`
+/// (the starting and the designed gains).
 #include <array>
 #include <filesystem>
 #include <optional>
@@ -38,6 +39,7 @@ struct LagSweep {
   std::vector<double> lags;
   std::vector<std::string> groups;       ///< in report order
   std::vector<std::string> group_notes;  ///< what each group's runs are (disturbances)
+  std::vector<std::string> controllers;  ///< the cases' labels, in the order first flown
   std::vector<LagSweepRun> runs;
   bool interrupted = false;
 
@@ -72,7 +74,9 @@ nlohmann::json motor_lag_json(const LagSweep& sweep);
 /// The report section: tables per group, the largest settling T_m, and a
 /// figure of the x/y residual oscillation against T_m per controller
 /// (written into out_dir/figures when `plots`).
+/// `flown` says which gains fly (the reproduction's: "with the seed's gains").
 void report_motor_lag_sweep(const LagSweep& sweep, const std::filesystem::path& out_dir, bool plots,
-                            reports::Document* doc, std::vector<std::string>* notes);
+                            reports::Document* doc, std::vector<std::string>* notes,
+                            const std::string& flown = "with the seed's gains");
 
 }  // namespace qcd::app

@@ -31,7 +31,6 @@
 
 namespace qcd::app {
 
-reports::RunSignals run_signals(const ClosedLoopRecord& r, const std::string& label);  // simulate_command.cpp
 
 namespace {
 

@@ -174,6 +174,13 @@ TEST(DesignLoop, SameCaseTwiceGivesTheSameFiles) {
   EXPECT_EQ(d["status"], "achieved");
   EXPECT_TRUE(d["binding"].is_null());
   EXPECT_EQ(d["gains"], "gains.yaml");
+  // The report flies both gain sets: trajectory 1 and the helix, and the motor-lag sweep.
+  const std::string md = slurp(dir + "/a/report.md");
+  EXPECT_NE(md.find("Starting and designed gains in flight"), std::string::npos);
+  EXPECT_NE(md.find("| helix |"), std::string::npos);
+  EXPECT_NE(md.find("| starting | 20 ms |"), std::string::npos);
+  EXPECT_NE(md.find("| designed | 20 ms |"), std::string::npos);
+  EXPECT_EQ(md.find("Verdict: achieved"), md.find("Verdict"));  // the verdict comes first
 }
 
 TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
