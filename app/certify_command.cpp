@@ -68,8 +68,13 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     const std::string xn(kParamNames[px]), yn = py >= 0 ? std::string(kParamNames[py]) : std::string("(none)");
     plot.title = (form < 0 ? std::string("paving") : std::string(kFormNames[form]) + " form") + " projected on (" + xn +
                  ", " + yn + "): green holds, red violated, grey undecided";
-    plot.xlabel = xn;
-    plot.ylabel = yn;
+    // Axis labels with their units (issue 19: "m" alone read as metres).
+    const auto label = [](int k) {
+      const std::string unit(kParamUnits[k]);
+      return std::string(kParamNames[k]) + (unit.empty() ? "" : " (" + unit + ")");
+    };
+    plot.xlabel = label(px);
+    plot.ylabel = py >= 0 ? label(py) : yn;
     std::ostringstream ex;
     ex.precision(17);
     int id = 1;
@@ -93,7 +98,7 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
                             : l == Label::infeasible ? "#ffffff"
                                                      : "#999999";
         ex << "set object " << id++ << " rectangle from " << r[0] << "," << r[2] << " to " << r[1] << "," << r[3]
-           << " fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";
+           << " behind fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";  // under the key
       }
     }
     const double ylo = py >= 0 ? root.lower[py] : 0.0, yhi = py >= 0 ? root.upper[py] : 1.0;
