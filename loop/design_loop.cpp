@@ -147,6 +147,10 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
   for (int round = 1; round <= o.max_rounds && !stop(); ++round) {
     const auto tr = std::chrono::steady_clock::now();
     DesignRound r;
+    const auto end_round = [&] {  // the round's record, whichever step ended it
+      r.seconds = seconds_since(tr);
+      sum.rounds.push_back(r);
+    };
     r.index = round;
     r.envelope = verify::state_envelope(cert.paving.envelope);
     r.d_plus_lower.fill(kNaN);
@@ -181,8 +185,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
       r.tilt = verify::tilt_feasibility(t);
       if (r.tilt->is_valid() && !r.tilt->feasible()) {
         stopped_by = r.tilt->binding;
-        r.seconds = seconds_since(tr);
-        sum.rounds.push_back(r);
+        end_round();
         break;
       }
     }
@@ -223,8 +226,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
       if (lambda.free) lambda.lower = std::max(lambda.lower, 1e-6);  // λ > 0 (energy form)
     }
     if (!stopped_by.empty()) {
-      r.seconds = seconds_since(tr);
-      sum.rounds.push_back(r);
+      end_round();
       break;
     }
     if (o.form == LoopForm::seed) {
@@ -240,8 +242,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     std::string invalid;
     if (!so.is_valid(&invalid)) {
       stopped_by = "the synthesis has no gains that satisfy the inequalities over P within its bounds: " + invalid;
-      r.seconds = seconds_since(tr);
-      sum.rounds.push_back(r);
+      end_round();
       break;
     }
     log("design: round " + std::to_string(round) + ": synthesis over " + std::to_string(scenarios.size()) +
@@ -254,8 +255,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     if (ss.usable) gains = ss.final;
     r.gains = gains;
     if (stop()) {
-      r.seconds = seconds_since(tr);
-      sum.rounds.push_back(r);
+      end_round();
       break;
     }
 
@@ -270,8 +270,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     if (cs.certificate.boxes.empty()) {
       sum.termination = stop() ? Termination::interrupted : Termination::invalid_options;
       sum.message = "certification: " + cs.message;
-      r.seconds = seconds_since(tr);
-      sum.rounds.push_back(r);
+      end_round();
       break;
     }
     r.verdict = cs.verdict();
@@ -283,15 +282,19 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     // A search that spent its budget is a finished search; an interrupted or invalid one is not.
     const bool searched = fs.status() == Termination::completed || fs.status() == Termination::out_of_budget;
     const bool clean = r.counterexamples.empty() && searched && !fs.points.empty();
-    sum.final = gains;
-    sum.final_round = round;
-    sum.final_certified = holds;
-    sum.certification_options = cert;
+    // The gains the loop ends with: this round's, unless they would replace
+    // certified gains of an earlier round by uncertified ones.
+    const bool keep = holds || !sum.final_certified;
+    if (keep) {
+      sum.final = gains;
+      sum.final_round = round;
+      sum.final_certified = holds;
+      sum.certification_options = cert;
+    }
     if (holds && clean && !cs.partial) {
       sum.achieved = true;
       sum.certification = std::move(cs);
-      r.seconds = seconds_since(tr);
-      sum.rounds.push_back(r);
+      end_round();
       break;
     }
     // Counterexamples join the scenarios; a left envelope grows.
@@ -319,9 +322,8 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
       b = "the certificate holds but the falsification did not complete (" + fs.message + ")";
     }
     sum.binding = b + " after " + std::to_string(round) + (round == 1 ? " round" : " rounds");
-    sum.certification = std::move(cs);
-    r.seconds = seconds_since(tr);
-    sum.rounds.push_back(r);
+    if (keep) sum.certification = std::move(cs);
+    end_round();
   }
   if (stop() && sum.termination == Termination::completed) sum.termination = Termination::interrupted;
   if (!stopped_by.empty()) sum.binding = stopped_by;
