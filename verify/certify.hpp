@@ -217,7 +217,8 @@ struct CertifyOptions {
   /// The nominal point p̂ (vehicle and the envelope's amplitudes).
   ParamPoint nominal() const;
   /// The envelope with a box's parameters set (the noise term over
-  /// [0, A_sn], the gust speed over [0, peak]): what d⁺ over that box is taken over.
+  /// [0, A_sn] and the gust speed over [0, peak]: sup |d| is monotone in
+  /// both): what d⁺ over that box is taken over.
   BoundProblem problem_over(const ParamBox& b) const;
 };
 

@@ -113,7 +113,7 @@ double sign_upper(const std::array<std::vector<Entry*>, kTermCount>& g) {
 Candidate candidate(const CertifyOptions& o, Channel ch, const ParamBox& box,
                     const std::array<std::vector<Entry*>, kTermCount>& g, int plant) {
   Candidate c;
-  const BoundProblem prob = problem_for(o, box);
+  const BoundProblem prob = o.problem_over(box);
   c.z = midpoint_of(prob);
   c.p = beta_minimiser(ch, box);
   std::array<const Entry*, kTermCount> chosen{};

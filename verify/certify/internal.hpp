@@ -33,10 +33,6 @@ inline bool is_range_param(int j) { return j == kPASn || j == kPWind; }
 
 inline bool stop_requested(const CertifyOptions& o) { return o.interrupt && o.interrupt->load(); }
 
-/// The envelope with the box's parameters: the noise term ranges over
-/// [0, A_sn] and the gust speed over [0, peak] (sup |d| is monotone in both).
-inline BoundProblem problem_for(const CertifyOptions& o, const ParamBox& b) { return o.problem_over(b); }
-
 inline Coordinates<double> midpoint_of(const BoundProblem& p) {
   Coordinates<double> z;
   for (int i = 0; i < kVarCount; ++i) z[i] = p.lower[i] == p.upper[i] ? p.lower[i] : 0.5 * (p.lower[i] + p.upper[i]);
@@ -124,7 +120,7 @@ struct DplusCache::Impl {
     if (has_relevance && relevance_root.lower == o.box.lower && relevance_root.upper == o.box.upper) return;
     relevance_root = o.box;
     has_relevance = true;
-    const BoundProblem root = problem_for(o, o.box);
+    const BoundProblem root = o.problem_over(o.box);
     for (int ch = 0; ch < kChannelCount; ++ch) {
       relevant[std::size_t(ch)].fill(false);
       for (int v : active_coordinates(root, Channel(ch)))
@@ -163,7 +159,7 @@ struct DplusCache::Impl {
     auto e = std::make_unique<Entry>();
     e->model = o.envelope.model;
     e->vertex = values;
-    BoundProblem p = problem_for(o, vb);
+    BoundProblem p = o.problem_over(vb);
     p.channels = {ch};
     for (int v : active_coordinates(p, ch))
       if (term_of(v) == term) e->active.push_back(v);
