@@ -8,6 +8,7 @@ add_library(qcd_app
   closed_loop_case.cpp
   design_case.cpp
   design_command.cpp
+  falsification_json.cpp
   falsify_case.cpp
   falsify_command.cpp
   motor_lag_sweep.cpp

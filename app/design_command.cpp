@@ -3,7 +3,6 @@
 // DIR/certificate.json, DIR/falsification.json, DIR/design.json (SPEC §10),
 // DIR/report.md and DIR/index.html. Ctrl-C keeps the best certified gains so
 // far (or none), marked "partial".
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +16,7 @@
 #include "app/commands.hpp"
 #include "app/csv.hpp"
 #include "app/design_case.hpp"
+#include "app/falsification_json.hpp"
 #include "app/gains_file.hpp"
 #include "app/interrupt.hpp"
 #include "app/motor_lag_sweep.hpp"
@@ -42,39 +42,14 @@ json per_channel(const std::array<double, kChannelCount>& v) {
   return j;
 }
 
-std::string slug(const std::string& name) {
-  std::string s;
-  for (char ch : name) s += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
-  return s;
-}
-
 /// SPEC §12's falsification.json of the final round's search over P, with
-/// each counterexample's trajectory written beside it.
+/// each counterexample's trajectory written beside it (the entries of `qcd falsify`).
 json falsification_json(const verify::CertificationSummary& cs, const std::string& out_dir) {
   const verify::FalsifySummary& fs_sum = cs.falsification;
   const verify::FalsifyOptions& fo = cs.falsification_options;
   json reqs = json::object();
-  for (const verify::RequirementOutcome& q : fs_sum.requirements) {
-    json j = {{"formula", q.formula}, {"worst_robustness", num(q.worst)}, {"counterexample", q.counterexample},
-              {"point", nullptr}, {"trajectory", nullptr}};
-    if (!std::isfinite(q.worst)) j["worst_robustness_text"] = q.worst < 0 ? "-inf" : "+inf";
-    if (!fs_sum.points.empty()) {
-      const verify::FalsifyPoint& p = fs_sum.points[q.point];
-      json point = json::object();
-      for (std::size_t k = 0; k < fo.space.size(); ++k)
-        if (fo.space[k].upper > fo.space[k].lower) point[fo.space[k].name()] = p.x[k];
-      j["point"] = point;
-      if (q.counterexample) {
-        ClosedLoopRecord record;
-        verify::record_at(fo, p.x, &record);
-        const std::string rel = "counterexamples/" + slug(q.name) + "/trajectory.csv";
-        fs::create_directories(fs::path(out_dir) / "counterexamples" / slug(q.name));
-        write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), closed_loop_rows(record)));
-        j["trajectory"] = rel;
-      }
-    }
-    reqs[q.name] = j;
-  }
+  for (std::size_t r = 0; r < fs_sum.requirements.size(); ++r)
+    reqs[fs_sum.requirements[r].name] = requirement_entry(fs_sum, fo, r, out_dir);
   return {{"requirements", reqs},
           {"simulations", fs_sum.simulations},
           {"jet_simulations", fs_sum.jet_simulations},

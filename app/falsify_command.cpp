@@ -13,6 +13,7 @@
 #include "app/closed_loop_case.hpp"
 #include "app/commands.hpp"
 #include "app/csv.hpp"
+#include "app/falsification_json.hpp"
 #include "app/falsify_case.hpp"
 #include "app/interrupt.hpp"
 #include "app/requirements_case.hpp"
@@ -32,31 +33,12 @@ std::string g(double v) {
   return format_number(v, 6);
 }
 
-json point_json(const verify::FalsifyOptions& o, const std::vector<double>& x) {
-  json j = json::object();
-  for (std::size_t k = 0; k < o.space.size(); ++k) j[o.space[k].name()] = x[k];
-  return j;
-}
-
 std::string point_text(const verify::FalsifyOptions& o, const std::vector<double>& x) {
   std::string s;
   for (std::size_t k = 0; k < o.space.size(); ++k) {
     const std::string unit = o.space[k].unit();
     s += (s.empty() ? "" : ", ") + o.space[k].name() + " = " + g(x[k]) + (unit.empty() ? "" : " " + unit);
   }
-  return s;
-}
-
-/// A robustness as JSON: a number, or null with the text beside it.
-void put_robustness(json* j, const std::string& key, double v) {
-  (*j)[key] = std::isfinite(v) ? json(v) : json(nullptr);
-  if (!std::isfinite(v)) (*j)[key + "_text"] = v < 0 ? "-inf" : "+inf";
-}
-
-/// File-system-safe requirement name.
-std::string slug(const std::string& name) {
-  std::string s;
-  for (char ch : name) s += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' ? ch : '_';
   return s;
 }
 
@@ -93,58 +75,36 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
   int counterexamples = 0;
   for (std::size_t r = 0; r < sum.requirements.size(); ++r) {
     const verify::RequirementOutcome& q = sum.requirements[r];
-    json j = {{"formula", q.formula}, {"counterexample", q.counterexample}, {"descents", q.descents}};
-    put_robustness(&j, "worst_robustness", q.worst);
-    put_robustness(&j, "screen_best", q.screen_best);
-    j["point"] = nullptr;
-    j["trajectory"] = nullptr;
-    j["first_counterexample_simulation"] =
-        q.first_counterexample_simulation > 0 ? json(q.first_counterexample_simulation) : json(nullptr);
-    if (!sum.points.empty()) {
-      const verify::FalsifyPoint& p = sum.points[q.point];
-      j["point"] = point_json(o, p.x);
-      j["found_by"] = p.source;
-      j["simulation"] = p.simulation;
-      j["run_status"] = p.status == SimStatus::ok ? "ok" : "diverged";
-      j["diverged_at"] = p.status == SimStatus::ok ? json(nullptr) : json(p.diverged_at);
-      if (q.counterexample) {
-        ++counterexamples;
-        ClosedLoopRecord record;
-        verify::record_at(o, p.x, &record);
-        const std::string rel = "counterexamples/" + slug(q.name) + "/trajectory.csv";
-        fs::create_directories(fs::path(out_dir) / "counterexamples" / slug(q.name));
-        const std::vector<std::vector<double>> rows = closed_loop_rows(record);
-        write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), rows));
-        j["trajectory"] = rel;
-        if (plots) {
-          // Each comparison of the requirement over the counterexample's run:
-          // the signal against its band (both sides of the comparison).
-          const std::vector<std::string> names = run_signal_names(o.envelope.has_value());
-          const SignalTable<double> table = requirement_table(record, rows, o.envelope);
-          reports::Plot plot;
-          plot.title = q.name + ": " + q.formula + " (robustness " + g(q.worst) + ")";
-          plot.xlabel = "t (s)";
-          plot.ylabel = "SI units, rad";
-          for (const PredicateSides& side : predicate_sides(o.requirements[r].formula, table, names)) {
-            reports::Series a, b;
-            // Required: lhs ≥ rhs (or ≤), wherever the formula's windows look.
-            a.title = side.lhs_text + (side.ge ? "  (required ≥ the dashed line)" : "  (required ≤ the dashed line)");
-            b.title = side.rhs_text;
-            b.style = "lines dashtype 2";
-            a.x = b.x = record.t;
-            a.y = side.lhs;
-            b.y = side.rhs;
-            plot.series.push_back(reports::decimate(a));
-            plot.series.push_back(reports::decimate(b));
-          }
-          std::string error;
-          const std::string file = "counterexample_" + slug(q.name) + ".svg";
-          if (!plot.series.empty() && reports::render_svg(plot, out_dir + "/" + file, &error))
-            figure_notes.push_back(file);
-          else if (!error.empty())
-            rep.paragraph("Plot of " + q.name + " skipped: " + error);
-        }
+    CounterexampleRun run;
+    json j = requirement_entry(sum, o, r, out_dir, &run);
+    if (run.flown) ++counterexamples;
+    if (run.flown && plots) {
+      // Each comparison of the requirement over the counterexample's run:
+      // the signal against its band (both sides of the comparison).
+      const std::vector<std::string> names = run_signal_names(o.envelope.has_value());
+      const SignalTable<double> table = requirement_table(run.record, run.rows, o.envelope);
+      reports::Plot plot;
+      plot.title = q.name + ": " + q.formula + " (robustness " + g(q.worst) + ")";
+      plot.xlabel = "t (s)";
+      plot.ylabel = "SI units, rad";
+      for (const PredicateSides& side : predicate_sides(o.requirements[r].formula, table, names)) {
+        reports::Series a, b;
+        // Required: lhs ≥ rhs (or ≤), wherever the formula's windows look.
+        a.title = side.lhs_text + (side.ge ? "  (required ≥ the dashed line)" : "  (required ≤ the dashed line)");
+        b.title = side.rhs_text;
+        b.style = "lines dashtype 2";
+        a.x = b.x = run.record.t;
+        a.y = side.lhs;
+        b.y = side.rhs;
+        plot.series.push_back(reports::decimate(a));
+        plot.series.push_back(reports::decimate(b));
       }
+      std::string error;
+      const std::string file = "counterexample_" + slug(q.name) + ".svg";
+      if (!plot.series.empty() && reports::render_svg(plot, out_dir + "/" + file, &error))
+        figure_notes.push_back(file);
+      else if (!error.empty())
+        rep.paragraph("Plot of " + q.name + " skipped: " + error);
     }
     reqs[q.name] = j;
     rows.push_back({q.name, q.formula, g(q.worst), g(q.screen_best), q.counterexample ? "yes" : "no",

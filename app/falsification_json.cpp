@@ -1,0 +1,61 @@
+#include "app/falsification_json.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+
+#include "app/closed_loop_case.hpp"
+#include "app/csv.hpp"
+
+namespace qcd::app {
+
+using nlohmann::json;
+
+json point_json(const verify::FalsifyOptions& o, const std::vector<double>& x) {
+  json j = json::object();
+  for (std::size_t k = 0; k < o.space.size(); ++k) j[o.space[k].name()] = x[k];
+  return j;
+}
+
+void put_robustness(json* j, const std::string& key, double v) {
+  (*j)[key] = std::isfinite(v) ? json(v) : json(nullptr);
+  if (!std::isfinite(v)) (*j)[key + "_text"] = v < 0 ? "-inf" : "+inf";
+}
+
+std::string slug(const std::string& name) {
+  std::string s;
+  for (char ch : name) s += std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' ? ch : '_';
+  return s;
+}
+
+json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o, std::size_t r,
+                       const std::string& out_dir, CounterexampleRun* run) {
+  const verify::RequirementOutcome& q = sum.requirements[r];
+  json j = {{"formula", q.formula}, {"counterexample", q.counterexample}, {"descents", q.descents}};
+  put_robustness(&j, "worst_robustness", q.worst);
+  put_robustness(&j, "screen_best", q.screen_best);
+  j["point"] = nullptr;
+  j["trajectory"] = nullptr;
+  j["first_counterexample_simulation"] =
+      q.first_counterexample_simulation > 0 ? json(q.first_counterexample_simulation) : json(nullptr);
+  if (sum.points.empty()) return j;
+  const verify::FalsifyPoint& p = sum.points[q.point];
+  j["point"] = point_json(o, p.x);
+  j["found_by"] = p.source;
+  j["simulation"] = p.simulation;
+  j["run_status"] = p.status == SimStatus::ok ? "ok" : "diverged";
+  j["diverged_at"] = p.status == SimStatus::ok ? json(nullptr) : json(p.diverged_at);
+  if (!q.counterexample) return j;
+  CounterexampleRun flown;
+  verify::record_at(o, p.x, &flown.record);
+  flown.rows = closed_loop_rows(flown.record);
+  flown.flown = true;
+  const std::string rel = "counterexamples/" + slug(q.name) + "/trajectory.csv";
+  std::filesystem::create_directories(std::filesystem::path(out_dir) / "counterexamples" / slug(q.name));
+  write_file_atomic(out_dir + "/" + rel, format_csv(closed_loop_columns(), flown.rows));
+  j["trajectory"] = rel;
+  if (run) *run = std::move(flown);
+  return j;
+}
+
+}  // namespace qcd::app

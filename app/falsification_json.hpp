@@ -1,0 +1,35 @@
+#pragma once
+/// The requirement entries of falsification.json (SPEC §11–§12) and the
+/// counterexample trajectories written beside them, shared by `qcd falsify`
+/// and `qcd design` (its final round's search over P).
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/closed_loop.hpp"
+#include "verify/falsify.hpp"
+
+namespace qcd::app {
+
+/// A counterexample flown again in double at its point.
+struct CounterexampleRun {
+  bool flown = false;
+  ClosedLoopRecord record;
+  std::vector<std::vector<double>> rows;  ///< closed_loop_rows(record), as written
+};
+
+/// A point of the search space as {dimension name: value}.
+nlohmann::json point_json(const verify::FalsifyOptions& o, const std::vector<double>& x);
+/// A robustness under `key`: a number, or null with `key_text` "-inf"/"+inf" beside it.
+void put_robustness(nlohmann::json* j, const std::string& key, double v);
+/// A file-system-safe requirement name.
+std::string slug(const std::string& name);
+
+/// Requirement r's entry; a counterexample is flown again and its
+/// trajectory written to out_dir/counterexamples/<slug>/trajectory.csv (in
+/// *run when given, for plots).
+nlohmann::json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o, std::size_t r,
+                                 const std::string& out_dir, CounterexampleRun* run = nullptr);
+
+}  // namespace qcd::app
