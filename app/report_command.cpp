@@ -36,18 +36,30 @@ json read_json(const fs::path& file) {
 
 std::string percent(double v) { return format_number(100.0 * v, 3) + " %"; }
 
-/// Title and verdict of a report folder from the result file it holds.
+/// The result files a report folder may hold, in the order they are looked for.
+const char* const kResultFiles[] = {"design.json",      "certificate.json", "falsification.json", "reproduction.json",
+                                    "bounds.json",      "identification.json", "synthesis.json"};
+
+/// Title and verdict of a report folder from the result file it holds (read once).
 reports::IndexEntry describe(const fs::path& dir) {
+  std::string file;
+  for (const char* f : kResultFiles)
+    if (fs::exists(dir / f)) {
+      file = f;
+      break;
+    }
+  if (file.empty())
+    throw InputError(dir.string() + ": no qcd result file (design.json, certificate.json, falsification.json, "
+                                    "reproduction.json, bounds.json, identification.json or synthesis.json)");
+  const json j = read_json(dir / file);
   reports::IndexEntry e;
-  if (fs::exists(dir / "design.json")) {
-    const json j = read_json(dir / "design.json");
+  if (file == "design.json") {
     e.title = "Certified design";
     e.description = j.value("status", std::string("?"));
     if (j.contains("binding") && j["binding"].is_string()) e.description += " — " + j["binding"].get<std::string>();
     const std::size_t n = j.value("rounds", json::array()).size();
     e.description += " (" + std::to_string(n) + (n == 1 ? " round)" : " rounds)");
-  } else if (fs::exists(dir / "certificate.json")) {
-    const json j = read_json(dir / "certificate.json");
+  } else if (file == "certificate.json") {
     e.title = "Certificate";
     e.description = "verdict " + j.value("verdict", std::string("?"));
     if (j.contains("volume_by_form"))
@@ -57,8 +69,7 @@ reports::IndexEntry describe(const fs::path& dir) {
         j["tilt_feasibility"].contains("feasible"))
       e.description += j["tilt_feasibility"]["feasible"].get<bool>() ? "; tilt limit: room for the switching gains"
                                                                      : "; tilt limit: no gains can hold";
-  } else if (fs::exists(dir / "falsification.json")) {
-    const json j = read_json(dir / "falsification.json");
+  } else if (file == "falsification.json") {
     e.title = "Falsification";
     std::vector<std::string> broken;
     std::size_t n = 0;
@@ -72,38 +83,27 @@ reports::IndexEntry describe(const fs::path& dir) {
                                    : "counterexamples to " + std::to_string(broken.size()) + " of " +
                                          std::to_string(n) + " requirements (" + list + ")";
     e.description += " in " + std::to_string(j.value("simulations", 0L)) + " simulations";
-  } else if (fs::exists(dir / "reproduction.json")) {
-    const json j = read_json(dir / "reproduction.json");
+  } else if (file == "reproduction.json") {
     e.title = "Reproduction of the seed paper";
     std::size_t ours = 0;
     for (const auto& c : j) ours += !c["ours"].is_null();
     e.description = std::to_string(j.size()) + " published table cells, " + std::to_string(ours) +
                     " with our value beside the seed's (SPEC §9 deviations listed)";
-  } else if (fs::exists(dir / "bounds.json")) {
-    const json j = read_json(dir / "bounds.json");
+  } else if (file == "bounds.json") {
     e.title = "Worst-case disturbance bound";
     std::string list;
     for (const auto& [ch, c] : j["channels"].items())
       list += (list.empty() ? "" : ", ") + ch + " ≤ " + format_number(c.value("upper", 0.0), 4);
     e.description = "d⁺ " + list;
-  } else if (fs::exists(dir / "identification.json")) {
+  } else if (file == "identification.json") {
     e.title = "Identification";
     e.description = "vehicle parameters fitted to a flight log";
-  } else if (fs::exists(dir / "synthesis.json")) {
-    const json j = read_json(dir / "synthesis.json");
+  } else {
     e.title = "Gain synthesis";
     e.description = "cost " + format_number(j.value("initial_cost", 0.0), 4) + " → " +
                     format_number(j.value("final_cost", 0.0), 4);
-  } else {
-    throw InputError(dir.string() + ": no qcd result file (design.json, certificate.json, falsification.json, "
-                                    "reproduction.json, bounds.json, identification.json or synthesis.json)");
   }
-  for (const char* f : {"design.json", "certificate.json", "falsification.json", "synthesis.json", "bounds.json"})
-    if (fs::exists(dir / f)) {
-      const json j = read_json(dir / f);
-      if (j.is_object() && j.value("partial", false)) e.description += " (PARTIAL: the run was stopped)";
-      break;
-    }
+  if (j.is_object() && j.value("partial", false)) e.description += " (PARTIAL: the run was stopped)";
   return e;
 }
 
