@@ -19,14 +19,11 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using qcd::testing::fresh_dir;
 using qcd::testing::run_qcd;
+using qcd::testing::edited_copy;
 using qcd::testing::slurp;
 
 const std::string kSource = QCD_SOURCE_DIR;
 
-std::string variant(const std::string& path, const std::vector<std::pair<std::string, std::string>>& edits,
-                    const std::string& out) {
-  return qcd::testing::edited_copy(path, edits, out);
-}
 
 /// falsification.json without its wall-clock field.
 std::string without_seconds(const std::string& text) {
@@ -38,7 +35,7 @@ std::string without_seconds(const std::string& text) {
 TEST(FalsifyCli, DemoCaseFindsTheSettleCounterexample) {
   const std::string dir = fresh_dir("falsify_demo");
   // The shipped demo with a smaller screen and no descents (ctest's budget).
-  const std::string c = variant(kSource + "/cases/falsify/paper_pfoid.yaml",
+  const std::string c = edited_copy(kSource + "/cases/falsify/paper_pfoid.yaml",
                                 {{"screen: 32", "screen: 6"}, {"starts: 1", "starts: 0"}}, dir + "/case.yaml");
   const auto r = run_qcd("falsify " + c + " --out " + dir + "/out");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -75,7 +72,7 @@ TEST(FalsifyCli, RequirementsThatHoldGiveNoCounterexample) {
 TEST(FalsifyCli, SameFileTwiceAndForOneOrTwoThreads) {
   const std::string dir = fresh_dir("falsify_determinism");
   const std::string base = kSource + "/tests/verify/cases/falsify_gentle.yaml";
-  const std::string one = variant(base, {{"threads: 2", "threads: 1"}}, dir + "/one.yaml");
+  const std::string one = edited_copy(base, {{"threads: 2", "threads: 1"}}, dir + "/one.yaml");
   ASSERT_EQ(run_qcd("falsify " + base + " --no-plots --out " + dir + "/a").status, 0);
   ASSERT_EQ(run_qcd("falsify " + base + " --no-plots --out " + dir + "/b").status, 0);
   ASSERT_EQ(run_qcd("falsify " + one + " --no-plots --out " + dir + "/c").status, 0);
@@ -96,7 +93,7 @@ std::map<std::string, bool> differentiable_dimensions(const json& j) {
 
 /// The gentle case with `disturbances` and extra `space` lines, a 4-point screen and 8 simulations.
 std::string short_variant(const std::string& dir, const std::string& disturbances, const std::string& space) {
-  return variant(kSource + "/tests/verify/cases/falsify_gentle.yaml",
+  return edited_copy(kSource + "/tests/verify/cases/falsify_gentle.yaml",
                  {{"disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}", disturbances},
                   {"    m: {relative: 0.02}\n", "    m: {relative: 0.02}\n" + space},
                   {"screen: 6", "screen: 4"},
@@ -167,7 +164,7 @@ TEST(FalsifyCli, BadInputExitsTwoNamingTheProblem) {
   };
   for (const auto& bc : cases) {
     const std::string dir = fresh_dir(std::string("falsify_bad_") + bc.name);
-    const std::string c = variant(base, bc.edits, dir + "/case.yaml");
+    const std::string c = edited_copy(base, bc.edits, dir + "/case.yaml");
     const auto r = run_qcd("falsify " + c + " --out " + dir + "/out");
     EXPECT_EQ(r.status, 2) << bc.name << ": " << r.output;
     EXPECT_NE(r.output.find(bc.message), std::string::npos) << bc.name << ": " << r.output;
