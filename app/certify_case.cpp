@@ -109,6 +109,15 @@ CertifyCase load_certify_case(const std::string& path) {
     cc.falsification.starts = int(f.integer("starts", cc.falsification.starts, 0, 1000));
     cc.falsification.iterations = int(f.integer("iterations", cc.falsification.iterations, 1, 10000));
     cc.falsification.simulations = f.integer("simulations", cc.falsification.simulations, 1, 100'000'000L);
+    if (f.has("space")) {
+      if (!cc.simulation.closed_loop) f.fail("space", "a closed-loop case to fly (controller:)", "none");
+      const YamlReader sp = f.map("space");
+      cc.falsification.space = read_search_space(cc.simulation, sp);
+      for (const verify::SearchDimension& d : cc.falsification.space)
+        if (d.kind == verify::SearchDimension::Kind::parameter && verify::param_index(d.name()) >= 0 &&
+            o.box.lower[verify::param_index(d.name())] < o.box.upper[verify::param_index(d.name())])
+          sp.fail(d.name(), "a dimension beyond P (it is already a parameter range of certify.parameters)", d.name());
+    }
     f.finish();
   }
   s.finish();

@@ -17,7 +17,8 @@
 ///                                 # qcd falsify's search over P (points: Sobol points besides the
 ///                                 # centre, the corners and the witnesses; points: 0 and no margin
 ///                                 # parameters turn it off); the case's `requirements` and the
-///                                 # envelope X (always) are falsified
+///                                 # envelope X (always) are falsified; `space:` (qcd falsify's keys,
+///                                 # e.g. {T_m: [0, 0.03]}) adds dimensions beyond P: searched, not certified
 ///
 /// Of the `bound` section's options the certifier uses relative_gap (a d⁺
 /// bracket this tight is final) and max_boxes (branch-and-bound boxes per

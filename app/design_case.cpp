@@ -29,6 +29,9 @@ DesignCase load_design_case(const std::string& path) {
     o.max_rounds = int(d.integer("max_rounds", o.max_rounds, 1, 50));
     o.envelope_growth = d.positive_number("envelope_growth", o.envelope_growth);
     if (!(o.envelope_growth > 1.0)) d.fail("envelope_growth", "a factor > 1", exact_text(o.envelope_growth));
+    o.requirement_weight = d.positive_number("requirement_weight", o.requirement_weight, true);
+    o.settle_target = d.positive_number("settle_target", o.settle_target);
+    if (!(o.settle_target <= 1.0)) d.fail("settle_target", "a fraction of the band in (0, 1]", exact_text(o.settle_target));
     d.finish();
   }
   std::string why;

@@ -124,9 +124,10 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                     {"falsification", certified_round ? json("falsification.json") : json(nullptr)},
                     {"form", o.form == loop::LoopForm::energy ? "energy" : "seed"},
                     {"margin", o.margin},
-                    {"inputs_assumed",
-                     "U is the case's input box (bound.inputs): assumed by d⁺, not derived from the gains and not "
-                     "checked by the falsification, which checks the state envelope X"},
+                    {"inputs_checked",
+                     "U is the case's input box (bound.inputs), not derived from the gains: the falsification checks "
+                     "it with X (the envelope requirement measures the applied inputs too), and a run that leaves U "
+                     "grows it"},
                     {"partial", sum.partial()},
                     {"inputs", {{"case", case_path}, {"max_rounds", o.max_rounds},
                                 {"envelope_growth", o.envelope_growth}}},
@@ -150,9 +151,9 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   rep.paragraph(verdict + ".");
   rep.paragraph("Each round: d⁺ over P × X × U by interval branch-and-bound; synthesis with k ≥ (1 + margin)·d⁺/min β "
                 "over P (" + std::string(o.form == loop::LoopForm::energy ? "energy form" : "seed form, with λ") +
-                ") and, for x and y, k ≤ a_max; certification and falsification over P; a run that leaves X grows "
-                "it. U is the case's input box: assumed by d⁺, not derived from the gains and not checked by the "
-                "falsification (which checks X).");
+                ") and, for x and y, k ≤ a_max; certification and falsification over P; a run that leaves X × U "
+                "grows it. U is the case's input box, not derived from the gains: the falsification checks it (the "
+                "envelope requirement measures the states and the applied inputs u_z, u_φ, u_θ, u_ψ).");
   std::vector<std::vector<std::string>> rows;
   for (const loop::DesignRound& r : sum.rounds) {
     std::string dp, cx, grown;

@@ -22,6 +22,56 @@ std::string space_keys() {
 
 }  // namespace
 
+std::vector<SearchDimension> read_search_space(const Case& c, const YamlReader& sp) {
+  std::vector<SearchDimension> out;
+  for (const auto& kv : sp.yaml()) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "initial") {
+      const YamlReader in = sp.map("initial");
+      for (int i = 0; i < kStateSize; ++i) {
+        const std::string st(kStateNames[std::size_t(i)]);
+        if (!in.has(st)) continue;
+        SearchDimension d;
+        d.kind = SearchDimension::Kind::initial_offset;
+        d.state = i;
+        std::tie(d.lower, d.upper) = read_interval(in, st);
+        out.push_back(d);
+      }
+      in.finish();
+      continue;
+    }
+    if (key == "gust_heading") {
+      SearchDimension d;
+      d.kind = SearchDimension::Kind::gust_heading;
+      std::tie(d.lower, d.upper) = read_interval(sp, key);
+      if (!c.closed_loop->disturbances.gust.enabled)
+        sp.fail(key, "a case with a gust (disturbances.gust)", "no gust");
+      out.push_back(d);
+      continue;
+    }
+    const std::optional<Param> p = find_param(key);
+    if (!p || param_info(*p).home == ParamHome::model_term)
+      sp.fail(key, "a dimension among " + space_keys(), "'" + key + "'");
+    SearchDimension d;
+    d.param = *p;
+    const double nominal = param_info(*p).home == ParamHome::vehicle ? vehicle_value(c.vehicle, *p)
+                                                                     : disturbance_value(c.closed_loop->disturbances, *p);
+    if (sp.is_map(key) && nominal == 0.0)
+      sp.fail(key, "an absolute [lower, upper] (the case's value is 0, so {relative: r} is no range)", "{relative: ...}");
+    std::tie(d.lower, d.upper) = read_interval(sp, key, &nominal);
+    if ((*p == Param::wind || *p == Param::gust_start) && !c.closed_loop->disturbances.gust.enabled)
+      sp.fail(key, "a case with a gust (disturbances.gust)", "no gust");
+    const ParamInfo& info = param_info(*p);
+    if (info.sign == ParamSign::positive && !(d.lower > 0.0))
+      sp.fail(key, "a range with lower > 0", "[" + exact_text(d.lower) + ", " + exact_text(d.upper) + "]");
+    if (info.sign == ParamSign::nonnegative && d.lower < 0.0)
+      sp.fail(key, "a range with lower >= 0", "[" + exact_text(d.lower) + ", " + exact_text(d.upper) + "]");
+    out.push_back(d);
+  }
+  sp.finish();
+  return out;
+}
+
 verify::FalsifyScenario falsify_scenario(const Case& c) {
   verify::FalsifyScenario s;
   s.plant = c.vehicle;
@@ -50,52 +100,7 @@ FalsifyCase load_falsify_case(const std::string& path) {
 
   const YamlReader s = case_section(c, "falsification");
   if (!s.has("space")) s.fail("space", "a mapping of the dimensions to search (" + space_keys() + ")", "nothing");
-  const YamlReader sp = s.map("space");
-  for (const auto& kv : sp.yaml()) {
-    const std::string key = kv.first.as<std::string>();
-    if (key == "initial") {
-      const YamlReader in = sp.map("initial");
-      for (int i = 0; i < kStateSize; ++i) {
-        const std::string st(kStateNames[std::size_t(i)]);
-        if (!in.has(st)) continue;
-        SearchDimension d;
-        d.kind = SearchDimension::Kind::initial_offset;
-        d.state = i;
-        std::tie(d.lower, d.upper) = read_interval(in, st);
-        o.space.push_back(d);
-      }
-      in.finish();
-      continue;
-    }
-    if (key == "gust_heading") {
-      SearchDimension d;
-      d.kind = SearchDimension::Kind::gust_heading;
-      std::tie(d.lower, d.upper) = read_interval(sp, key);
-      if (!c.closed_loop->disturbances.gust.enabled)
-        sp.fail(key, "a case with a gust (disturbances.gust)", "no gust");
-      o.space.push_back(d);
-      continue;
-    }
-    const std::optional<Param> p = find_param(key);
-    if (!p || param_info(*p).home == ParamHome::model_term)
-      sp.fail(key, "a dimension among " + space_keys(), "'" + key + "'");
-    SearchDimension d;
-    d.param = *p;
-    const double nominal = param_info(*p).home == ParamHome::vehicle ? vehicle_value(c.vehicle, *p)
-                                                                     : disturbance_value(c.closed_loop->disturbances, *p);
-    if (sp.is_map(key) && nominal == 0.0)
-      sp.fail(key, "an absolute [lower, upper] (the case's value is 0, so {relative: r} is no range)", "{relative: ...}");
-    std::tie(d.lower, d.upper) = read_interval(sp, key, &nominal);
-    if ((*p == Param::wind || *p == Param::gust_start) && !c.closed_loop->disturbances.gust.enabled)
-      sp.fail(key, "a case with a gust (disturbances.gust)", "no gust");
-    const ParamInfo& info = param_info(*p);
-    if (info.sign == ParamSign::positive && !(d.lower > 0.0))
-      sp.fail(key, "a range with lower > 0", "[" + exact_text(d.lower) + ", " + exact_text(d.upper) + "]");
-    if (info.sign == ParamSign::nonnegative && d.lower < 0.0)
-      sp.fail(key, "a range with lower >= 0", "[" + exact_text(d.lower) + ", " + exact_text(d.upper) + "]");
-    o.space.push_back(d);
-  }
-  sp.finish();
+  o.space = read_search_space(c, s.map("space"));
   if (o.space.empty()) s.fail("space", "at least one dimension (" + space_keys() + ")", "none");
   const bool envelope = s.boolean("envelope", o.envelope.has_value());
   if (envelope && !o.envelope)

@@ -23,6 +23,7 @@
 ///
 /// Errors are InputError naming file, line and key.
 #include <string>
+#include <vector>
 
 #include "app/case_file.hpp"
 #include "verify/falsify.hpp"
@@ -40,5 +41,10 @@ FalsifyCase load_falsify_case(const std::string& path);
 /// The search scenario of a closed-loop case (its plant, controller,
 /// trajectory, disturbances, run and initial state).
 verify::FalsifyScenario falsify_scenario(const Case& c);
+
+class YamlReader;
+/// The dimensions of a `space:` mapping (the keys above), checked against
+/// the closed-loop case `c` (a gust dimension needs a gust).
+std::vector<verify::SearchDimension> read_search_space(const Case& c, const YamlReader& space);
 
 }  // namespace qcd::app

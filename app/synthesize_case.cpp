@@ -144,7 +144,7 @@ std::vector<design::DesignScenario> read_scenarios(const Case& c) {
     const std::string path = "scenarios[" + std::to_string(i) + "]";
     if (!list[i].IsMap())
       throw InputError(c.path + ":" + std::to_string(list[i].Mark().line + 1) + ": key '" + path +
-                       "': expected a mapping (name, trajectory, disturbances, duration, mass_scale, weight)");
+                       "': expected a mapping (name, trajectory, disturbances, duration, mass_scale, motor_lag, weight)");
     const YamlReader e(list[i], c.path, path);
     design::DesignScenario s;
     s.name = e.text("name", "scenario" + std::to_string(i + 1));
@@ -155,6 +155,11 @@ std::vector<design::DesignScenario> read_scenarios(const Case& c) {
     check_run_length(s.sim, e.where("duration"));
     s.plant = c.vehicle;
     s.plant.m *= e.positive_number("mass_scale", 1.0);
+    // SPEC §2's motor lag T_m on this scenario's vehicle (the thrust lags its command).
+    s.plant.actuator.motor_lag = e.positive_number("motor_lag", s.plant.actuator.motor_lag, true);
+    if (s.plant.actuator.motor_lag > 0.0 && s.plant.actuator.motor_lag < s.sim.dt_ctrl / s.sim.substeps)
+      e.fail("motor_lag", "0 or a lag of at least one plant step (" + exact_text(s.sim.dt_ctrl / s.sim.substeps) + " s)",
+             exact_text(s.plant.actuator.motor_lag));
     s.weight = e.positive_number("weight", 1.0);
     const ClosedLoopSpec spec = scenario_spec(c, e);
     s.trajectory = spec.trajectory;

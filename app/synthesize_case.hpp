@@ -6,7 +6,8 @@
 /// scenarios: a list; each entry may give `name`, `trajectory`,
 ///   `disturbances` (the same forms as the case's top-level sections, which
 ///   are the defaults), `duration` (s), `mass_scale` (plant mass factor; the
-///   controller keeps its nominal vehicle), `weight`.
+///   controller keeps its nominal vehicle), `motor_lag` (the plant's T_m, s:
+///   the thrust lags its command, SPEC §2), `weight`.
 /// synthesis / fit (shared keys): `free` (a list of gain names for every
 ///   channel, or a mapping channel → list, `all` first), `orders`
 ///   ({free: bool, a: [lo, hi], b: [lo, hi]}), `bounds` ({all | channel:

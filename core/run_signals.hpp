@@ -77,18 +77,20 @@ T norm_of(const T& ex, const T& ey, const T& ez) {
   return sqrt(e2);
 }
 
-/// The signed, half-width-scaled distance of x to X's boundary.
+/// The signed, half-width-scaled distance of (x, u) to the boundary of X × U
+/// (u: the applied inputs [u_z, u_φ, u_θ, u_ψ]).
 template <class T>
-T envelope_distance(const Vec12<T>& x, const StateEnvelope& env) {
+T envelope_distance(const Vec12<T>& x, const Vec4<T>& u, const StateEnvelope& env) {
   using std::abs;
   T d = T(std::numeric_limits<double>::infinity());
-  for (std::size_t i = 0; i < 12; ++i) {
-    const double lo = env.lower[i], hi = env.upper[i];
-    if (!(lo < hi)) continue;
+  const auto side = [&](const T& v, double lo, double hi) {
+    if (!(lo < hi)) return;
     const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-    const T di = (T(half) - abs(x(long(i)) - T(mid))) / T(half);
+    const T di = (T(half) - abs(v - T(mid))) / T(half);
     if (value_of(di) < value_of(d)) d = di;
-  }
+  };
+  for (std::size_t i = 0; i < 12; ++i) side(x(long(i)), env.lower[i], env.upper[i]);
+  for (std::size_t i = 0; i < 4; ++i) side(u(long(i)), env.input_lower[i], env.input_upper[i]);
   return d;
 }
 
@@ -113,7 +115,8 @@ T run_signal(const ClosedLoopView<T>& v, std::size_t c, const StateEnvelope* env
   if (c == base) return tilt_of(v.step.state(kPhi), v.step.state(kTheta));
   if (c == base + 1) return norm_of(v.channels[kChX].err, v.channels[kChY].err, v.channels[kChZ].err);
   const Vec12<T> x = v.step.state.template head<12>();
-  return envelope_distance(x, *env);
+  const Vec4<T> u = v.step.rotors.inputs;
+  return envelope_distance(x, u, *env);
 }
 
 /// Records the columns `used` of a run (the others stay empty) as a SignalTable.

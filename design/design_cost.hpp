@@ -38,7 +38,10 @@ struct ScenarioResiduals {
   bool level_attitude = false;  ///< step trajectory: φ, θ errors are −φ, −θ (regulation about 0)
   Vec6<double> tracking_scale = Vec6<double>::Ones();  ///< per channel, multiplies the tracking residual
 
-  int per_sample() const { return 6 + (weights.effort > 0 ? 6 : 0) + (weights.chattering > 0 ? 6 : 0); }
+  int settle_count() const { return weights.requirements > 0 ? int(scenario->settle.size()) : 0; }
+  int per_sample() const {
+    return 6 + (weights.effort > 0 ? 6 : 0) + (weights.chattering > 0 ? 6 : 0) + settle_count();
+  }
   int residual_count() const { return samples * per_sample(); }
 
   /// Per channel, the RMS of the sampled tracking error of a double run
@@ -56,6 +59,8 @@ struct ScenarioResiduals {
     const double w_track = sc.weight * stride * dt / T_run;
     const double w_effort = sc.weight * weights.effort * stride * dt / T_run;
     const double w_chat = sc.weight * weights.chattering / T_run;
+    const double w_req = sc.weight * weights.requirements * stride * dt / T_run;
+    const int n_settle = settle_count();
     std::array<T, kChannelCount> u_prev{}, chat{};
     for (auto& c : chat) c = T(0.0);
     long k = -1;
@@ -87,6 +92,12 @@ struct ScenarioResiduals {
           out[j++] = sqrt(T(w_chat) * (chat[c] + T(1e-12)));
           chat[c] = T(0.0);
         }
+      for (int q = 0; q < n_settle; ++q) {
+        const SettlePenalty& pen = sc.settle[std::size_t(q)];
+        const T& e = v.channels[pen.channel].err;
+        const T excess = (value_of(e) < 0 ? T(-e) : e) - T(pen.target);
+        out[j++] = v.step.t >= pen.after && value_of(excess) > 0 ? T(sqrt(w_req) / pen.band) * excess : T(0.0);
+      }
       ++filled;
     });
     return res.status == SimStatus::ok && filled == samples;

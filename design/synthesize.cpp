@@ -287,6 +287,10 @@ bool SynthesisOptions::is_valid(std::string* error) const {
     if (!s.sim.is_valid(&why)) return fail("scenario " + s.name + ": " + why);
     if (!(s.weight > 0.0 && std::isfinite(s.weight))) return fail("scenario " + s.name + ": weight must be > 0");
     if (!s.disturbances.is_valid(&why)) return fail("scenario " + s.name + ": " + why);
+    for (const SettlePenalty& p : s.settle)
+      if (!(p.channel >= 0 && p.channel < kChannelCount && p.band > 0.0 && p.target > 0.0 && p.target <= p.band &&
+            p.after >= 0.0 && std::isfinite(p.band) && std::isfinite(p.after)))
+        return fail("scenario " + s.name + ": a settle penalty needs a channel, band > 0, 0 < target <= band, after >= 0");
   }
   if (!(dt_ctrl >= 0.0 && std::isfinite(dt_ctrl))) return fail("dt_ctrl: expected a period >= 0 (0: the scenario's)");
   if (!(boundary_layer >= 0.0)) return fail("boundary_layer: expected >= 0");
@@ -297,6 +301,8 @@ bool SynthesisOptions::is_valid(std::string* error) const {
   for (int c = 0; c < kChannelCount; ++c)
     if (!(weights.tracking(c) >= 0.0)) return fail("weights.tracking: expected nonnegative weights");
   if (!(weights.effort >= 0.0) || !(weights.chattering >= 0.0)) return fail("weights: effort and chattering must be >= 0");
+  if (!(weights.requirements >= 0.0 && std::isfinite(weights.requirements)))
+    return fail("weights.requirements: expected a weight >= 0");
   return true;
 }
 

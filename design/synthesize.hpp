@@ -131,6 +131,17 @@ class Parameterisation {
   std::vector<Entry> entries_;
 };
 
+/// SPEC §11 requirements the synthesis cost penalises (the design loop's
+/// translation of settle(signal, tol, by) on a channel): a hinge residual,
+/// zero while the run keeps |e_c| ≤ target after the deadline, else
+/// (|e_c| − target)/band, time-weighted like the tracking residuals.
+struct SettlePenalty {
+  int channel = 0;      ///< kChPhi … kChY
+  double band = 0.0;    ///< the requirement's tol·|step| in the channel's units (> 0)
+  double target = 0.0;  ///< the error the cost aims under, 0 < target ≤ band
+  double after = 0.0;   ///< the settling deadline (s)
+};
+
 /// One closed-loop run the cost is summed over.
 struct DesignScenario {
   std::string name;
@@ -143,6 +154,7 @@ struct DesignScenario {
   SimOptions sim;  ///< the run as evaluated (before/after metrics); design uses SynthesisOptions::dt_ctrl
   Vec12<double> x0 = Vec12<double>::Zero();
   double weight = 1.0;
+  std::vector<SettlePenalty> settle;  ///< weighted by ResidualWeights::requirements
 };
 
 /// Residual weights (SPEC §7 quantities, squared and time-averaged):
@@ -158,6 +170,8 @@ struct ResidualWeights {
   /// — least squares aimed at the summed RMSE of the reports rather than at
   /// the summed squares, which a few large-error channels dominate.
   bool normalise_tracking = false;
+  /// On each scenario's SettlePenalty residuals (0: the penalties are off).
+  double requirements = 0.0;
 };
 inline constexpr double kNormalisationFloor = 0.01;
 

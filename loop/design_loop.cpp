@@ -1,4 +1,5 @@
 #include "loop/design_loop.hpp"
+#include "loop/requirement_penalties.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -49,30 +50,33 @@ design::DesignScenario scenario_of(const verify::FalsifyOptions& fo, const verif
   return d;
 }
 
-/// Grows the ranges of X that the worst envelope run left: each side moves to
+/// Grows the ranges of X × U that the worst envelope run left: each side moves to
 /// `growth` times the excursion past the range's centre. Returns the states grown.
 std::vector<std::string> grow_envelope(verify::BoundProblem* envelope, const ClosedLoopRecord& record, double growth) {
   std::vector<std::string> grown;
-  for (int st = 0; st < kStateSize; ++st) {
-    const auto var = verify::BoundVar(verify::state_var(st));
+  // One coordinate of X × U: its range grows past the run's excursion.
+  const auto grow = [&](verify::BoundVar var, const std::string& name, const auto& value_at, double cap) {
     const double lo = envelope->lower[var], hi = envelope->upper[var];
-    if (!(lo < hi)) continue;  // not constrained
+    if (!(lo < hi)) return;  // not constrained
     double vmin = lo, vmax = hi;
-    for (const auto& x : record.state) {
-      vmin = std::min(vmin, x(st));
-      vmax = std::max(vmax, x(st));
+    for (std::size_t k = 0; k < record.size(); ++k) {
+      vmin = std::min(vmin, value_at(k));
+      vmax = std::max(vmax, value_at(k));
     }
-    if (vmin >= lo && vmax <= hi) continue;
+    if (vmin >= lo && vmax <= hi) return;
     const double c = 0.5 * (lo + hi);
-    double nlo = vmin < lo ? c - growth * (c - vmin) : lo, nhi = vmax > hi ? c + growth * (vmax - c) : hi;
-    if (st == kPhi || st == kTheta) {  // d⁺ needs |φ|, |θ| < π/2
-      const double cap = M_PI / 2 - 1e-3;
-      nlo = std::max(nlo, -cap);
-      nhi = std::min(nhi, cap);
-    }
+    const double nlo = std::max(vmin < lo ? c - growth * (c - vmin) : lo, -cap);
+    const double nhi = std::min(vmax > hi ? c + growth * (vmax - c) : hi, cap);
     envelope->set(var, nlo, nhi);
-    grown.push_back(std::string(kStateNames[std::size_t(st)]) + " → [" + g(nlo) + ", " + g(nhi) + "]");
-  }
+    grown.push_back(name + " → [" + g(nlo) + ", " + g(nhi) + "]");
+  };
+  constexpr double kNoCap = std::numeric_limits<double>::infinity();
+  for (int st = 0; st < kStateSize; ++st)  // d⁺ needs |φ|, |θ| < π/2
+    grow(verify::BoundVar(verify::state_var(st)), std::string(kStateNames[std::size_t(st)]),
+         [&](std::size_t k) { return record.state[k](st); }, st == kPhi || st == kTheta ? M_PI / 2 - 1e-3 : kNoCap);
+  for (int in = 0; in < kInputSize; ++in)  // U, on the applied inputs
+    grow(verify::BoundVar(verify::kVarInput0 + in), std::string(kInputNames[std::size_t(in)]),
+         [&](std::size_t k) { return record.inputs[k](in); }, kNoCap);
   return grown;
 }
 
@@ -87,6 +91,9 @@ bool DesignLoopOptions::is_valid(std::string* error) const {
   if (!(margin >= 0.0) || !std::isfinite(margin)) why << "margin must be a finite number >= 0; ";
   if (max_rounds < 1) why << "max_rounds must be >= 1; ";
   if (!(envelope_growth > 1.0) || !std::isfinite(envelope_growth)) why << "envelope_growth must be finite and > 1; ";
+  if (!(requirement_weight >= 0.0) || !std::isfinite(requirement_weight))
+    why << "requirement_weight must be a finite number >= 0; ";
+  if (!(settle_target > 0.0 && settle_target <= 1.0)) why << "settle_target must be in (0, 1]; ";
   const std::string s = why.str();
   if (error) *error = s.empty() ? "" : s.substr(0, s.size() - 2);
   return s.empty();
@@ -138,6 +145,11 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
   cert.paving.interrupt = o.interrupt;
   cert.log = o.log;
   std::vector<design::DesignScenario> scenarios = o.synthesis.scenarios;
+  const auto with_penalties = [&](design::DesignScenario d) {
+    d.settle = settle_penalties(o.certification.requirements, d, o.settle_target);
+    return d;
+  };
+  for (auto& d : scenarios) d = with_penalties(d);
   const verify::ParamBox& box = cert.paving.box;
   const verify::ParamPoint nominal = cert.paving.nominal();
   const std::optional<double> max_tilt = o.certification.max_tilt;
@@ -195,6 +207,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     so.space.initial = gains;
     so.scenarios = scenarios;
     so.interrupt = o.interrupt;
+    so.weights.requirements = o.requirement_weight;
     double beta_ratio = 1.0;
     for (Channel c : cert.paving.channels) {
       const double beta_min = verify::channel_beta(c, box).lower();
@@ -301,8 +314,8 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     for (const verify::RequirementOutcome& q : fs.requirements) {
       if (!q.counterexample || fs.points.empty()) continue;
       if (q.name == "envelope") continue;  // X grows instead
-      scenarios.push_back(scenario_of(cs.falsification_options, fs.points[q.point],
-                                      "counterexample " + std::to_string(round) + " " + q.name));
+      scenarios.push_back(with_penalties(scenario_of(cs.falsification_options, fs.points[q.point],
+                                                     "counterexample " + std::to_string(round) + " " + q.name)));
     }
     const std::size_t env = cs.envelope_requirement;
     if (env < fs.requirements.size() && fs.requirements[env].counterexample && !fs.points.empty()) {

@@ -10,17 +10,17 @@
 ///       limit k ≤ a_max; over the case's scenarios plus every counterexample
 ///       found so far;
 ///   (3) certification over P (verify/certification.hpp);
-///   (4) falsification of the requirements and of the envelope X over P (in
-///       (3)); a run that left X grows X (and d⁺ is recomputed next round).
+///   (4) falsification of the requirements and of the envelope X × U over P
+///       (in (3)); a run that left X × U grows it (and d⁺ is recomputed next round).
 /// It ends `achieved` when a round's certificate holds on all of P and the
 /// falsification finds no counterexample, or `not achieved` naming what
 /// binds: the tilt limit, a fixed or bounded gain the inequalities need
 /// moved, the certificate's failing inequality, or the requirements still
 /// falsified at the round limit.
 ///
-/// U, the inputs' box d⁺ is taken over, is the case's (`bound.inputs`): an
-/// assumption, not derived from the gains and not checked by the
-/// falsification (which checks X); the report says so.
+/// U, the inputs' box d⁺ is taken over, is the case's (`bound.inputs`), not
+/// derived from the gains: the falsification checks it with X (the envelope
+/// signal measures the applied inputs too), and a run that leaves U grows it.
 #include <array>
 #include <atomic>
 #include <functional>
@@ -52,6 +52,12 @@ struct DesignLoopOptions {
   double margin = 0.05;          ///< on the inequalities the synthesis keeps
   int max_rounds = 3;
   double envelope_growth = 1.25; ///< a state range that was left grows to this factor past the excursion
+  /// The requirements in the synthesis cost (loop/requirement_penalties.hpp):
+  /// every scenario flying the case's step gets a hinge penalty per
+  /// settle(z|x|y, tol, by), weighted by `requirement_weight` (0: off) and
+  /// aiming at `settle_target` times the requirement's band.
+  double requirement_weight = 10.0;
+  double settle_target = 0.5;
   const std::atomic<bool>* interrupt = nullptr;
   std::function<void(const std::string&)> log;  ///< progress lines (stderr)
 

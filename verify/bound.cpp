@@ -142,6 +142,10 @@ StateEnvelope state_envelope(const BoundProblem& p) {
     e.lower[std::size_t(i)] = p.lower[std::size_t(state_var(i))];
     e.upper[std::size_t(i)] = p.upper[std::size_t(state_var(i))];
   }
+  for (int i = 0; i < kInputSize; ++i) {
+    e.input_lower[std::size_t(i)] = p.lower[std::size_t(kVarInput0 + i)];
+    e.input_upper[std::size_t(i)] = p.upper[std::size_t(kVarInput0 + i)];
+  }
   return e;
 }
 

@@ -159,7 +159,7 @@ struct BoundSummary {
 /// options: message set, no channels (never throws for them).
 BoundSummary worst_case_bound(const BoundProblem& problem, const BoundOptions& options);
 
-/// The state envelope X of a problem: its state coordinates' ranges.
+/// X × U of a problem: its state and input coordinates' ranges.
 StateEnvelope state_envelope(const BoundProblem& problem);
 
 /// The coordinates d_i of channel ch actually depends on among the box's

@@ -41,15 +41,25 @@ FalsifyOptions falsification_over_box(const CertificationOptions& co, const Cert
     d.upper = o.box.upper[j];
     fo.space.push_back(d);
   }
+  std::vector<double> centres;  // of the dimensions beyond P
+  for (const SearchDimension& d : co.falsification.space) {
+    fo.space.push_back(d);
+    centres.push_back(0.5 * (d.lower + d.upper));
+  }
+  const auto point = [&](const ParamPoint& p) {
+    std::vector<double> x = as_vector(p);
+    x.insert(x.end(), centres.begin(), centres.end());
+    return x;
+  };
   // The box's corners (free dimensions, up to 2^10), then the paving's first witnesses.
   for (const ParamPoint& p : falsification_points(o.box, 0, co.falsification.seed))
-    fo.extra_points.push_back({"corner", as_vector(p)});
+    fo.extra_points.push_back({"corner", point(p)});
   int witnesses = 0;
   for (const CertBox& b : cert.boxes)
     for (const Witness& w : b.witnesses)
       if (witnesses < 8 && (w.form == kFormEnergy || !o.energy_form)) {
         fo.extra_points.push_back(
-            {"witness (" + std::string(kChannelNames[w.channel]) + " " + w.inequality + ")", as_vector(w.point)});
+            {"witness (" + std::string(kChannelNames[w.channel]) + " " + w.inequality + ")", point(w.point)});
         ++witnesses;
       }
   const FalsificationBudget& b = co.falsification;
@@ -248,20 +258,21 @@ CertificationSummary run_certification(const CertificationOptions& co) {
     const std::size_t env = sum.envelope_requirement;
     for (const FalsifyPoint& p : sum.falsification.points) sum.runs_leaving += p.robustness[env] <= 0.0;
     if (!sum.falsification.points.empty() && sum.falsification.requirements[env].worst <= 0.0) {
-      // Where the worst run first left X.
       ClosedLoopRecord record;
       const FalsifyPoint& worst = sum.falsification.points[sum.falsification.requirements[env].point];
       record_at(sum.falsification_options, worst.x, &record);
       const StateEnvelope& e = *sum.falsification_options.envelope;
-      for (std::size_t k = 0; k < record.size() && sum.first_exit_state.empty(); ++k)
-        for (int st = 0; st < kStateSize; ++st) {
-          const double lo = e.lower[std::size_t(st)], hi = e.upper[std::size_t(st)], v = record.state[k](st);
-          if (lo < hi && (v < lo || v > hi)) {
+      // Where the worst run first left X × U (a state or an applied input).
+      const auto outside = [](double v, double lo, double hi) { return lo < hi && (v < lo || v > hi); };
+      for (std::size_t k = 0; k < record.size() && sum.first_exit_state.empty(); ++k) {
+        for (int st = 0; st < kStateSize && sum.first_exit_state.empty(); ++st)
+          if (outside(record.state[k](st), e.lower[std::size_t(st)], e.upper[std::size_t(st)]))
             sum.first_exit_state = std::string(kStateNames[std::size_t(st)]);
-            sum.first_exit_time = record.t[k];
-            break;
-          }
-        }
+        for (int in = 0; in < kInputSize && sum.first_exit_state.empty(); ++in)
+          if (outside(record.inputs[k](in), e.input_lower[std::size_t(in)], e.input_upper[std::size_t(in)]))
+            sum.first_exit_state = std::string(kInputNames[std::size_t(in)]);
+        if (!sum.first_exit_state.empty()) sum.first_exit_time = record.t[k];
+      }
     }
   }
 

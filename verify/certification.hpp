@@ -53,6 +53,10 @@ struct FalsificationBudget {
   int starts = 1;          ///< descents per requirement
   int iterations = 5;      ///< Ipopt iterations per descent
   long simulations = 200;
+  /// Dimensions searched beyond P's parameters (a motor lag T_m, the gust's
+  /// heading, initial offsets): falsified, not certified — the inequalities
+  /// of SPEC §8 do not see them. The corners and witnesses take their centres.
+  std::vector<SearchDimension> space;
 };
 
 struct CertificationOptions {
@@ -85,8 +89,9 @@ struct CertificationSummary {
   FalsifyOptions falsification_options;  ///< the search as run: its space is P's parameters (box order)
   FalsifySummary falsification;
   std::size_t envelope_requirement = 0;  ///< index of the envelope's requirement in the falsification
-  std::size_t runs_leaving = 0;          ///< falsification runs that left X
-  /// Where the falsification's worst run for the envelope first left X.
+  std::size_t runs_leaving = 0;          ///< falsification runs that left X × U
+  /// Where the falsification's worst run for the envelope first left X × U:
+  /// the state or applied input (u_z, u_phi, …) and the time.
   std::string first_exit_state;
   double first_exit_time = 0.0;
   /// Both sides of each inequality that fails at p̂ (or at the first witnesses), and where.

@@ -12,6 +12,7 @@
 #include <ceres/jet.h>
 
 #include "core/requirements.hpp"
+#include "core/run_signals.hpp"
 
 namespace qcd {
 namespace {
@@ -195,6 +196,26 @@ struct BadFormula {
   std::size_t column;
   const char* message;
 };
+
+// The envelope signal of SPEC §11 over X × U: the smallest half-width-scaled
+// distance to a side, over the constrained states and applied inputs.
+TEST(Requirements, EnvelopeMeasuresStatesAndInputs) {
+  StateEnvelope env;
+  env.lower[kPhi] = -1.0;
+  env.upper[kPhi] = 1.0;
+  env.input_lower[0] = 10.0;  // u_z ∈ [10, 20] N
+  env.input_upper[0] = 20.0;
+  Vec12<double> x = Vec12<double>::Zero();
+  x(kPhi) = 0.5;
+  x(kZ) = 1e6;  // z is not constrained (lower == upper)
+  Vec4<double> u(19.0, 1e3, 0.0, 0.0);  // u_phi is not constrained either
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, env), 0.2);  // u_z: (5 − |19 − 15|)/5 beats φ's (1 − 0.5)/1
+  u(0) = 21.0;
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, env), -0.2);  // outside U
+  u(0) = 15.0;
+  x(kPhi) = -1.25;
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, env), -0.25);  // outside X
+}
 
 TEST(Requirements, ErrorsNameTheColumn) {
   const BadFormula cases[] = {

@@ -141,14 +141,21 @@ void expect_html_renders(const fs::path& dir) {
   }
 }
 
-// SPEC §8: a certificate whose envelope X a simulated run leaves is never
-// plain `holds`. The small case holds (see below); with X narrowed to
-// |φ̇| <= 0.01 rad/s (d⁺ only shrinks, so it still holds) the step of
-// trajectory 1 takes φ̇ out of X at once.
+// SPEC §8: a certificate whose envelope X × U a simulated run leaves is
+// never plain `holds`. The small case's boxes hold but its runs leave U at
+// once (see below); here only ψ is certified, U is |u_ψ| <= 0.2 N·m (the
+// runs keep |u_ψ| < 0.06), and X is narrowed to |φ̇| <= 0.01 rad/s, which
+// the step of trajectory 1 leaves at once. d⁺_ψ does not depend on φ̇, so
+// the boxes still hold.
 TEST(CertifyCli, HoldsWithTheEnvelopeLeftSaysSo) {
   const fs::path dir = scratch("envelope_left"), file = dir / "left.yaml", out = dir / "out";
   std::string text = small_case("{Jxx: {relative: 0.2}, s_en: [0.5, 1.0]}", kPsiGains);
-  text.replace(text.find("  inputs:"), 9, "  states: {phi_dot: [-0.01, 0.01]}\n  inputs:");
+  const std::string inputs = "  inputs: {u_phi: [-2, 2], u_theta: [-2, 2], u_psi: [-0.2, 0.2]}";
+  const std::string channels = "  channels: [phi, theta, psi]";
+  ASSERT_NE(text.find(inputs), std::string::npos);
+  ASSERT_NE(text.find(channels), std::string::npos);
+  text.replace(text.find(inputs), inputs.size(), "  states: {phi_dot: [-0.01, 0.01]}\n  inputs: {u_psi: [-0.2, 0.2]}");
+  text.replace(text.find(channels), channels.size(), "  channels: [psi]");
   write(file, text);
   const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -178,8 +185,12 @@ TEST(CertifyCli, SmallCaseWritesTheCertificateAndARenderableReport) {
   EXPECT_TRUE(j["margin"].contains("all"));
   EXPECT_TRUE(j["margin"].contains("per_parameter"));
   // By hand: β_φ ≥ 0.23/(0.0119·1.2) = 16.1 so kβ ≥ 306, far above d⁺_φ ≤ 10 + 1 + 2·|Δβ| ≈ 20;
-  // 1/(β kd) ≤ 0.19 < λ = 1. Seed and energy forms hold on all of P.
-  EXPECT_EQ(j["verdict"], "holds");
+  // 1/(β kd) ≤ 0.19 < λ = 1. Seed and energy forms hold on all of P — over
+  // U = {|u_φ| <= 2 N·m}, which the flown runs leave at t = 0 (u_φ ≈ 79 N·m
+  // there): the certificate says so.
+  EXPECT_EQ(j["verdict"], "holds, envelope violated");
+  EXPECT_EQ(j["envelope"]["first_exit"]["state"], "u_phi");
+  EXPECT_EQ(j["envelope"]["first_exit"]["t"].get<double>(), 0.0);
   for (const auto& b : j["boxes"]) {
     EXPECT_EQ(b["label"], "holds");
     EXPECT_LE(b["lower"]["Jxx"].get<double>(), b["upper"]["Jxx"].get<double>());
