@@ -9,7 +9,9 @@
 ///     form: energy        # or seed: the §8 inequalities the synthesis keeps
 ///     margin: 0.05        # k ≥ (1 + margin)·d⁺/min β over P
 ///     max_rounds: 3
-///     envelope_growth: 1.25
+///     envelope_growth: 1.25     # a left range of X × U grows to this factor past the excursion
+///     requirement_weight: 10    # settle(z|x|y, …) requirements as hinge penalties in the cost (0: off)
+///     settle_target: 0.5        # … aiming at this fraction of the requirement's band
 ///
 /// Errors are InputError naming file, line and key.
 #include <string>

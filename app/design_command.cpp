@@ -112,7 +112,8 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                       {"certificate", r.verdict.empty() ? json(nullptr) : json(r.verdict)},
                       {"certified_fraction", r.verdict.empty() ? json(nullptr) : json(r.certified_fraction)},
                       {"counterexamples", r.counterexamples},
-                      {"envelope_grown", r.grown}});
+                      {"envelope_grown", r.grown},
+                      {"diverged_runs", r.diverged}});
   }
   const json doc = {{"status", sum.status_text()},
                     {"binding", sum.achieved || sum.binding.empty() ? json(nullptr) : json(sum.binding)},
@@ -162,6 +163,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
         dp += (dp.empty() ? "" : ", ") + std::string(kChannelNames[std::size_t(c)]) + " " +
               g(r.d_plus_upper[std::size_t(c)]);
     for (const auto& n : r.counterexamples) cx += (cx.empty() ? "" : ", ") + n;
+    if (r.diverged > 0) cx += " (" + std::to_string(r.diverged) + " runs diverged)";
     for (const auto& s : r.grown) grown += (grown.empty() ? "" : "; ") + s;
     rows.push_back({std::to_string(r.index), dp,
                     r.synthesized ? g(r.cost_before) + " → " + g(r.cost_after) : "—",
@@ -170,7 +172,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   }
   rep.heading(1, "Rounds");
   rep.table({"round", "d⁺ upper (rad/s², m/s²)", "cost", "certificate (holds on % of P)", "counterexamples",
-             "X grown"},
+             "X × U grown"},
             rows);
   rep.heading(1, "Gains");
   std::vector<std::vector<std::string>> grows;

@@ -115,7 +115,7 @@ std::string DesignLoopSummary::brief_report() const {
     else out << "; certificate " << r.verdict << " on " << g(100.0 * r.certified_fraction) << " % of P";
     out << "; counterexamples " << r.counterexamples.size();
     for (const auto& n : r.counterexamples) out << " " << n;
-    if (!r.grown.empty()) out << "; X grown:";
+    if (!r.grown.empty()) out << "; X × U grown:";
     for (const auto& s : r.grown) out << " " << s;
     out << "; " << g(r.seconds) << " s\n";
   }
@@ -310,18 +310,32 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
       end_round();
       break;
     }
-    // Counterexamples join the scenarios; a left envelope grows.
-    for (const verify::RequirementOutcome& q : fs.requirements) {
-      if (!q.counterexample || fs.points.empty()) continue;
-      if (q.name == "envelope") continue;  // X grows instead
-      scenarios.push_back(with_penalties(scenario_of(cs.falsification_options, fs.points[q.point],
-                                                     "counterexample " + std::to_string(round) + " " + q.name)));
+    // Counterexamples join the scenarios; a left envelope grows. A run that
+    // diverged is neither: its least-squares cost does not exist (the
+    // synthesis could not start from it) and a flyaway has no envelope to
+    // cover. The worst run that did not diverge stands in for it.
+    const auto worst_flown = [&](std::size_t req) -> const verify::FalsifyPoint* {
+      const verify::FalsifyPoint* w = nullptr;
+      for (const verify::FalsifyPoint& p : fs.points)
+        if (p.status != SimStatus::diverged && p.robustness[req] <= 0.0 && (!w || p.robustness[req] < w->robustness[req]))
+          w = &p;
+      return w;
+    };
+    for (const verify::FalsifyPoint& p : fs.points) r.diverged += p.status == SimStatus::diverged;
+    for (std::size_t q = 0; q < fs.requirements.size(); ++q) {
+      if (!fs.requirements[q].counterexample || q == cs.envelope_requirement) continue;  // X × U grows instead
+      if (const verify::FalsifyPoint* p = worst_flown(q))
+        scenarios.push_back(with_penalties(scenario_of(cs.falsification_options, *p,
+                                                       "counterexample " + std::to_string(round) + " " +
+                                                           fs.requirements[q].name)));
     }
     const std::size_t env = cs.envelope_requirement;
-    if (env < fs.requirements.size() && fs.requirements[env].counterexample && !fs.points.empty()) {
-      ClosedLoopRecord record;
-      verify::record_at(cs.falsification_options, fs.points[fs.requirements[env].point].x, &record);
-      r.grown = grow_envelope(&cert.paving.envelope, record, o.envelope_growth);
+    if (env < fs.requirements.size() && fs.requirements[env].counterexample) {
+      if (const verify::FalsifyPoint* p = worst_flown(env)) {
+        ClosedLoopRecord record;
+        verify::record_at(cs.falsification_options, p->x, &record);
+        r.grown = grow_envelope(&cert.paving.envelope, record, o.envelope_growth);
+      }
     }
     // What binds if this was the last round.
     std::string b;
@@ -331,6 +345,7 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     } else if (!r.counterexamples.empty()) {
       b = "the certificate holds but falsification finds counterexamples to";
       for (const auto& n : r.counterexamples) b += " " + n;
+      if (r.diverged > 0) b += " (" + std::to_string(r.diverged) + " of its runs diverged)";
     } else {
       b = "the certificate holds but the falsification did not complete (" + fs.message + ")";
     }

@@ -77,7 +77,8 @@ struct DesignRound {
   std::string verdict;             ///< the certificate's (CertificationSummary::verdict)
   double certified_fraction = 0.0; ///< volume of P where the selected forms hold
   std::vector<std::string> counterexamples;  ///< requirements falsified this round (the envelope among them)
-  std::vector<std::string> grown;            ///< states whose range grew after this round
+  std::vector<std::string> grown;            ///< states and inputs whose range grew after this round
+  int diverged = 0;  ///< falsification runs that diverged (neither scenarios nor envelope growth)
   double seconds = 0.0;
 };
 

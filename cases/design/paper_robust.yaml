@@ -8,7 +8,8 @@
 # 3.36 m/s² even at s_en = 0: with u_z ≥ 8 N and tilts up to 35° the attitude
 # loop can deliver at most a_max, while A_ae + A_sn = 2 and the thrust
 # mismatch of ±20 % mass (≈ 2.6 m/s² on x) already exceed it. No gains can
-# hold on this box; paper_robust_short.yaml is a box where they can.
+# hold on this box; paper_robust_short.yaml is a box where they can (achieved
+# in round 1, about 1 min).
 name: paper_robust
 description: PFOID-SMC-BS designed over mass ±20 %, s_en in [0, 0.05], A_sn in [0, 1]
 vehicle: paper

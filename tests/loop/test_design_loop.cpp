@@ -183,6 +183,60 @@ TEST(DesignLoop, SameCaseTwiceGivesTheSameFiles) {
   EXPECT_EQ(md.find("Verdict: achieved"), md.find("Verdict"));  // the verdict comes first
 }
 
+/// Whether a run of the 1 m step to (1, 1, 1) keeps x, y and z within
+/// 2 % (2 cm) of 1 from t = 8 s to its end, read off the record.
+bool settles_by_8s(const qcd::SimResult& result, const qcd::ClosedLoopRecord& r, std::string* why) {
+  if (result.status != qcd::SimStatus::ok) {
+    *why = "diverged";
+    return false;
+  }
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    if (r.t[k] < 8.0) continue;
+    for (const int s : {qcd::kX, qcd::kY, qcd::kZ})
+      if (std::abs(r.state[k](s) - 1.0) > 0.02) {
+        *why = std::string(qcd::kStateNames[std::size_t(s)]) + " = " + std::to_string(r.state[k](s)) + " at t = " +
+               std::to_string(r.t[k]);
+        return false;
+      }
+  }
+  return true;
+}
+
+// The demo (cases/design/paper_robust_short.yaml, what scripts/demo runs):
+// it ends `achieved`, and its gains settle trajectory 1 in x, y and z on the
+// nominal vehicle with a 20 ms motor lag — checked here on the record of a
+// run, not by the loop's falsification — while the seed's Table 2 gains in
+// the seed's own form (sign switching, second-order reaching) do not.
+TEST(DesignLoop, DemoIsAchievedAndItsGainsSettleTrajectory1WithA20msMotorLag) {
+  const std::string demo = std::string(QCD_SOURCE_DIR) + "/cases/design/paper_robust_short.yaml";
+  qcd::app::DesignCase dc = qcd::app::load_design_case(demo);
+  dc.options.log = nullptr;
+  const qcd::loop::DesignLoopSummary s = qcd::loop::design_loop(dc.options);
+  std::printf("%s", s.brief_report().c_str());
+  ASSERT_TRUE(s.achieved) << s.binding;
+  ASSERT_TRUE(dc.options.certification.scenario.has_value());
+
+  qcd::verify::FalsifyOptions fo;
+  fo.scenario = *dc.options.certification.scenario;
+  fo.scenario.plant = qcd::paper_params();
+  fo.scenario.plant.actuator.motor_lag = 0.02;
+  fo.scenario.trajectory = qcd::StepTrajectory(qcd::Vec3<double>(0, 0, 0), qcd::Vec3<double>(1, 1, 1),
+                                               std::get<qcd::StepTrajectory>(fo.scenario.trajectory).smoothing_time());
+  fo.scenario.controller = s.final;
+  qcd::ClosedLoopRecord designed;
+  std::string why;
+  const qcd::SimResult rd = qcd::verify::record_at(fo, {}, &designed);
+  EXPECT_TRUE(settles_by_8s(rd, designed, &why)) << "designed gains: " << why;
+
+  fo.scenario.controller = qcd::seed_controller_config(qcd::ControllerType::pfoid_smc_bs);
+  ASSERT_EQ(fo.scenario.controller.switching, qcd::Switching::sign);
+  ASSERT_EQ(fo.scenario.controller.reaching, qcd::Reaching::second_order);
+  qcd::ClosedLoopRecord seed;
+  const qcd::SimResult rs = qcd::verify::record_at(fo, {}, &seed);
+  EXPECT_FALSE(settles_by_8s(rs, seed, &why)) << "the seed's gains settle";
+  std::printf("seed's gains with T_m = 20 ms: %s\n", why.c_str());
+}
+
 TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
   const std::string dir = fresh_dir("design_bad");
   const std::string c = variant({{"design:\n  max_rounds: 3", "design:\n  max_rounds: 3\n  form: bogus"}},
@@ -192,6 +246,13 @@ TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
   EXPECT_NE(r.output.find("form"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("energy or seed"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir + "/out"));
+  const std::string t = variant({{"design:\n  max_rounds: 3", "design:\n  max_rounds: 3\n  settle_target: 1.5"}},
+                                dir + "/target.yaml");
+  const auto rt = run_qcd("design " + t + " --out " + dir + "/out_target");
+  EXPECT_EQ(rt.status, 2) << rt.output;
+  EXPECT_NE(rt.output.find("settle_target"), std::string::npos) << rt.output;
+  EXPECT_NE(rt.output.find("(0, 1]"), std::string::npos) << rt.output;
+  EXPECT_FALSE(fs::exists(dir + "/out_target"));
 }
 
 }  // namespace
