@@ -49,6 +49,8 @@ std::string g(double v) { return format_number(v, 6); }
 /// A robustness for the report ("−∞" for a run that diverged first).
 std::string rho_text(double v) { return std::isinf(v) ? (v < 0 ? "−∞ (diverged)" : "+∞") : g(v); }
 
+}  // namespace
+
 /// 2-D projections of the paving, boxes as rectangles coloured by label.
 /// `form`: kFormSeed or kFormEnergy colours by that form's labels, −1 by the
 /// selected forms together; `tag` names the files.
@@ -118,8 +120,6 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
   }
   return files;
 }
-
-}  // namespace
 
 nlohmann::json certificate_json(const verify::CertificationSummary& sum, const verify::CertificationOptions& co,
                                 const std::string& case_path) {

@@ -183,6 +183,20 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                      g(a.k) + " → " + g(b.k), g(a.kd) + " → " + g(b.kd), g(a.kp) + " → " + g(b.kp)});
   }
   rep.table({"channel", "λ", "k", "kd", "kp"}, grows);
+  if (sum.final_round > 0 && !sum.certification.certificate.boxes.empty()) {
+    rep.heading(1, "Final paving");
+    const verify::Certificate& cert = sum.certification.certificate;
+    rep.paragraph("The certificate of round " + std::to_string(sum.final_round) + " over P: " +
+                  std::to_string(cert.boxes.size()) + (cert.boxes.size() == 1 ? " leaf, " : " leaves, ") +
+                  sum.certification.verdict() + ".");
+    std::vector<std::string> notes;
+    fs::create_directories(out_dir + "/figures");
+    for (const auto& f : paving_plots(cert, sum.certification_options.paving.box, out_dir + "/figures", -1, "final_",
+                                      &notes))
+      rep.image("figures/" + f, "the final paving projected on two of P's parameters (green: the selected forms "
+                                "hold on the leaf)");
+    for (const auto& n : notes) rep.paragraph("Plot not drawn: " + n);
+  }
   if (sum.final_round > 0 && !sum.partial()) {
     // Before and after: the starting gains and the loop's, on the nominal
     // vehicle, on trajectory 1 (the case's) and the helix (SPEC §4, 50 s).

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <regex>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -181,6 +182,13 @@ TEST(DesignLoop, SameCaseTwiceGivesTheSameFiles) {
   EXPECT_NE(md.find("| starting | 20 ms |"), std::string::npos);
   EXPECT_NE(md.find("| designed | 20 ms |"), std::string::npos);
   EXPECT_EQ(md.find("Verdict: achieved"), md.find("Verdict"));  // the verdict comes first
+  EXPECT_NE(md.find("## Final paving"), std::string::npos);
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+    const std::regex img(R"re(\]\((figures/paving_final_[^)]+\.svg)\))re");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(md, m, img)) << "no final paving figure in the report";
+    EXPECT_GT(fs::file_size(dir + "/a/" + m[1].str()), 1000u);
+  }
 }
 
 /// Whether a run of the 1 m step to (1, 1, 1) keeps x, y and z within
