@@ -58,6 +58,21 @@ const char* status_name(Ipopt::ApplicationReturnStatus st) {
 reports::Document bounds_report(const BoundCase& c, const verify::BoundSummary& s) {
   reports::Document d("Worst-case lumped disturbance d+ — " + c.name);
   char line[512];
+  {
+    // The verdict first (issue 19): d⁺ per channel and whether its bracket closed.
+    std::string v = "Verdict: d⁺ ≤";
+    int open = 0;
+    bool first = true;
+    for (const verify::ChannelBound& b : s.channels) {
+      v += std::string(first ? " " : ", ") + std::string(kChannelNames[std::size_t(b.channel)]) + " " +
+           reports::format_number(b.upper, 4);
+      first = false;
+      open += !b.converged;
+    }
+    v += open == 0 ? " (rad/s² for the attitude channels, m/s² for z, x, y); every bracket closed to the gap target"
+                   : "; " + std::to_string(open) + " channel(s) did not reach the gap target (the upper bounds still hold)";
+    d.paragraph(v + (s.interrupted ? " — PARTIAL: interrupted." : "."));
+  }
   if (s.interrupted) d.paragraph("**Partial: interrupted before every channel reached its gap.**");
   std::ostringstream intro;
   intro << "Case `" << c.path << "`, relative gap target " << c.options.relative_gap

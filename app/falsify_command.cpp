@@ -178,8 +178,8 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
   if (plots && !sum.points.empty()) {
     reports::Plot plot;
     plot.title = "Lowest robustness found so far";
-    plot.xlabel = "simulation";
-    plot.ylabel = "robustness";
+    plot.xlabel = "simulations flown (count)";
+    plot.ylabel = "lowest robustness so far (requirement's units)";
     for (std::size_t r = 0; r < fall.size(); ++r) {
       fall[r].title = sum.requirements[r].name;
       fall[r].style = "steps";

@@ -15,6 +15,7 @@
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "app/identify_case.hpp"
+#include "app/yaml_reader.hpp"
 #include "design/identify.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
@@ -94,27 +95,28 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
 std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, const std::string& source,
                          bool partial) {
   std::ostringstream y;
-  y.precision(17);
+  // Shortest text that reads back to the same double (issue 19: not 0.33000000000000002).
+  const auto x = [](double v) { return exact_text(v); };
   if (partial)
     y << "# PARTIAL (interrupted): the best iterate when the identification was stopped, not a converged fit.\n";
   y << "# Vehicle identified by `qcd identify`; load it with `vehicle:` in a case file.\n";
   y << "vehicle:\n";
   y << "  name: \"" << p.name << "_identified\"\n";
   y << "  source: \"" << source << "\"\n";
-  y << "  m: " << p.m << "\n  g: " << p.g << "\n  l: " << p.l << "\n";
-  y << "  Jxx: " << p.Jxx << "\n  Jyy: " << p.Jyy << "\n  Jzz: " << p.Jzz << "\n  Jr: " << p.Jr << "\n";
-  y << "  kf: " << p.kf << "\n  km: " << p.km << "\n";
-  y << "  actuator: {kind: command, motor_lag: " << p.actuator.motor_lag << ", omega_max: " << p.actuator.omega_max
-    << ", c0: " << p.actuator.c0 << ", c1: " << p.actuator.c1 << ", c2: " << p.actuator.c2 << "}\n";
+  y << "  m: " << x(p.m) << "\n  g: " << x(p.g) << "\n  l: " << x(p.l) << "\n";
+  y << "  Jxx: " << x(p.Jxx) << "\n  Jyy: " << x(p.Jyy) << "\n  Jzz: " << x(p.Jzz) << "\n  Jr: " << x(p.Jr) << "\n";
+  y << "  kf: " << x(p.kf) << "\n  km: " << x(p.km) << "\n";
+  y << "  actuator: {kind: command, motor_lag: " << x(p.actuator.motor_lag) << ", omega_max: " << x(p.actuator.omega_max)
+    << ", c0: " << x(p.actuator.c0) << ", c1: " << x(p.actuator.c1) << ", c2: " << x(p.actuator.c2) << "}\n";
   y << "  rotors:\n";
   for (const auto& r : p.layout.rotors)
-    y << "    - {position: [" << r.position(0) << ", " << r.position(1) << ", " << r.position(2) << "], spin: " << r.spin
+    y << "    - {position: [" << x(r.position(0)) << ", " << x(r.position(1)) << ", " << x(r.position(2)) << "], spin: " << r.spin
       << "}\n";
-  y << "  yaw_per_thrust: " << p.layout.yaw_per_thrust << "\n";
+  y << "  yaw_per_thrust: " << x(p.layout.yaw_per_thrust) << "\n";
   y << "# Identification-model terms that are not vehicle parameters (identification.json, model_terms):\n";
-  y << "#   torque_bias: [" << terms.torque_bias(0) << ", " << terms.torque_bias(1) << ", " << terms.torque_bias(2)
+  y << "#   torque_bias: [" << x(terms.torque_bias(0)) << ", " << x(terms.torque_bias(1)) << ", " << x(terms.torque_bias(2))
     << "] N m (constant body torque)\n";
-  y << "#   delay: " << terms.delay << " s (logged command to motor lag)\n";
+  y << "#   delay: " << x(terms.delay) << " s (logged command to motor lag)\n";
   return y.str();
 }
 

@@ -2,6 +2,8 @@
 
 #include <csignal>
 
+#include <unistd.h>
+
 namespace qcd::app {
 
 namespace {
@@ -12,7 +14,12 @@ extern "C" void set_interrupt_flag(int sig) {
   if (g_interrupted.exchange(true)) {
     std::signal(sig, SIG_DFL);
     std::raise(sig);
+    return;
   }
+  // write(2) is async-signal-safe; stdio is not.
+  static const char kStopping[] = "\nqcd: stopping… (keeping what it has; Ctrl-C again to quit at once)\n";
+  const ssize_t written = write(STDERR_FILENO, kStopping, sizeof kStopping - 1);
+  (void)written;
 }
 }  // namespace
 

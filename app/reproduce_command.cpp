@@ -301,6 +301,26 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   reports::Document doc("Reproduction of Kumar & Dewan, \"Control the Quadcopter using Hybrid Controller under the "
                         "Disturbed Environment\"");
   {
+    // The verdict first (issue 19): how many of the seed's published cells we
+    // reproduce, by a plain count — within 10 % of the seed's value.
+    std::size_t with_ours = 0, within = 0;
+    for (const auto& row : rows) {
+      if (row["ours"].is_null()) continue;
+      ++with_ours;
+      const double seed = row["seed"].get<double>(), our = row["ours"].get<double>();
+      within += std::abs(our - seed) <= 0.1 * std::abs(seed);
+    }
+    std::size_t diverged = 0;
+    for (const auto& sc : scenarios) diverged += sc.done && sc.result.status == SimStatus::diverged;
+    doc.paragraph("Verdict: the seed's tables are reproduced in part — of its " + std::to_string(rows.size()) +
+                  " published cells (at both disturbance scales s_en), " + std::to_string(with_ours) +
+                  " have a value of ours beside them and " + std::to_string(within) +
+                  " of those are within 10 % of the seed's; " + std::to_string(diverged) + " of " +
+                  std::to_string(scenarios.size()) +
+                  " runs diverged. What this reproduction does differently from the seed, where the seed's "
+                  "equations or magnitudes are garbled or missing, is listed under the SPEC section 9 deviations below.");
+  }
+  {
     char buf[512];
     std::snprintf(buf, sizeof buf,
                   "%zu scenarios (cases/paper) run with the controllers, disturbances and metrics of SPEC sections 3-7, "

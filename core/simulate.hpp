@@ -2,6 +2,7 @@
 /// The simulation loop (SPEC §2 "Integration"): a controller sampled every
 /// dt_ctrl with zero-order hold, `substeps` RK4 steps of the plant per control
 /// period, divergence reported as a result.
+#include <atomic>
 #include <cmath>
 #include <concepts>
 #include <cstdio>
@@ -22,6 +23,10 @@ struct SimOptions {
   /// |p − p(0)|) or speed |v| exceeds these is `diverged` (a flyaway).
   double max_position_error = 50.0;  ///< m
   double max_speed = 30.0;           ///< m/s
+  /// Polled every 64 control periods: once true, the run stops where it is
+  /// (SimResult::interrupted) — Ctrl-C inside a long run (issue 19). A
+  /// caller that passes it must treat an interrupted run as no result.
+  const std::atomic<bool>* interrupt = nullptr;
 
   /// Number of control periods in the run.
   long steps() const { return std::lround(duration / dt_ctrl); }
@@ -36,6 +41,7 @@ struct SimResult {
   std::string reason;        ///< why it diverged ("non-finite state", "|theta| reached pi/2", …)
   bool saturated = false;    ///< some rotor command was clamped during the run
   long steps = 0;            ///< control periods completed
+  bool interrupted = false;  ///< stopped by SimOptions::interrupt before its end (status stays ok)
   /// Control steps at which `ideal` rotors were asked for a negative thrust
   /// (applied as commanded: the seed's plant has no actuator limits).
   long negative_thrust_steps = 0;
@@ -120,6 +126,11 @@ SimResult simulate(const QuadParamsTpl<T>& p, const SimOptions& opt, const Vec12
     const RotorOutput<T> rotors = rotor_output(p, Vec4<T>(state.template tail<4>()), cmd.state);
     observe(StepView<T>{t, state, rotors, u});
     if (k == n) break;
+    if (opt.interrupt && (k & 63) == 0 && opt.interrupt->load(std::memory_order_relaxed)) {
+      result.interrupted = true;
+      result.steps = k;
+      return result;
+    }
     disturbance.begin_period(t);
     const auto f = [&](double tau, const PlantVec<T>& s) {
       return plant_derivative(p, s, hold, disturbance(tau, s));

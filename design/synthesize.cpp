@@ -522,6 +522,7 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
     m.stride = int(std::max<long>(1, steps / options.samples));
     m.samples = int(steps / m.stride);
     m.weights = options.weights;
+    m.sim.interrupt = options.interrupt;  // Ctrl-C inside a design run: the run fails, Ceres stops
     m.level_attitude = std::holds_alternative<StepTrajectory>(sc.trajectory);
   }
   std::vector<double> x = param.initial_raw();
@@ -561,7 +562,8 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
     costs.push_back(cost);
     problem.AddResidualBlock(cost, nullptr, x.data());
   }
-  if (options.check_gradient) {
+  const auto stopped = [&] { return options.interrupt && options.interrupt->load(); };
+  if (options.check_gradient && !stopped()) {
     out.gradient_check = detail::check_jacobian(costs, out.names, x, lo, hi, options.num_threads);
     if (options.progress)
       std::fprintf(stderr, "synthesize: Jacobian vs central differences at the first iterate: worst relative difference %.3g (%s), %.1f s\n",
@@ -573,6 +575,10 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
   const detail::SolveOutcome solved = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
                                                             options.function_tolerance, options.num_threads, &progress);
   solved.copy_to(&out);
+  if (stopped()) {  // also when a design run was cut short and Ceres ended at the start
+    out.partial = true;
+    if (!out.usable) out.termination = "interrupted before the first iteration (" + out.termination + ")";
+  }
   out.final_values = param.values(x.data());
 
   // Evaluate with the case's own switching and dt.

@@ -305,6 +305,33 @@ std::string with(std::string text, const std::string& from, const std::string& t
   return text;
 }
 
+// Ctrl-C inside the first, long design run (a 60 s scenario, the gradient
+// check on): every closed-loop run polls the flag, so the process answers
+// within 2 s with a "stopping" line and a partial result (issue 19).
+TEST(Hardening, SigintInTheFirstSecondOfSynthesisEndsWithinTwoSeconds) {
+  const fs::path dir = scratch("sigint_synthesis_early");
+  std::string text = synthesis_case(2, 1000);
+  text = with(text, "duration: 2.0", "duration: 60.0");
+  text = with(text, "gradient_check: false", "gradient_check: true");
+  write(dir / "case.yaml", text);
+  const fs::path out = dir / "out";
+  Child child({"synthesize", (dir / "case.yaml").string(), "--out", out.string()}, dir / "stdout.txt");
+  ASSERT_TRUE(child.started());
+  ASSERT_TRUE(child.wait_for("Ctrl-C stops", 60.0)) << child.err();  // the first line, before any run
+  usleep(300000);  // inside the first Jet run (it alone takes several seconds)
+  const auto t0 = std::chrono::steady_clock::now();
+  child.interrupt();
+  const int status = child.wait_exit(2.0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(status, 0) << "exit within 2 s: " << seconds << " s\n" << child.err();
+  EXPECT_LT(seconds, 2.0);
+  EXPECT_NE(child.err().find("stopping"), std::string::npos) << child.err();
+  const nlohmann::json j = nlohmann::json::parse(slurp(out / "synthesis.json"));
+  EXPECT_TRUE(j["partial"].get<bool>()) << j.dump(1);
+  EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
+  EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
+}
+
 TEST(Hardening, SigintDuringFalsificationKeepsTheWorstSoFarMarkedPartial) {
   const fs::path dir = scratch("sigint_falsify");
   // The demo without motor lag (every run finishes, so the descents run) and

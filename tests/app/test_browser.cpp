@@ -1,0 +1,168 @@
+// Every report page in a real browser (issue 19). The commands of the demo
+// and small cases of the others write their reports; `qcd report` writes the
+// index over them. Headless Chromium (installed by scripts/setup: the test
+// never skips) loads each page inside a checking page that reads, from the
+// page as the browser laid it out: every <img> loaded (complete, with a
+// width), every figure captioned, the verdict in the first paragraph, the
+// page height. Each SVG is read for labelled axes: a rotated y label with a
+// word and an x label with its unit in parentheses. Screenshots stay in the
+// build tree (test_scratch/browser/*.png) for a person to look at.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/support/files.hpp"
+#include "tests/support/run_qcd.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using qcd::testing::fresh_dir;
+using qcd::testing::run_qcd;
+using qcd::testing::slurp;
+
+const std::string kSource = QCD_SOURCE_DIR;
+/// The tallest page allowed (CSS px at 1280 px wide): the reproduction's 42
+/// figures in a grid of three fit in about 12 000; one long column of them
+/// was 33 000.
+constexpr int kMaxPageHeight = 40000;
+
+std::string browser() {
+  for (const char* b : {"chromium", "chromium-browser", "google-chrome"})
+    if (std::system((std::string("command -v ") + b + " >/dev/null 2>&1").c_str()) == 0) return b;
+  return "";
+}
+
+std::string shell_output(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  pclose(p);
+  return out;
+}
+
+/// What the checking page reads off `page` (a report's index.html), laid out
+/// at 1280 px in headless Chromium.
+nlohmann::json check_in_browser(const std::string& chromium, const fs::path& page) {
+  const fs::path checker = page.parent_path() / "__browser_check.html";
+  std::ofstream(checker) << R"html(<!doctype html><html><body><pre id="out">not loaded</pre>
+<iframe id="f" src=")html" << page.filename().string() << R"html(" style="width:1280px;height:900px"></iframe>
+<script>
+const f = document.getElementById('f');
+f.onload = function () {
+  const d = f.contentDocument, o = document.getElementById('out');
+  if (!d) { o.textContent = 'no access to the page'; return; }
+  const imgs = Array.from(d.images);
+  const broken = imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.getAttribute('src'));
+  const figs = Array.from(d.querySelectorAll('figure'));
+  const uncaptioned = figs.filter(x => { const c = x.querySelector('figcaption'); return !c || !c.textContent.trim(); })
+                          .map(x => { const i = x.querySelector('img'); return i ? i.getAttribute('src') : '?'; });
+  const p = d.querySelector('p');
+  o.textContent = JSON.stringify({images: imgs.map(i => i.getAttribute('src')), broken: broken, figures: figs.length,
+                                  uncaptioned: uncaptioned, first: p ? p.textContent.slice(0, 300) : '',
+                                  height: d.documentElement.scrollHeight});
+};
+</script></body></html>
+)html";
+  const std::string dom =
+      shell_output(chromium + " --headless --disable-gpu --no-sandbox --allow-file-access-from-files "
+                              "--virtual-time-budget=20000 --dump-dom 'file://" +
+                   fs::absolute(checker).string() + "' 2>/dev/null");
+  fs::remove(checker);
+  const std::smatch m = [&] {
+    std::smatch s;
+    std::regex_search(dom, s, std::regex(R"re(<pre id="out">([\s\S]*?)</pre>)re"));
+    return s;
+  }();
+  if (m.empty()) return {{"error", "no result in the dumped DOM: " + dom.substr(0, 300)}};
+  std::string text = m[1].str();
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
+    for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+      text.replace(at, from.size(), to);
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const std::exception&) {
+    return {{"error", "the checking page says: " + text}};
+  }
+}
+
+/// Labelled axes of a gnuplot SVG: a rotated text with a word (the y
+/// label) and a text with a unit in parentheses, "t (s)" (the x label).
+void expect_labelled_axes(const fs::path& svg) {
+  const std::string s = slurp(svg.string());
+  if (svg.filename().string().find("path3d") != std::string::npos) {  // splot: x, y, z labels, none rotated
+    const std::regex label(R"re(<text>(?:<tspan[^>]*>)?[^<]*[A-Za-z][^<]*\([^<)]+\)[^<]*<)re");
+    EXPECT_GE(std::distance(std::sregex_iterator(s.begin(), s.end(), label), std::sregex_iterator()), 3) << svg
+        << ": a 3-D path needs its x, y and z labels with units";
+    return;
+  }
+  // gnuplot writes labels `noenhanced` as <text>…</text>, tick marks in a <tspan>.
+  const std::regex rotated(R"re(rotate\(270\)[^>]*>\s*<text>(?:<tspan[^>]*>)?[^<]*[A-Za-z][^<]*<)re");
+  EXPECT_TRUE(std::regex_search(s, rotated)) << svg << ": no y-axis label";
+  const std::regex unit(R"re(<text>(?:<tspan[^>]*>)?[^<]*[A-Za-z][^<]*\([^<)]+\)[^<]*<)re");
+  EXPECT_TRUE(std::regex_search(s, unit)) << svg << ": no axis label with a unit in parentheses";
+}
+
+void check_page(const std::string& chromium, const fs::path& page, const std::string& verdict_word,
+                const fs::path& shots) {
+  SCOPED_TRACE(page.string());
+  ASSERT_TRUE(fs::exists(page));
+  const nlohmann::json j = check_in_browser(chromium, page);
+  ASSERT_FALSE(j.contains("error")) << j["error"];
+  EXPECT_TRUE(j["broken"].empty()) << "broken images: " << j["broken"].dump();
+  EXPECT_TRUE(j["uncaptioned"].empty()) << "figures without a caption: " << j["uncaptioned"].dump();
+  EXPECT_EQ(j["figures"].get<std::size_t>(), j["images"].size());  // every image is a captioned figure
+  const std::string first = j["first"];
+  EXPECT_NE(first.find(verdict_word), std::string::npos) << "first paragraph: " << first;
+  EXPECT_GT(j["height"].get<int>(), 100);
+  EXPECT_LE(j["height"].get<int>(), kMaxPageHeight);
+  for (const auto& src : j["images"]) {
+    const fs::path file = page.parent_path() / src.get<std::string>();
+    if (file.extension() == ".svg" && fs::exists(file)) expect_labelled_axes(file);
+  }
+  const std::string name = page.parent_path().filename().string() + ".png";
+  std::system((chromium + " --headless --disable-gpu --no-sandbox --hide-scrollbars --window-size=1280,2400 "
+                          "--screenshot='" + (shots / name).string() + "' 'file://" + fs::absolute(page).string() +
+               "' >/dev/null 2>&1").c_str());
+  EXPECT_TRUE(fs::exists(shots / name) && fs::file_size(shots / name) > 10000) << shots / name;
+}
+
+TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
+  const std::string chromium = browser();
+  ASSERT_FALSE(chromium.empty()) << "no Chromium: scripts/setup installs Debian's chromium (a test dependency)";
+  const fs::path dir = fresh_dir("browser");
+  const fs::path shots = dir;
+  struct Report {
+    std::string args, folder, verdict_word;
+  };
+  const std::vector<Report> reports = {
+      {"reproduce", "reproduction", "Verdict"},
+      {"certify " + kSource + "/cases/certify/paper_mass20.yaml", "certificate", "Verdict"},
+      {"design " + kSource + "/tests/loop/cases/design_small.yaml", "design", "Verdict"},
+      {"falsify " + kSource + "/tests/verify/cases/falsify_gentle.yaml", "falsification", "Verdict"},
+      {"bound " + kSource + "/cases/bound/paper_box.yaml", "bound", "Verdict"},
+  };
+  std::string folders;
+  for (const Report& r : reports) {
+    const fs::path out = dir / r.folder;
+    const auto run = run_qcd(r.args + " --out " + out.string());
+    ASSERT_EQ(run.status, 0) << r.args << "\n" << run.output;
+    folders += ' ';  // appends, not a chain of operator+ (GCC 12's -Wrestrict false positive)
+    folders += out.string();
+  }
+  const auto index = run_qcd("report --out " + dir.string() + folders);
+  ASSERT_EQ(index.status, 0) << index.output;
+  for (const Report& r : reports) check_page(chromium, dir / r.folder / "index.html", r.verdict_word, shots);
+  check_page(chromium, dir / "index.html", "", shots);
+}
+
+}  // namespace
