@@ -225,7 +225,8 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
       const auto files = reports::plot_comparison({run_signals(rb.record, "starting gains"),
                                                    run_signals(ra.record, "designed gains")},
                                                   out_dir + "/figures", prefix, name, &notes);
-      for (const auto& f : files) rep.image("figures/" + f, name + ": " + f);
+      for (const auto& f : files)
+        rep.image("figures/" + f, name + ", starting and designed gains. " + reports::figure_caption(f) + ".");
     }
     rep.table({"run", "summed RMSE, starting gains (m + rad)", "designed gains"}, rmse_rows);
     for (const auto& n : notes) rep.paragraph("Plots: " + n + ".");

@@ -455,7 +455,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
         const std::string prefix = f.prefix + "_sen" + scale_tag(s_en);
         const auto written = reports::plot_comparison(runs, (out_dir / "figures").string(), prefix,
                                                       f.title + ", s_en = " + fmt(s_en), &notes);
-        for (const auto& w : written) doc.image("figures/" + w, f.title + ", s_en = " + fmt(s_en) + ": " + w);
+        for (const auto& w : written) doc.image("figures/" + w, f.title + ", s_en = " + fmt(s_en) + ". " + reports::figure_caption(w) + ".");
       }
     if (!notes.empty()) doc.bullets(notes);
   }

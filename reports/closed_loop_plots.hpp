@@ -27,4 +27,8 @@ std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, co
                                          const std::string& prefix, const std::string& title,
                                          std::vector<std::string>* notes);
 
+/// What a figure of plot_run or plot_comparison shows, from its file name
+/// ("…_phi.svg", "…_path3d.svg", "inputs.svg"): a caption for the report.
+std::string figure_caption(const std::string& file);
+
 }  // namespace qcd::reports

@@ -88,7 +88,9 @@ std::string Document::html() const {
       "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}\n"
       "th,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\nth{background:#eee}\n"
       "td:first-child,th:first-child{text-align:left}\npre{background:#f4f4f4;padding:0.8em;overflow-x:auto}\n"
-      "figure{margin:1em 0}\nfigcaption{font-size:0.9em;color:#555}\nimg{max-width:100%}\n</style>\n</head>\n<body>\n"
+      "figure{display:inline-block;vertical-align:top;width:48%;margin:0.5em 1% 1em 0}\n"
+      "figcaption{font-size:0.85em;color:#555}\nimg{max-width:100%}\n"
+      "div.wide{overflow-x:auto}\n</style>\n</head>\n<body>\n"
       "<h1>" + html_escape(title_) + "</h1>\n";
   for (const Block& b : blocks_) {
     switch (b.kind) {
@@ -104,7 +106,7 @@ std::string Document::html() const {
         h += "</ul>\n";
         break;
       case Kind::table:
-        h += "<table>\n<thead><tr>";
+        h += "<div class=\"wide\"><table>\n<thead><tr>";  // a wide table scrolls, the page does not
         for (const auto& c : b.items) h += "<th>" + html_escape(c) + "</th>";
         h += "</tr></thead>\n<tbody>\n";
         for (const auto& r : b.rows) {
@@ -112,7 +114,7 @@ std::string Document::html() const {
           for (const auto& c : r) h += "<td>" + html_escape(c) + "</td>";
           h += "</tr>\n";
         }
-        h += "</tbody>\n</table>\n";
+        h += "</tbody>\n</table></div>\n";
         break;
       case Kind::image:
         h += "<figure><img src=\"" + html_escape(b.target) + "\" alt=\"" + html_escape(b.text) +
