@@ -1,17 +1,22 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# qcd_add_test(name LABEL label SOURCES a.cpp ... LIBS qcd::core ...)
+# qcd_add_test(name LABEL label [COST c] SOURCES a.cpp ... LIBS qcd::core ...)
 # One GoogleTest executable; its tests are registered with ctest under the
-# library's label (core, design, verify, app).
+# library's label (core, design, verify, app). COST (ctest's property): the
+# long ones start first, so a fresh clone's `ctest -j` (no timing history
+# yet) does not end with one core running a minute-long test alone.
 function(qcd_add_test name)
-  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL;COST" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_COST)
+    set(ARG_COST 0)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE QCD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              QCD_BINARY_DIR="${PROJECT_BINARY_DIR}")
   qcd_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS ${ARG_LABEL})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS ${ARG_LABEL} COST ${ARG_COST})
 endfunction()
 
 add_subdirectory(core)
