@@ -71,9 +71,8 @@ reports::Document bounds_report(const BoundCase& c, const verify::BoundSummary& 
     }
     v += open == 0 ? " (rad/s² for the attitude channels, m/s² for z, x, y); every bracket closed to the gap target"
                    : "; " + std::to_string(open) + " channel(s) did not reach the gap target (the upper bounds still hold)";
-    d.paragraph(v + (s.interrupted ? " — PARTIAL: interrupted." : "."));
+    d.paragraph(v + (s.interrupted ? " — Partial: interrupted before every channel reached its gap." : "."));
   }
-  if (s.interrupted) d.paragraph("**Partial: interrupted before every channel reached its gap.**");
   std::ostringstream intro;
   intro << "Case `" << c.path << "`, relative gap target " << c.options.relative_gap
         << ". Lower bounds are attained at the witness (re-evaluated in interval arithmetic); upper bounds are "

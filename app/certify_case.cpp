@@ -113,10 +113,11 @@ CertifyCase load_certify_case(const std::string& path) {
       if (!cc.simulation.closed_loop) f.fail("space", "a closed-loop case to fly (controller:)", "none");
       const YamlReader sp = f.map("space");
       cc.falsification.space = read_search_space(cc.simulation, sp);
-      for (const verify::SearchDimension& d : cc.falsification.space)
-        if (d.kind == verify::SearchDimension::Kind::parameter && verify::param_index(d.name()) >= 0 &&
-            o.box.lower[verify::param_index(d.name())] < o.box.upper[verify::param_index(d.name())])
+      for (const verify::SearchDimension& d : cc.falsification.space) {
+        const int j = d.kind == verify::SearchDimension::Kind::parameter ? verify::param_index(d.name()) : -1;
+        if (j >= 0 && o.box.lower[j] < o.box.upper[j])
           sp.fail(d.name(), "a dimension beyond P (it is already a parameter range of certify.parameters)", d.name());
+      }
     }
     f.finish();
   }

@@ -133,16 +133,17 @@ std::string figure_caption(const std::string& file) {
   const auto ends = [&](const std::string& tail) {
     return file.size() >= tail.size() && file.compare(file.size() - tail.size(), tail.size(), tail) == 0;
   };
+  const auto is = [&](const std::string& name) { return file == name || ends("_" + name); };  // "x.svg", "t1_x.svg"
   const std::string attitude = " against time, each run with its own attitude command (dashed): look for the "
                                "command followed without a limit cycle";
   const std::string position = " against time and the reference (black): look at the rise, the overshoot and "
                                "whether it stays in the 2 % band";
-  if (ends("_phi.svg") || file == "phi.svg") return "Roll φ (rad)" + attitude;
-  if (ends("_theta.svg") || file == "theta.svg") return "Pitch θ (rad)" + attitude;
-  if (ends("_psi.svg") || file == "psi.svg") return "Yaw ψ (rad)" + attitude;
-  if (ends("_z.svg") || file == "z.svg") return "Altitude z (m)" + position;
-  if (ends("_x.svg") || file == "x.svg") return "Position x (m)" + position;
-  if (ends("_y.svg") || file == "y.svg") return "Position y (m)" + position;
+  if (is("phi.svg")) return "Roll φ (rad)" + attitude;
+  if (is("theta.svg")) return "Pitch θ (rad)" + attitude;
+  if (is("psi.svg")) return "Yaw ψ (rad)" + attitude;
+  if (is("z.svg")) return "Altitude z (m)" + position;
+  if (is("x.svg")) return "Position x (m)" + position;
+  if (is("y.svg")) return "Position y (m)" + position;
   if (ends("path3d.svg")) return "The path in 3-D (m) against the reference: where it leaves the reference and how far";
   if (ends("inputs.svg")) return "The inputs u_z (N), u_φ, u_θ, u_ψ (N·m) against time: saturation and chattering show here";
   if (ends("sliding.svg")) return "The sliding variables s of the six channels against time: they should stay near 0";

@@ -78,12 +78,8 @@ f.onload = function () {
                               "--virtual-time-budget=20000 --dump-dom 'file://" +
                    fs::absolute(checker).string() + "' 2>/dev/null");
   fs::remove(checker);
-  const std::smatch m = [&] {
-    std::smatch s;
-    std::regex_search(dom, s, std::regex(R"re(<pre id="out">([\s\S]*?)</pre>)re"));
-    return s;
-  }();
-  if (m.empty()) return {{"error", "no result in the dumped DOM: " + dom.substr(0, 300)}};
+  std::smatch m;
+  if (!std::regex_search(dom, m, std::regex(R"re(<pre id="out">([\s\S]*?)</pre>)re"))) return {{"error", "no result in the dumped DOM: " + dom.substr(0, 300)}};
   std::string text = m[1].str();
   for (const auto& [from, to] : {std::pair<std::string, std::string>{"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
     for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))

@@ -247,20 +247,21 @@ TEST(DesignLoop, DemoIsAchievedAndItsGainsSettleTrajectory1WithA20msMotorLag) {
 
 TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
   const std::string dir = fresh_dir("design_bad");
-  const std::string c = variant({{"design:\n  max_rounds: 3", "design:\n  max_rounds: 3\n  form: bogus"}},
-                                dir + "/case.yaml");
-  const auto r = run_qcd("design " + c + " --out " + dir + "/out");
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("form"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("energy or seed"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(dir + "/out"));
-  const std::string t = variant({{"design:\n  max_rounds: 3", "design:\n  max_rounds: 3\n  settle_target: 1.5"}},
-                                dir + "/target.yaml");
-  const auto rt = run_qcd("design " + t + " --out " + dir + "/out_target");
-  EXPECT_EQ(rt.status, 2) << rt.output;
-  EXPECT_NE(rt.output.find("settle_target"), std::string::npos) << rt.output;
-  EXPECT_NE(rt.output.find("(0, 1]"), std::string::npos) << rt.output;
-  EXPECT_FALSE(fs::exists(dir + "/out_target"));
+  // `line` added to the design section: exit 2, the message names `key` and
+  // what was `expected`, and nothing is written.
+  const auto expect_refused = [&](const std::string& tag, const std::string& line, const std::string& key,
+                                  const std::string& expected) {
+    const std::string c = variant({{"design:\n  max_rounds: 3", "design:\n  max_rounds: 3\n  " + line}},
+                                  dir + "/" + tag + ".yaml");
+    const std::string out = dir + "/out_" + tag;
+    const auto r = run_qcd("design " + c + " --out " + out);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(key), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  };
+  expect_refused("form", "form: bogus", "form", "energy or seed");
+  expect_refused("target", "settle_target: 1.5", "settle_target", "(0, 1]");
 }
 
 }  // namespace
