@@ -182,7 +182,7 @@ InputSchedule read_inputs(const YamlReader& root, const std::filesystem::path& b
   return s;
 }
 
-Case read_case(const YamlReader& root, const std::string& origin, const std::filesystem::path& base) {
+Case read_case(const YamlReader& root, const std::string& origin, const std::filesystem::path& base, long max_steps) {
   Case c;
   c.path = origin;
   c.name = root.text("name", std::filesystem::path(origin).stem().string());
@@ -194,7 +194,8 @@ Case read_case(const YamlReader& root, const std::string& origin, const std::fil
   c.sim.substeps = int(root.integer("substeps", 1, 1, 1000));
   std::string why;
   if (!c.sim.is_valid(&why)) throw InputError(root.where("duration") + ": " + why);
-  check_run_length(c.sim, root.where("duration"));
+  c.duration_where = root.where("duration");
+  check_run_length(c.sim, c.duration_where, max_steps);
   if (root.has("limits")) {  // SPEC §10: beyond these a run is `diverged`
     const YamlReader lim = root.map("limits");
     c.sim.max_position_error = lim.positive_number("position_error", c.sim.max_position_error);
@@ -240,23 +241,27 @@ YamlReader case_section(const Case& c, const std::string& key) {
 }
 
 Case parse_case(const std::string& text, const std::string& origin, const std::string& base_dir) {
-  return read_case(YamlReader::parse(text, origin), origin, base_dir);
+  return read_case(YamlReader::parse(text, origin), origin, base_dir, kMaxRunSteps);
 }
 
-Case load_case(const std::string& path) {
+Case load_case(const std::string& path, long max_steps) {
   const YamlReader root = YamlReader::open(path);
-  return read_case(root, path, std::filesystem::path(path).parent_path());
+  return read_case(root, path, std::filesystem::path(path).parent_path(), max_steps);
 }
 
-void check_run_length(const SimOptions& sim, const std::string& where) {
+void check_run_length(const SimOptions& sim, const std::string& where, long max_steps) {
   const long steps = sim.steps();
-  if (steps <= kMaxRunSteps) return;
-  char msg[400];
-  std::snprintf(msg, sizeof msg,
-                ": expected at most %ld control steps (duration / dt_ctrl), found %ld (duration %g s at dt_ctrl %g s); "
-                "a run is held in memory, about 2 KB per step, so this one would need about %.0f GB — split it or "
-                "lengthen dt_ctrl",
-                kMaxRunSteps, steps, sim.duration, sim.dt_ctrl, 2e3 * double(steps) / 1e9);
+  if (steps <= max_steps) return;
+  char msg[480];
+  if (max_steps == kMaxRunSteps)
+    std::snprintf(msg, sizeof msg,
+                  ": expected at most %ld control steps (duration / dt_ctrl), found %ld (duration %g s at dt_ctrl %g s); "
+                  "this command holds a run in memory, about 2 KB per step, so this one would need about %.0f GB — "
+                  "split it or lengthen dt_ctrl (`qcd simulate` streams runs of up to %ld steps to disk)",
+                  kMaxRunSteps, steps, sim.duration, sim.dt_ctrl, 2e3 * double(steps) / 1e9, kMaxStreamedSteps);
+  else
+    std::snprintf(msg, sizeof msg, ": expected at most %ld control steps (duration / dt_ctrl), found %ld (duration %g s "
+                  "at dt_ctrl %g s) — split the run or lengthen dt_ctrl", max_steps, steps, sim.duration, sim.dt_ctrl);
   throw InputError(where + msg);
 }
 

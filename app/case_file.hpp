@@ -39,15 +39,19 @@ struct Case {
   /// (kSectionKeys): each command validates its own section strictly.
   YAML::Node document;
   std::string base_dir;  ///< relative paths in the case resolve against this
+  std::string duration_where;  ///< "file:line: duration", for limits checked after loading
   bool has_section(const std::string& key) const { return static_cast<bool>(document[key]); }
 };
 
-/// The most control steps (duration / dt_ctrl) one run may take: a run's
-/// record, the rows of its trajectory.csv and their text are held in memory
-/// (about 2 KB per step), so 2·10⁶ steps (2000 s at 1 ms) need about 4 GB.
+/// The most control steps (duration / dt_ctrl) one run may take in a command
+/// that holds its runs in memory (a record of about 2 KB per step: 2·10⁶
+/// steps, 2000 s at 1 ms, need about 4 GB).
 inline constexpr long kMaxRunSteps = 2'000'000;
-/// Throws InputError at `where` when `sim` would take more than kMaxRunSteps.
-void check_run_length(const SimOptions& sim, const std::string& where);
+/// The most steps of a run `qcd simulate` streams to disk (memory independent
+/// of the duration; 10⁸ steps are 27.8 h at 1 ms).
+inline constexpr long kMaxStreamedSteps = 100'000'000;
+/// Throws InputError at `where` when `sim` would take more than `max_steps`.
+void check_run_length(const SimOptions& sim, const std::string& where, long max_steps = kMaxRunSteps);
 
 /// Top-level keys that belong to a command's own section parser rather than
 /// to the common part read by load_case (add a key here when a command
@@ -65,8 +69,10 @@ void require_section(const Case& c, const std::string& key, const std::string& w
 /// A reader for one section of a loaded case (throws when it is missing).
 YamlReader case_section(const Case& c, const std::string& key);
 
-/// Loads and validates a case file.
-Case load_case(const std::string& path);
+/// Loads and validates a case file; a run longer than `max_steps` control
+/// steps is an InputError (kMaxStreamedSteps for `qcd simulate`, which keeps
+/// nothing per step).
+Case load_case(const std::string& path, long max_steps = kMaxRunSteps);
 /// The same from YAML text; `origin` names it in errors, relative paths
 /// inside resolve against `base_dir`.
 Case parse_case(const std::string& text, const std::string& origin, const std::string& base_dir = ".");

@@ -7,6 +7,7 @@
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "app/yaml_reader.hpp"
+#include "core/metrics_stream.hpp"
 #include "core/run_signals.hpp"
 
 namespace qcd::app {
@@ -263,25 +264,76 @@ ClosedLoopSpec read_closed_loop(const YamlReader& root, const QuadParams& plant,
   return spec;
 }
 
+namespace {
+
+/// One run of the case in double, every control instant to `observe`.
+template <class Observer>
+SimResult run_case(const Case& c, Observer&& observe) {
+  const ClosedLoopSpec& spec = *c.closed_loop;
+  DisturbanceModel<double> disturbance(spec.disturbances, c.vehicle);
+  const auto reference = [&](double t) { return to_flight_reference(evaluate(spec.trajectory, t)); };
+  return run_closed_loop(c.vehicle, spec.controller, reference, disturbance, c.sim, c.initial_state,
+                         std::forward<Observer>(observe));
+}
+
+/// How channel `ch` is measured (SPEC §7): on a step trajectory φ and θ are
+/// held level (regulated against 0); every other channel against its reference.
+struct ChannelMeasure {
+  MetricOptions options;
+  bool level = false;
+};
+ChannelMeasure channel_measure(const ClosedLoopSpec& spec, int ch) {
+  ChannelMeasure m{spec.metrics, std::holds_alternative<StepTrajectory>(spec.trajectory) && (ch == kChPhi || ch == kChTheta)};
+  if (m.level) m.options.kind = ReferenceKind::regulation;
+  return m;
+}
+
+}  // namespace
+
 ClosedLoopOutcome run_closed_loop_case(const Case& c) {
   const ClosedLoopSpec& spec = *c.closed_loop;
   ClosedLoopOutcome out;
   out.record.reserve(std::size_t(c.sim.steps()) + 1);
-  DisturbanceModel<double> disturbance(spec.disturbances, c.vehicle);
-  const auto reference = [&](double t) { return to_flight_reference(evaluate(spec.trajectory, t)); };
-  out.result = run_closed_loop(
-      c.vehicle, spec.controller, reference, disturbance, c.sim, c.initial_state, [&](const ClosedLoopView<double>& v) { out.record.add(v); });
-  const bool step = std::holds_alternative<StepTrajectory>(spec.trajectory);
+  out.result = run_case(c, [&](const ClosedLoopView<double>& v) { out.record.add(v); });
   const std::vector<double> zero(out.record.size(), 0.0);
   for (int ch = 0; ch < kChannelCount; ++ch) {
     if (out.record.size() < 2) break;
     std::vector<double> y(out.record.size());
     for (std::size_t k = 0; k < y.size(); ++k) y[k] = out.record.state[k](kChannelState[ch]);
-    MetricOptions mo = spec.metrics;
-    const bool level = step && (ch == kChPhi || ch == kChTheta);
-    if (level) mo.kind = ReferenceKind::regulation;
-    out.metrics[ch] = channel_metrics(out.record.t, level ? zero : out.record.ref[ch], y, out.record.u[ch], mo);
+    const ChannelMeasure m = channel_measure(spec, ch);
+    out.metrics[ch] = channel_metrics(out.record.t, m.level ? zero : out.record.ref[ch], y, out.record.u[ch], m.options);
   }
+  return out;
+}
+
+StreamedOutcome stream_closed_loop_case(const Case& c, const std::function<void(const ClosedLoopView<double>&)>& observe) {
+  const ClosedLoopSpec& spec = *c.closed_loop;
+  std::array<ChannelMeasure, kChannelCount> measure;
+  std::vector<ChannelMetricsStream> streams;
+  for (int ch = 0; ch < kChannelCount; ++ch) {
+    measure[ch] = channel_measure(spec, ch);
+    streams.emplace_back(measure[ch].options, true);
+  }
+  const auto reference_of = [&](const ClosedLoopView<double>& v, int ch) { return measure[ch].level ? 0.0 : v.channels[ch].ref; };
+  StreamedOutcome out;
+  out.result = run_case(c, [&](const ClosedLoopView<double>& v) {
+    observe(v);
+    for (int ch = 0; ch < kChannelCount; ++ch) streams[ch].first(v.step.t, reference_of(v, ch), v.step.state(kChannelState[ch]));
+  });
+  if (out.result.status != SimStatus::ok || out.result.interrupted || streams[0].samples() < 2) return out;
+  // The second pass: the same run again (deterministic: same case, same seeds, same bits).
+  const SimResult again = run_case(c, [&](const ClosedLoopView<double>& v) {
+    for (int ch = 0; ch < kChannelCount; ++ch)
+      streams[ch].second(v.step.t, reference_of(v, ch), v.step.state(kChannelState[ch]), v.channels[ch].u);
+  });
+  if (again.interrupted) {
+    out.result.interrupted = true;
+    return out;
+  }
+  if (again.status != out.result.status || again.steps != out.result.steps)
+    throw std::logic_error("stream_closed_loop_case: the second run of " + c.name + " differs from the first");
+  for (int ch = 0; ch < kChannelCount; ++ch) out.metrics[ch] = streams[ch].result();
+  out.metrics_valid = true;
   return out;
 }
 
@@ -298,12 +350,28 @@ std::string plant_description(const QuadParams& p) {
 
 std::vector<std::string> closed_loop_columns() { return closed_loop_signal_names(); }
 
+void closed_loop_row(const ClosedLoopView<double>& v, std::vector<double>* row) {
+  row->clear();
+  row->push_back(v.step.t);
+  for (int i = 0; i < 12; ++i) row->push_back(v.step.state(i));
+  for (int i = 0; i < 4; ++i) row->push_back(v.step.rotors.inputs(i));
+  for (int i = 0; i < 4; ++i) row->push_back(v.step.rotors.speeds(i));
+  for (int c = 0; c < kChannelCount; ++c) {
+    const ChannelTelemetry<double>& ch = v.channels[c];
+    row->push_back(ch.ref);
+    row->push_back(ch.err);
+    row->push_back(ch.s);
+    row->push_back(ch.s_dot);
+  }
+  for (int i = 0; i < 4; ++i) row->push_back(v.step.command(i));
+}
+
 std::vector<std::vector<double>> closed_loop_rows(const ClosedLoopRecord& r) {
   std::vector<std::vector<double>> rows;
   rows.reserve(r.size());
   for (std::size_t k = 0; k < r.size(); ++k) {
     std::vector<double> row;
-    row.reserve(1 + 12 + 8 + 24 + 4);
+    row.reserve(kClosedLoopSignalCount);
     row.push_back(r.t[k]);
     for (int i = 0; i < 12; ++i) row.push_back(r.state[k](i));
     for (int i = 0; i < 4; ++i) row.push_back(r.inputs[k](i));

@@ -3,6 +3,7 @@
 /// `trajectory`, `disturbances` and `reproduction` sections (SPEC §3–§5), and
 /// running such a case into a record with its SPEC §7 metrics.
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,6 +56,19 @@ struct ClosedLoopOutcome {
 /// Runs a closed-loop case (c.closed_loop must be set) in double.
 ClosedLoopOutcome run_closed_loop_case(const Case& c);
 
+/// A run of a closed-loop case that keeps nothing per step (issue 19): `observe`
+/// sees every control instant once (to stream the trajectory to disk); the
+/// metrics are those run_closed_loop_case() computes, bit for bit, measured
+/// in a second, identical run (core/metrics_stream.hpp: SPEC §7's bands need
+/// the run's end). No metrics (metrics_valid false) when the run diverged or
+/// was interrupted (c.sim.interrupt).
+struct StreamedOutcome {
+  SimResult result;
+  std::array<ChannelMetrics, kChannelCount> metrics;
+  bool metrics_valid = false;
+};
+StreamedOutcome stream_closed_loop_case(const Case& c, const std::function<void(const ClosedLoopView<double>&)>& observe);
+
 /// The signals of a run for the plots (reports/closed_loop_plots.hpp), with `label` as its legend.
 reports::RunSignals run_signals(const ClosedLoopRecord& record, const std::string& label);
 
@@ -64,6 +78,9 @@ std::string plant_description(const QuadParams& p);
 
 /// SPEC §10 trajectory.csv columns of a closed-loop run.
 std::vector<std::string> closed_loop_columns();
+/// The row of one control instant in closed_loop_columns() order (what
+/// closed_loop_rows() gives for the same instant of a record).
+void closed_loop_row(const ClosedLoopView<double>& v, std::vector<double>* row);
 /// One row per control instant in closed_loop_columns() order.
 std::vector<std::vector<double>> closed_loop_rows(const ClosedLoopRecord& record);
 

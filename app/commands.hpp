@@ -13,7 +13,8 @@ inline constexpr int kExitBadInput = 2;
 /// `qcd simulate CASE.yaml --out DIR`: writes DIR/trajectory.csv and DIR/summary.json (SPEC §10);
 /// closed-loop cases add the metrics table on stdout and, with `plots`, DIR/plots/*.svg.
 /// `every` > 1 keeps every every-th control step (and the last) in trajectory.csv; the metrics use all.
-int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots = true, int every = 1);
+int run_simulate(const std::string& case_path, const std::string& out_dir, bool plots = true, int every = 1,
+                 int precision = 17);
 
 /// `qcd reproduce [--out DIR] [--cases DIR] [--threads N]`: runs every seed
 /// scenario of cases/paper and writes DIR/reproduction.json (SPEC §10),

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "app/errors.hpp"
@@ -191,6 +192,65 @@ std::string format_csv(const std::vector<std::string>& columns, const std::vecto
     out += '\n';
   }
   return out;
+}
+
+CsvStreamWriter::CsvStreamWriter(std::string path, const std::vector<std::string>& columns, int precision)
+    : path_(std::move(path)), tmp_(path_ + ".partial") {
+  if (precision < 1 || precision > 17)
+    throw std::invalid_argument("CsvStreamWriter: precision " + std::to_string(precision) + " outside 1..17");
+  std::snprintf(format_, sizeof format_, "%%.%dg", precision);
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (const fs::path parent = fs::path(path_).parent_path(); !parent.empty()) fs::create_directories(parent, ec);
+  if (ec) throw OutputError(fs::path(path_).parent_path().string() + ": cannot create the folder (" + ec.message() + ")");
+  file_ = std::fopen(tmp_.c_str(), "wb");
+  if (file_ == nullptr) throw OutputError(tmp_ + ": cannot open for writing");
+  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  std::string header;
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (i) header += ',';
+    header += columns[i];
+  }
+  header += '\n';
+  check(std::fputs(header.c_str(), file_) >= 0, "write failed (disk full?)");
+}
+
+CsvStreamWriter::~CsvStreamWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove(tmp_, ec);
+  }
+}
+
+void CsvStreamWriter::check(bool ok, const char* what) {
+  if (!ok) throw OutputError(tmp_ + ": " + what);
+}
+
+void CsvStreamWriter::row(const double* values, std::size_t n) {
+  char buf[40];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i) std::fputc(',', file_);
+    const int len = std::snprintf(buf, sizeof buf, format_, values[i]);
+    std::fwrite(buf, 1, std::size_t(len), file_);
+  }
+  check(std::fputc('\n', file_) != EOF, "write failed (disk full?)");
+  ++rows_;
+}
+
+void CsvStreamWriter::comment(const std::string& text) {
+  check(std::fprintf(file_, "# %s\n", text.c_str()) >= 0, "write failed (disk full?)");
+}
+
+void CsvStreamWriter::commit() {
+  const bool flushed = std::fflush(file_) == 0 && !std::ferror(file_);
+  const bool closed = std::fclose(file_) == 0;
+  file_ = nullptr;
+  check(flushed && closed, "write failed (disk full?)");
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec) throw OutputError(path_ + ": cannot rename the finished file into place (" + ec.message() + ")");
+  committed_ = true;
 }
 
 void remove_stale_figures(const std::string& dir) {

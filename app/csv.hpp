@@ -1,5 +1,6 @@
 #pragma once
 /// Reading numeric CSV files written by people and other programs.
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -64,5 +65,33 @@ void remove_stale_figures(const std::string& dir);
 
 /// Formats a table as CSV with every value printed as %.17g.
 std::string format_csv(const std::vector<std::string>& columns, const std::vector<std::vector<double>>& rows);
+
+/// A CSV written row by row, so that a long run's trajectory never sits in
+/// memory (issue 19): rows go to `path`.partial, commit() renames it into
+/// place; destroyed without commit() the partial file is removed. Values are
+/// printed with `precision` significant digits (17: every double exact).
+/// Throws OutputError naming the path on any failure.
+class CsvStreamWriter {
+ public:
+  CsvStreamWriter(std::string path, const std::vector<std::string>& columns, int precision = 17);
+  ~CsvStreamWriter();
+  CsvStreamWriter(const CsvStreamWriter&) = delete;
+  CsvStreamWriter& operator=(const CsvStreamWriter&) = delete;
+
+  void row(const double* values, std::size_t n);
+  void row(const std::vector<double>& values) { row(values.data(), values.size()); }
+  /// A '#' comment line (readers skip it), e.g. a mark that the file is partial.
+  void comment(const std::string& text);
+  void commit();
+  long rows() const { return rows_; }
+
+ private:
+  void check(bool ok, const char* what);
+  std::string path_, tmp_;
+  std::FILE* file_ = nullptr;
+  char format_[8];
+  long rows_ = 0;
+  bool committed_ = false;
+};
 
 }  // namespace qcd::app

@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
   int sim_every = 1;
   simulate->add_option("--every", sim_every, "write every N-th control step to trajectory.csv (and the last); metrics use all")
       ->check(CLI::Range(1, 1000000));
+  int sim_precision = 17;
+  simulate->add_option("--precision", sim_precision,
+                       "significant digits of trajectory.csv's numbers (17: every double exact; metrics unaffected)")
+      ->check(CLI::Range(1, 17));
 
   std::string repro_out = "reports/out/reproduction", repro_cases;
   int repro_threads = 2;
@@ -136,7 +140,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*fracop) return run_fracop(frac_order, frac_kind, frac_method, frac_dt, frac_tol);
-    if (*simulate) return run_simulate(case_path, out_dir, !no_plots, sim_every);
+    if (*simulate) return run_simulate(case_path, out_dir, !no_plots, sim_every, sim_precision);
     if (*reproduce) return run_reproduce(repro_out, repro_cases, repro_threads, !repro_no_plots);
     if (*bound) return run_bound(bound_case, bound_out);
     if (*certify) return run_certify(cert_case, cert_out);

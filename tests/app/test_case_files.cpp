@@ -67,8 +67,9 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"fractional_periods.yaml", "whole number of control periods"},
                       BadCase{"tilt_beyond.yaml", "below pi/2"},
                       BadCase{"bad_actuator.yaml", "one of ideal, quadratic, command"},
-                      // issue 19: held in memory whole, it ended in std::bad_alloc
-                      BadCase{"too_long.yaml", "key 'duration': expected at most 2000000 control steps (duration / dt_ctrl), found 50000000"},
+                      // issue 19: beyond what even a streamed run takes (the in-memory
+                      // commands' limit is tested in test_streaming.cpp)
+                      BadCase{"too_long.yaml", "key 'duration': duration / dt_ctrl exceeds 1e8 control periods"},
                       // SPEC §2's two lags (issue 15)
                       BadCase{"speed_lag_on_command.yaml", "key 'vehicle.actuator.speed_lag': no speed lag on a 'command' actuator"},
                       BadCase{"both_lags_on_ideal.yaml", "key 'vehicle.actuator.speed_lag': only one of 'motor_lag' and 'speed_lag'"},

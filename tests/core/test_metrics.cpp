@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/metrics.hpp"
+#include "core/metrics_stream.hpp"
 
 namespace qcd {
 namespace {
@@ -224,6 +225,31 @@ TEST(Metrics, ResidualOscillationIsPeakToPeakOverTheLastThreeSeconds) {
   const Signals dec = sample(12.0, 1e-3, [](double) { return 1.0; }, [&](double t) { return 1.0 - std::exp(-t / tau); });
   const ChannelMetrics d = channel_metrics(dec.t, dec.ref, dec.out, {});
   EXPECT_NEAR(*d.residual_oscillation, std::exp(-9.0 / tau) - std::exp(-12.0 / tau), 1e-15);
+}
+
+}  // namespace
+}  // namespace qcd
+
+namespace qcd {
+namespace {
+
+// The streamed metrics (core/metrics_stream.hpp) need the same samples twice;
+// a second pass that is not the first is a programming error, said as such.
+TEST(Metrics, StreamRefusesASecondPassThatIsNotTheFirst) {
+  ChannelMetricsStream s;
+  for (int i = 0; i < 3; ++i) s.first(i * 0.1, 1.0, 0.5 * i);
+  s.second(0.0, 1.0, 0.0, 0.0);
+  EXPECT_THROW(s.result(), std::logic_error);  // two of three samples missing
+  s.second(0.1, 1.0, 0.5, 0.0);
+  EXPECT_THROW(s.second(0.25, 1.0, 1.0, 0.0), std::logic_error);  // ends at another time
+  ChannelMetricsStream t;
+  EXPECT_THROW(t.first(std::nan(""), 1.0, 0.0), std::invalid_argument);
+  t.first(0.0, 1.0, 0.0);
+  EXPECT_THROW(t.first(0.0, 1.0, 0.0), std::invalid_argument);  // time does not increase
+  t.first(0.1, 1.0, 0.0);
+  t.second(0.0, 1.0, 0.0, 0.0);
+  t.second(0.1, 1.0, 0.0, 0.0);
+  EXPECT_THROW(t.second(0.2, 1.0, 0.0, 0.0), std::logic_error);  // more than the first pass
 }
 
 }  // namespace

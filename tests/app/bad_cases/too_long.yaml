@@ -1,3 +1,3 @@
 vehicle: paper
-duration: 50000
+duration: 200000
 inputs: {constant: [10.976, 0, 0, 0]}
