@@ -144,7 +144,8 @@ int run_bound(const std::string& case_path, const std::string& out_dir) {
   }
   std::filesystem::create_directories(out_dir);
   write_file_atomic(out_dir + "/bounds.json", bounds_json(s, c.options.physical_only).dump(2) + "\n");
-  const reports::Document report = bounds_report(c, s);
+  reports::Document report = bounds_report(c, s);
+  report.navigation(reports::report_navigation(out_dir));
   write_file_atomic(out_dir + "/bounds.md", report.markdown());
   write_file_atomic(out_dir + "/index.html", report.html());
   std::printf("%s", s.brief_report().c_str());

@@ -69,7 +69,7 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     reports::Plot plot;
     const std::string xn(kParamNames[px]), yn = py >= 0 ? std::string(kParamNames[py]) : std::string("(none)");
     plot.title = (form < 0 ? std::string("paving") : std::string(kFormNames[form]) + " form") + " projected on (" + xn +
-                 ", " + yn + "): green holds, red violated, grey undecided";
+                 ", " + yn + ")";
     // Axis labels with their units (issue 19: "m" alone read as metres).
     const auto label = [](int k) {
       const std::string unit(kParamUnits[k]);
@@ -112,6 +112,19 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     frame.y = {ylo, ylo, yhi, yhi, ylo};
     frame.color = "#000000";
     plot.series.push_back(frame);
+    // The key names each colour present (issue 19: the labels lived in the
+    // title only): one filled box per label, placed outside the ranges.
+    for (auto [l, name] : {std::pair{Label::holds, "holds"}, std::pair{Label::violated, "violated"},
+                           std::pair{Label::undecided, "undecided"}}) {
+      if (std::none_of(rects.begin(), rects.end(), [&](const auto& r) { return r.second == l; })) continue;
+      reports::Series key;
+      key.title = name;
+      key.style = "boxes fs solid 0.6";
+      key.color = l == Label::holds ? "#2ca02c" : l == Label::violated ? "#d62728" : "#999999";
+      key.x = {root.lower[px] - 10.0 * (root.upper[px] - root.lower[px]) - 1.0};
+      key.y = {ylo};
+      plot.series.push_back(key);
+    }
     const std::string file =
         "paving_" + tag + xn + "_" + (py >= 0 ? std::string(kParamNames[py]) : std::string("line")) + ".svg";
     std::string err;
@@ -514,6 +527,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   rep.heading(1, "Reproduce");
   rep.code("qcd certify " + case_path + " --out " + out_dir);
   write_file_atomic(out_dir + "/certificate.json", doc.dump(2) + "\n");
+  rep.navigation(reports::report_navigation(out_dir));
   write_file_atomic(out_dir + "/report.md", rep.markdown());
   write_file_atomic(out_dir + "/index.html", rep.html());
   std::printf("%s", sum.brief_report().c_str());

@@ -245,6 +245,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   }
   rep.paragraph("Files: design.json (SPEC §12), gains.yaml, certificate.json and falsification.json of the final "
                 "round. Command: qcd design " + case_path + " --out " + out_dir + ".");
+  rep.navigation(reports::report_navigation(out_dir));
   write_file_atomic(out_dir + "/report.md", rep.markdown());
   write_file_atomic(out_dir + "/index.html", rep.html());
   std::printf("%s", sum.brief_report().c_str());

@@ -204,6 +204,7 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
   rep.heading(1, "Reproduce");
   rep.code("qcd falsify " + case_path + " --out " + out_dir);
   write_file_atomic(out_dir + "/falsification.json", doc.dump(2) + "\n");
+  rep.navigation(reports::report_navigation(out_dir));
   write_file_atomic(out_dir + "/report.md", rep.markdown());
   write_file_atomic(out_dir + "/index.html", rep.html());
   std::printf("%s", sum.brief_report().c_str());

@@ -174,6 +174,23 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
                               const std::vector<std::string>& notes) {
   using reports::Document;
   Document d("Identification: " + c.name);
+  {
+    // Verdict first (issue 19): which parameters the log fixes, and how the solve ended.
+    std::size_t free = 0, identified = 0;
+    std::string not_identified;
+    for (const auto& e : s.parameters) {
+      if (e.held) continue;
+      ++free;
+      if (e.identifiable && std::isfinite(e.std)) ++identified;
+      else not_identified += (not_identified.empty() ? "" : ", ") + e.name;
+    }
+    std::string v = s.partial ? "Verdict (PARTIAL: interrupted, the best iterate so far): " : "Verdict: ";
+    v += std::to_string(identified) + " of " + std::to_string(free) + " free parameters identified with 95 % intervals";
+    if (!not_identified.empty()) v += "; NOT identified by these data: " + not_identified;
+    v += "; RMS whitened residual " + fmt(s.rms_residual, "%.3g") + " (1 is a fit to the noise model); Ceres " +
+         (s.converged ? std::string("converged") : "did NOT converge (" + s.termination + ")") + ".";
+    d.paragraph(v);
+  }
   d.paragraph(c.description);
   d.bullets({"case: " + c.path,
              "plant (SPEC section 2): the rigid-body model with `command` rotors whose normalised command passes the "
@@ -314,7 +331,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
     notes.push_back("vehicle.yaml not written: the fitted vehicle is not physical (" + vehicle_problem +
                     "); see the identifiability section");
   const auto plots = make_plots(c, s, out_dir, &notes);
-  const reports::Document report = make_report(c, s, log, data_path, plots, notes);
+  reports::Document report = make_report(c, s, log, data_path, plots, notes);
+  report.navigation(reports::report_navigation(out_dir));
 
   std::vector<std::vector<double>> rows;
   rows.reserve(s.t.size());

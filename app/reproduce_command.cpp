@@ -471,6 +471,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
 
   write_file_atomic((out_dir / "reproduction.json").string(), rows.dump(2) + "\n");
   if (!sweep.runs.empty()) write_file_atomic((out_dir / "motor_lag.json").string(), motor_lag_json(sweep).dump(2) + "\n");
+  doc.navigation(reports::report_navigation(out_dir.string()));
   write_file_atomic((out_dir / "report.md").string(), doc.markdown());
   write_file_atomic((out_dir / "index.html").string(), doc.html());
   std::printf("qcd reproduce: %zu scenarios, %zu table cells; wrote %s/reproduction.json, report.md, index.html%s\n",

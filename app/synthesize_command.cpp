@@ -34,21 +34,23 @@ nlohmann::json jopt(const std::optional<double>& v) { return v && std::isfinite(
 std::string cost_plot(const std::vector<design::IterationRecord>& it, const std::string& dir, reports::Document* doc) {
   reports::Plot p;
   p.title = "cost per iteration";
-  p.xlabel = "iteration";
-  p.ylabel = "cost";
+  p.xlabel = "Ceres iteration (count)";
+  p.ylabel = "cost ½Σr² (dimensionless)";
   p.logy = true;
   reports::Series s;
-  s.title = "cost";
+  s.title = "cost of the accepted iterates";
   s.style = "linespoints";
   for (const auto& r : it) {
-    if (!(r.cost > 0.0)) continue;
+    // A rejected step's cost is not an iterate's (Ceres gives DBL_MAX when the trial run failed).
+    if (!(r.cost > 0.0) || !r.successful) continue;
     s.x.push_back(r.iteration);
     s.y.push_back(r.cost);
   }
   p.series.push_back(s);
   std::string error;
   if (s.x.size() >= 1 && reports::render_svg(p, (std::filesystem::path(dir) / "cost.svg").string(), &error)) {
-    doc->image("cost.svg", "Cost per Ceres iteration (log scale)");
+    doc->image("cost.svg", "Cost of each accepted Ceres iterate (log scale; rejected steps are in the table below): "
+                           "a curve that flattens early means the iteration limit did not bind");
     return "cost.svg";
   }
   doc->paragraph("Cost plot skipped: " + (error.empty() ? std::string("no iterations") : error));
@@ -58,8 +60,9 @@ std::string cost_plot(const std::vector<design::IterationRecord>& it, const std:
 void iteration_table(const std::vector<design::IterationRecord>& it, reports::Document* doc) {
   std::vector<std::vector<std::string>> rows;
   for (const auto& r : it)
-    rows.push_back({std::to_string(r.iteration), num(r.cost), num(r.gradient_norm), num(r.step_norm),
-                    r.successful ? "yes" : "no", num(r.seconds)});
+    rows.push_back({std::to_string(r.iteration),
+                    r.cost < 1e300 ? num(r.cost) : "— (the trial run failed)",  // Ceres reports DBL_MAX
+                    num(r.gradient_norm), num(r.step_norm), r.successful ? "yes" : "no", num(r.seconds)});
   doc->table({"iteration", "cost", "max |gradient|", "|step|", "accepted", "time (s)"}, rows);
 }
 
@@ -109,7 +112,8 @@ nlohmann::json iterations_json(const std::vector<design::IterationRecord>& it) {
   return out;
 }
 
-void write_report(const std::string& dir, const reports::Document& doc) {
+void write_report(const std::string& dir, reports::Document doc) {
+  doc.navigation(reports::report_navigation(dir));
   write_file_atomic((std::filesystem::path(dir) / "report.md").string(), doc.markdown());
   write_file_atomic((std::filesystem::path(dir) / "index.html").string(), doc.html());
 }
@@ -166,6 +170,22 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   write_file_atomic((std::filesystem::path(out_dir) / "synthesis.json").string(), j.dump(2) + "\n");
 
   reports::Document doc("Gain synthesis — " + c.name);
+  {
+    // Verdict first (issue 19): what the gains do, in one sentence.
+    std::size_t diverged = 0;
+    for (const auto& e : s.after) diverged += e.result.status == SimStatus::ok ? 0 : 1;
+    std::string violated;
+    for (const auto& q : s.inequalities_after)
+      if (!q.holds()) violated += (violated.empty() ? "" : ", ") + std::string(kChannelNames[std::size_t(q.channel)]) + " " + q.text;
+    std::string v = s.partial ? "Verdict (PARTIAL: interrupted, the best iterate so far): " : "Verdict: ";
+    v += "the synthesised gains " + std::string(after_sum < before_sum ? "lower" : "do not lower") +
+         " the summed RMSE over the " + std::to_string(s.before.size()) + " scenarios, " + num(before_sum) + " → " +
+         num(after_sum) + (reduction >= 0.0 ? " (" + num(reduction) + " % lower)" : " (" + num(-reduction) + " % higher)");
+    if (diverged) v += "; " + std::to_string(diverged) + " scenario(s) DIVERGE with them";
+    v += violated.empty() ? "; every nominal SPEC §8 inequality holds with them" : "; nominal SPEC §8 inequalities VIOLATED: " + violated;
+    v += s.usable ? "." : "; Ceres found no usable step (" + s.termination + ").";
+    doc.paragraph(v);
+  }
   doc.paragraph("Case " + c.path + ", controller " + std::string(to_string(o.space.initial.type)) + ", " +
                 std::to_string(s.names.size()) + " free parameters (Jet width " + std::to_string(s.jet_size) + "), " +
                 std::to_string(o.scenarios.size()) + " scenarios. Design runs: controller period " +
@@ -250,6 +270,11 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
                       {"seconds", s.seconds}};
   write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), j.dump(2) + "\n");
   reports::Document doc("Fit of gains and orders — " + c.name);
+  doc.paragraph(std::string(s.partial ? "Verdict (PARTIAL: interrupted, the best iterate so far): " : "Verdict: ") +
+                std::to_string(s.names.size()) + " gains and orders fitted to " + std::to_string(s.residuals) +
+                " residuals with an RMS whitened residual of " + num(s.rms_residual) +
+                " σ (1 is a fit to the data's noise); " +
+                (s.covariance_ok ? "standard errors below" : "NO standard errors (the Jacobian is rank-deficient)") + ".");
   doc.paragraph("Case " + c.path + ", data " + (data.empty() ? std::string("(fit.data)") : data) + ", " +
                 std::to_string(s.residuals) + " residuals, " + std::to_string(s.names.size()) +
                 " free parameters. Plant (SPEC section 2): " + plant_description(c.vehicle) + ".");

@@ -1,5 +1,7 @@
 #include "reports/document.hpp"
 
+#include <filesystem>
+
 #include <cmath>
 #include <cstdio>
 
@@ -49,8 +51,24 @@ std::string md_cell(const std::string& s) {
 }
 }  // namespace
 
+std::vector<std::pair<std::string, std::string>> report_navigation(const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  std::vector<std::pair<std::string, std::string>> links = {{"../index.html", "all reports (the index `qcd report` writes)"}};
+  std::error_code ec;
+  const fs::path spec = fs::path(QCD_DOCS_DIR) / "SPEC.md";
+  if (fs::exists(spec, ec)) {
+    const fs::path rel = fs::relative(spec, fs::absolute(out_dir, ec), ec);
+    if (!ec && !rel.empty()) links.push_back({rel.generic_string(), "the specification (docs/SPEC.md)"});
+  }
+  return links;
+}
+
 std::string Document::markdown() const {
   std::string md = "# " + title_ + "\n\n";
+  if (!nav_.empty()) {
+    for (std::size_t i = 0; i < nav_.size(); ++i) md += (i ? " · [" : "[") + nav_[i].second + "](" + nav_[i].first + ")";
+    md += "\n\n";
+  }
   for (const Block& b : blocks_) {
     switch (b.kind) {
       case Kind::heading: md += std::string(std::size_t(b.level + 1), '#') + " " + b.text + "\n\n"; break;
@@ -90,8 +108,15 @@ std::string Document::html() const {
       "td:first-child,th:first-child{text-align:left}\npre{background:#f4f4f4;padding:0.8em;overflow-x:auto}\n"
       "figure{display:inline-block;vertical-align:top;width:48%;margin:0.5em 1% 1em 0}\n"
       "figcaption{font-size:0.85em;color:#555}\nimg{max-width:100%}\n"
-      "div.wide{overflow-x:auto}\n</style>\n</head>\n<body>\n"
-      "<h1>" + html_escape(title_) + "</h1>\n";
+      "div.wide{overflow-x:auto}\nnav{font-size:0.85em}\nsummary{cursor:pointer;color:#555;margin:0.5em 0}\n"
+      "</style>\n</head>\n<body>\n";
+  if (!nav_.empty()) {
+    h += "<nav>";
+    for (std::size_t i = 0; i < nav_.size(); ++i)
+      h += std::string(i ? " · " : "") + "<a href=\"" + html_escape(nav_[i].first) + "\">" + html_escape(nav_[i].second) + "</a>";
+    h += "</nav>\n";
+  }
+  h += "<h1>" + html_escape(title_) + "</h1>\n";
   for (const Block& b : blocks_) {
     switch (b.kind) {
       case Kind::heading: {
@@ -106,6 +131,8 @@ std::string Document::html() const {
         h += "</ul>\n";
         break;
       case Kind::table:
+        if (b.rows.size() > kFoldedTableRows)
+          h += "<details><summary>table of " + std::to_string(b.rows.size()) + " rows (click to show)</summary>\n";
         h += "<div class=\"wide\"><table>\n<thead><tr>";  // a wide table scrolls, the page does not
         for (const auto& c : b.items) h += "<th>" + html_escape(c) + "</th>";
         h += "</tr></thead>\n<tbody>\n";
@@ -115,6 +142,7 @@ std::string Document::html() const {
           h += "</tr>\n";
         }
         h += "</tbody>\n</table></div>\n";
+        if (b.rows.size() > kFoldedTableRows) h += "</details>\n";
         break;
       case Kind::image:
         h += "<figure><img src=\"" + html_escape(b.target) + "\" alt=\"" + html_escape(b.text) +

@@ -2,6 +2,7 @@
 /// A report as a sequence of blocks, written both as Markdown and as a
 /// self-contained HTML page (SVG images referenced by relative path).
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace qcd::reports {
@@ -21,6 +22,8 @@ class Document {
   void code(const std::string& text);
   /// A link (relative path or URL).
   void link(const std::string& target, const std::string& text);
+  /// Links shown above the title (to the index, the spec): (target, text).
+  void navigation(std::vector<std::pair<std::string, std::string>> links) { nav_ = std::move(links); }
 
   std::string markdown() const;
   std::string html() const;
@@ -37,7 +40,18 @@ class Document {
   };
   std::string title_;
   std::vector<Block> blocks_;
+  std::vector<std::pair<std::string, std::string>> nav_;
 };
+
+/// Tables longer than this many rows are folded in the HTML page
+/// (details/summary), so that the page's results stay near its top.
+inline constexpr std::size_t kFoldedTableRows = 20;
+
+/// The navigation of a report written to `out_dir`: the index of all reports
+/// (../index.html, which `qcd report` writes beside the report folders) and
+/// docs/SPEC.md of the source tree this qcd was built from (relative to
+/// `out_dir`; left out when it is not there).
+std::vector<std::pair<std::string, std::string>> report_navigation(const std::string& out_dir);
 
 /// Escapes &, <, >, " for HTML.
 std::string html_escape(const std::string& s);

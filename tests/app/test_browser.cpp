@@ -67,9 +67,12 @@ f.onload = function () {
   const uncaptioned = figs.filter(x => { const c = x.querySelector('figcaption'); return !c || !c.textContent.trim(); })
                           .map(x => { const i = x.querySelector('img'); return i ? i.getAttribute('src') : '?'; });
   const p = d.querySelector('p');
+  const links = Array.from(d.querySelectorAll('a')).map(a => a.getAttribute('href'));
+  const unfolded = Array.from(d.querySelectorAll('table'))
+                       .filter(t => t.tBodies.length && t.tBodies[0].rows.length > 20 && !t.closest('details')).length;
   o.textContent = JSON.stringify({images: imgs.map(i => i.getAttribute('src')), broken: broken, figures: figs.length,
                                   uncaptioned: uncaptioned, first: p ? p.textContent.slice(0, 300) : '',
-                                  height: d.documentElement.scrollHeight});
+                                  height: d.documentElement.scrollHeight, links: links, unfolded: unfolded});
 };
 </script></body></html>
 )html";
@@ -121,6 +124,21 @@ void check_page(const std::string& chromium, const fs::path& page, const std::st
   EXPECT_NE(first.find(verdict_word), std::string::npos) << "first paragraph: " << first;
   EXPECT_GT(j["height"].get<int>(), 100);
   EXPECT_LE(j["height"].get<int>(), kMaxPageHeight);
+  // Every link resolves (the nav's index, the spec, the index's reports), and
+  // a report links the index and docs/SPEC.md.
+  bool to_index = false, to_spec = false;
+  for (const auto& href : j["links"]) {
+    const std::string h = href.get<std::string>();
+    if (h.rfind("http", 0) == 0) continue;
+    EXPECT_TRUE(fs::exists(page.parent_path() / h.substr(0, h.find('#')))) << "dead link " << h;
+    to_index = to_index || h == "../index.html";
+    to_spec = to_spec || h.ends_with("docs/SPEC.md");
+  }
+  if (!verdict_word.empty()) {
+    EXPECT_TRUE(to_index) << "no link to the index of all reports";
+    EXPECT_TRUE(to_spec) << "no link to docs/SPEC.md";
+  }
+  EXPECT_EQ(j["unfolded"].get<int>(), 0) << "tables of more than 20 rows outside a <details>";
   for (const auto& src : j["images"]) {
     const fs::path file = page.parent_path() / src.get<std::string>();
     if (file.extension() == ".svg" && fs::exists(file)) expect_labelled_axes(file);
@@ -146,6 +164,9 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
       {"design " + kSource + "/tests/loop/cases/design_small.yaml", "design", "Verdict"},
       {"falsify " + kSource + "/tests/verify/cases/falsify_gentle.yaml", "falsification", "Verdict"},
       {"bound " + kSource + "/cases/bound/paper_box.yaml", "bound", "Verdict"},
+      {"synthesize " + kSource + "/tests/app/cases/synthesis_small.yaml", "synthesis", "Verdict"},
+      {"identify " + kSource + "/cases/identify/crazyflie_log10_test.yaml --data " + kSource +
+           "/data/crazyflie/log10_30_66.csv", "identification", "Verdict"},
   };
   std::string folders;
   for (const Report& r : reports) {
