@@ -128,7 +128,7 @@ reports::Document bounds_report(const BoundCase& c, const verify::BoundSummary& 
 int run_bound(const std::string& case_path, const std::string& out_dir) {
   BoundCase c = load_bound_case(case_path);
   ensure_output_dir(out_dir);
-  std::optional<SigintScope> sigint(std::in_place);
+  SigintScope sigint;  // the whole command, its figures included
   c.options.interrupt = &interrupt_flag();
   c.options.progress = [](const verify::BoundProgress& p) {
     std::fprintf(stderr, "bound: %-5s [%.9g, %.9g]  boxes %ld  %.1f s\n", std::string(kChannelNames[p.channel]).c_str(),
@@ -137,7 +137,6 @@ int run_bound(const std::string& case_path, const std::string& out_dir) {
   std::fprintf(stderr, "bound: %zu channels, %d Ipopt starts per channel and sign, relative gap %g, at most %ld boxes each\n",
                c.problem.channels.size(), c.options.ipopt_starts, c.options.relative_gap, c.options.max_boxes);
   const verify::BoundSummary s = verify::worst_case_bound(c.problem, c.options);
-  sigint.reset();
   if (s.channels.empty() && !s.interrupted) {
     std::fprintf(stderr, "qcd bound: %s\n", s.message.c_str());
     return 1;

@@ -273,7 +273,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   const CertifyCase cc = load_certify_case(case_path);
   CertificationOptions co = certification_options(cc);
   ensure_output_dir(out_dir);  // after every input is read, before any work
-  std::optional<SigintScope> sigint(std::in_place);
+  SigintScope sigint;  // the whole command, its figures included
   co.interrupt = &interrupt_flag();
   co.paving.interrupt = co.interrupt;
   co.paving.progress = [](const CertifyProgress& p) {
@@ -283,7 +283,6 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   };
   co.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   const CertificationSummary sum = run_certification(co);
-  sigint.reset();
   if (sum.certificate.boxes.empty()) {
     std::fprintf(stderr, "qcd certify: %s\n", sum.message.c_str());
     return 1;

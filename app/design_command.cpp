@@ -65,12 +65,11 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   const DesignCase dc = load_design_case(case_path);
   loop::DesignLoopOptions o = dc.options;
   ensure_output_dir(out_dir);  // after every input is read, before any work
-  std::optional<SigintScope> sigint(std::in_place);
+  SigintScope sigint;  // the whole command, its figures included
   o.interrupt = &interrupt_flag();
   o.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   o.synthesis.progress = true;
   const loop::DesignLoopSummary sum = loop::design_loop(o);
-  sigint.reset();
   if (!sum.is_valid()) {
     std::fprintf(stderr, "qcd design: %s: %s\n", case_path.c_str(), sum.message.c_str());
     return kExitBadInput;

@@ -4,6 +4,8 @@
 
 #include <unistd.h>
 
+#include "reports/gnuplot.hpp"
+
 namespace qcd::app {
 
 namespace {
@@ -28,8 +30,12 @@ std::atomic<bool>& interrupt_flag() { return g_interrupted; }
 SigintScope::SigintScope() {
   g_interrupted.store(false);
   previous_ = std::signal(SIGINT, set_interrupt_flag);
+  reports::set_render_interrupt(&g_interrupted);
 }
 
-SigintScope::~SigintScope() { std::signal(SIGINT, previous_); }
+SigintScope::~SigintScope() {
+  reports::set_render_interrupt(nullptr);
+  std::signal(SIGINT, previous_);
+}
 
 }  // namespace qcd::app

@@ -1,10 +1,12 @@
 #pragma once
-/// Ctrl-C for long commands (synthesize, identify, bound, certify, reproduce):
-/// while a SigintScope is alive, SIGINT sets interrupt_flag() instead of
-/// killing the process; the libraries poll the flag (their Options take a
-/// pointer to it) and return the best result so far, which the command
-/// writes marked as partial. A second SIGINT before the command has finished
-/// ends the process as SIGINT does by default.
+/// Ctrl-C for long commands (simulate, synthesize, identify, bound, certify,
+/// falsify, design, reproduce): while a SigintScope is alive — the whole
+/// command, its figures included — SIGINT sets interrupt_flag() instead of
+/// killing the process and prints "qcd: stopping…"; the libraries poll the
+/// flag (their Options take a pointer to it, closed-loop runs every 64
+/// steps), render_svg() skips the figures still to draw, and the command
+/// writes what it has marked as partial. A second SIGINT before the command
+/// has finished ends the process as SIGINT does by default.
 #include <atomic>
 
 namespace qcd::app {

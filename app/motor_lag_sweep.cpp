@@ -109,7 +109,10 @@ LagSweep run_motor_lag_sweep(const std::vector<LagSweepGroup>& groups, const std
   parallel_for(int(jobs.size()), threads, [&](int i) {
     if (interrupted.load()) return;
     Job& j = jobs[std::size_t(i)];
-    const ClosedLoopOutcome out = run_closed_loop_case(with_motor_lag(*j.c, j.run.motor_lag));
+    Case c = with_motor_lag(*j.c, j.run.motor_lag);
+    c.sim.interrupt = &interrupted;  // Ctrl-C inside a run, not only between runs (issue 19)
+    const ClosedLoopOutcome out = run_closed_loop_case(c);
+    if (out.result.interrupted) return;  // not run (interrupted)
     j.run.result = out.result;
     if (out.result.status == SimStatus::ok) j.run.metrics = out.metrics;
     j.run.done = true;

@@ -166,7 +166,9 @@ void run_all(std::vector<Scenario>* scenarios, int threads) {
     if (g_interrupted.load()) return;
     Scenario& s = (*scenarios)[std::size_t(i)];
     const auto t0 = std::chrono::steady_clock::now();
+    s.c.sim.interrupt = &g_interrupted;  // Ctrl-C inside a run, not only between runs (issue 19)
     ClosedLoopOutcome out = run_closed_loop_case(s.c);
+    if (out.result.interrupted) return;  // not run (interrupted)
     s.seconds = seconds_since(t0);
     s.result = out.result;
     s.metrics = out.metrics;
@@ -250,7 +252,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   ensure_output_dir(out_dir_arg);  // before the runs, not after them
 
   const auto t0 = std::chrono::steady_clock::now();
-  std::optional<SigintScope> sigint(std::in_place);
+  SigintScope sigint;  // the whole command, its figures included
   std::fprintf(stderr, "qcd reproduce: %zu scenarios from %s on %d threads\n", scenarios.size(), cases_dir.c_str(),
                threads);
   run_all(&scenarios, threads);
@@ -269,7 +271,6 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     if (const Scenario* s = find(scenarios, 4, ctrl, "wind", 0, 0.1)) groups[1].cases.emplace_back(ctrl, s->c);
   }
   const LagSweep sweep = g_interrupted.load() ? LagSweep{} : run_motor_lag_sweep(groups, kMotorLagGrid, threads);
-  sigint.reset();
   const double wall = seconds_since(t0);
   const bool interrupted = g_interrupted.load();
 

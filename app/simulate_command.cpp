@@ -238,6 +238,9 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
   check_disk_space(out_dir, steps, closed_loop_columns().size(), every, precision);
   // Nothing per step is kept but what the plots show (at most kPlotSamples
   // instants) and, when the case has requirements, the run they are evaluated on.
+  if (steps > 100'000)
+    std::fprintf(stderr, "qcd simulate: %ld steps, streamed to %s/trajectory.csv and measured in a second run; Ctrl-C "
+                         "stops and keeps the trajectory so far\n", steps, out_dir.c_str());
   const long plot_every = std::max<long>(1, (steps + kPlotSamples) / kPlotSamples);
   ClosedLoopRecord plotted, whole;
   TrajectoryWriter csv(out_dir + "/trajectory.csv", closed_loop_columns(), every, precision);

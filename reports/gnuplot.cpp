@@ -1,13 +1,68 @@
 #include "reports/gnuplot.hpp"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
+extern char** environ;
+
 namespace qcd::reports {
 
-bool gnuplot_available() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+namespace {
+
+/// The gnuplot executable on PATH ("" when there is none), looked up once.
+const std::string& gnuplot_path() {
+  static const std::string path = [] {
+    namespace fs = std::filesystem;
+    const char* env = std::getenv("PATH");
+    std::string dirs = env ? env : "/usr/bin:/bin";
+    for (std::size_t start = 0; start <= dirs.size();) {
+      const std::size_t end = std::min(dirs.find(':', start), dirs.size());
+      const fs::path candidate = fs::path(dirs.substr(start, end - start)) / "gnuplot";
+      if (end > start && access(candidate.c_str(), X_OK) == 0) return candidate.string();
+      start = end + 1;
+    }
+    return std::string();
+  }();
+  return path;
+}
+
+std::atomic<const std::atomic<bool>*> g_render_interrupt{nullptr};
+
+/// Runs gnuplot on `script` with its stderr to `log`; waits without
+/// ignoring SIGINT (std::system would, so a Ctrl-C sent to qcd alone was
+/// lost while a figure rendered). Returns the wait status, or -1.
+int run_gnuplot(const std::string& script, const std::string& log) {
+  posix_spawn_file_actions_t io;
+  posix_spawn_file_actions_init(&io);
+  posix_spawn_file_actions_addopen(&io, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::string exe = gnuplot_path(), arg = script;
+  char* argv[] = {exe.data(), arg.data(), nullptr};
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, exe.c_str(), &io, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&io);
+  if (spawned != 0) return -1;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return -1;
+  return status;
+}
+
+}  // namespace
+
+bool gnuplot_available() { return !gnuplot_path().empty(); }
+
+void set_render_interrupt(const std::atomic<bool>* flag) { g_render_interrupt.store(flag); }
 
 Series decimate(const Series& s, std::size_t max_points) {
   if (s.x.size() <= max_points || max_points < 2) return s;
@@ -40,6 +95,10 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
   namespace fs = std::filesystem;
   if (!gnuplot_available()) {
     if (error) *error = "gnuplot is not installed; plot skipped";
+    return false;
+  }
+  if (const std::atomic<bool>* stop = g_render_interrupt.load(); stop != nullptr && stop->load()) {
+    if (error) *error = "plot skipped: interrupted by the user (Ctrl-C)";
     return false;
   }
   const fs::path svg(svg_path);
@@ -82,8 +141,7 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
     }
     gp << "\n";
   }
-  const std::string cmd = "gnuplot " + quote(script_path) + " 2>" + quote(svg_path + ".log");
-  const int rc = std::system(cmd.c_str());
+  const int rc = run_gnuplot(script_path, svg_path + ".log");
   std::string log;
   {
     std::ifstream in(svg_path + ".log");
@@ -96,7 +154,9 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
   std::error_code ec;
   if (rc != 0 || !fs::exists(svg) || fs::file_size(svg, ec) == 0) {
     fs::remove(svg, ec);
-    if (error) *error = "gnuplot failed for " + svg_path + ": " + log;
+    if (error)
+      *error = WIFSIGNALED(rc) && WTERMSIG(rc) == SIGINT ? "plot skipped: gnuplot interrupted by the user (Ctrl-C)"
+                                                         : "gnuplot failed for " + svg_path + ": " + log;
     return false;
   }
   return true;

@@ -2,6 +2,7 @@
 /// A small gnuplot driver: a plot description → data file + script → SVG.
 /// Reports call it; when gnuplot is missing the plot is skipped and the
 /// report says so (render_svg returns false with the reason).
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,11 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
 
 /// True when a gnuplot executable is on PATH.
 bool gnuplot_available();
+
+/// While `flag` is set and true, render_svg() skips its plot (false, "plot
+/// skipped: interrupted…"): a Ctrl-C while a report draws its figures ends
+/// them at once (issue 19). nullptr: never. app::SigintScope sets it.
+void set_render_interrupt(const std::atomic<bool>* flag);
 
 /// Decimates a long series to at most `max_points` points (plots of 50 000-row
 /// trajectories stay small); keeps the first and last point.

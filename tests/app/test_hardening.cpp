@@ -332,6 +332,66 @@ TEST(Hardening, SigintInTheFirstSecondOfSynthesisEndsWithinTwoSeconds) {
   EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
 }
 
+/// Sends SIGINT once `line` is on stderr; the exit must follow within 1 s
+/// with a "stopping" line (issue 19: every phase answers Ctrl-C).
+double seconds_to_exit_after_sigint(const std::vector<std::string>& args, const fs::path& dir, const std::string& line,
+                                    std::string* err) {
+  Child child(args, dir / "stdout.txt");
+  EXPECT_TRUE(child.started());
+  if (!child.started() || !child.wait_for(line, 120.0)) {
+    ADD_FAILURE() << "no \"" << line << "\" on stderr: " << child.err();
+    return 1e9;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  child.interrupt();
+  const int status = child.wait_exit(10.0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(status, 0) << child.err();
+  EXPECT_NE(child.err().find("stopping"), std::string::npos) << child.err();
+  *err = child.err();
+  return seconds;
+}
+
+// In the runs (each polls the flag every 64 steps) and in the figures that
+// follow them (render_svg skips once the flag is up; gnuplot is waited for
+// without std::system's SIGINT masking, which lost a Ctrl-C sent to qcd).
+TEST(Hardening, SigintDuringReproductionRunsOrItsFiguresEndsWithinOneSecond) {
+  for (const std::string line : {"qcd reproduce: [1/", "motor lag [42/42]"}) {
+    SCOPED_TRACE(line);
+    const fs::path dir = scratch("sigint_reproduce");
+    const fs::path out = dir / "out";
+    std::string err;
+    const double seconds = seconds_to_exit_after_sigint({"reproduce", "--out", out.string()}, dir, line, &err);
+    EXPECT_LT(seconds, 1.0) << err;
+    ASSERT_TRUE(fs::exists(out / "reproduction.json"));
+    const std::string report = slurp(out / "report.md");
+    if (line[0] == 'q') EXPECT_NE(report.find("not run (interrupted)"), std::string::npos);
+    else EXPECT_NE(report.find("plot skipped: interrupted by the user"), std::string::npos);
+    for (const fs::path& f : files_in(out)) EXPECT_NE(f.extension().string(), ".partial") << f;
+  }
+}
+
+// A streamed hour of flight stopped after its first second: the trajectory so
+// far under its final name with a closing "# PARTIAL" line, no metrics.
+TEST(Hardening, SigintDuringALongSimulationEndsWithinOneSecondMarkedPartial) {
+  const fs::path dir = scratch("sigint_simulate");
+  write(dir / "case.yaml", with(slurp(kSource + "/cases/paper/t1_smc_bs_nominal_sen0p1.yaml"), "duration: 15.0",
+                                "duration: 3600.0"));
+  const fs::path out = dir / "out";
+  std::string err;
+  const double seconds = seconds_to_exit_after_sigint(
+      {"simulate", (dir / "case.yaml").string(), "--out", out.string(), "--every", "100"}, dir, "Ctrl-C stops", &err);
+  EXPECT_LT(seconds, 1.0) << err;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_TRUE(j["metrics"]["x"]["rmse"].is_null());
+  EXPECT_LT(j["steps"].get<long>(), 3'600'000);
+  const std::string csv = slurp(out / "trajectory.csv");
+  EXPECT_NE(csv.rfind("\n# PARTIAL: interrupted by the user"), std::string::npos);
+  EXPECT_NO_THROW((void)read_csv((out / "trajectory.csv").string()));
+  EXPECT_FALSE(fs::exists(out / "trajectory.csv.partial"));
+}
+
 TEST(Hardening, SigintDuringFalsificationKeepsTheWorstSoFarMarkedPartial) {
   const fs::path dir = scratch("sigint_falsify");
   // The demo without motor lag (every run finishes, so the descents run) and
