@@ -108,6 +108,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                       {"cost", r.synthesized ? json(r.cost_after) : json(nullptr)},
                       {"cost_before", r.synthesized ? json(r.cost_before) : json(nullptr)},
                       {"synthesis", r.synthesis_termination},
+                      {"synthesis_stall", r.synthesis_stall.empty() ? json(nullptr) : json(r.synthesis_stall)},
                       {"certificate", r.verdict.empty() ? json(nullptr) : json(r.verdict)},
                       {"certified_fraction", r.verdict.empty() ? json(nullptr) : json(r.certified_fraction)},
                       {"counterexamples", r.counterexamples},
@@ -155,6 +156,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                 "grows it. U is the case's input box, not derived from the gains: the falsification checks it (the "
                 "envelope requirement measures the states and the applied inputs u_z, u_φ, u_θ, u_ψ).");
   std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> stalls;
   for (const loop::DesignRound& r : sum.rounds) {
     std::string dp, cx, grown;
     for (int c = 0; c < kChannelCount; ++c)
@@ -162,6 +164,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
         dp += (dp.empty() ? "" : ", ") + std::string(kChannelNames[std::size_t(c)]) + " " +
               g(r.d_plus_upper[std::size_t(c)]);
     for (const auto& n : r.counterexamples) cx += (cx.empty() ? "" : ", ") + n;
+    if (!r.synthesis_stall.empty()) stalls.push_back("Round " + std::to_string(r.index) + ": " + r.synthesis_stall + ".");
     if (r.diverged > 0) cx += " (" + std::to_string(r.diverged) + " runs diverged)";
     for (const auto& s : r.grown) grown += (grown.empty() ? "" : "; ") + s;
     rows.push_back({std::to_string(r.index), dp,
@@ -173,6 +176,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   rep.table({"round", "d⁺ upper (rad/s², m/s²)", "cost", "certificate (holds on % of P)", "counterexamples",
              "X × U grown"},
             rows);
+  if (!stalls.empty()) rep.bullets(stalls);
   rep.heading(1, "Gains");
   std::vector<std::vector<std::string>> grows;
   for (int c = 0; c < kChannelCount; ++c) {

@@ -180,6 +180,17 @@ const ControllerConfig<double>& closed_loop_controller(const Case& c) {
 
 }  // namespace
 
+namespace {
+/// `line_search: cubic | quadratic` (design/synthesize.hpp LineSearch).
+design::LineSearch read_line_search(const YamlReader& s) {
+  const std::string v = s.text("line_search", "cubic");
+  if (v == "cubic") return design::LineSearch::cubic;
+  if (v == "quadratic") return design::LineSearch::quadratic;
+  s.fail("line_search", "cubic or quadratic", "'" + v + "'");
+  return design::LineSearch::cubic;
+}
+}  // namespace
+
 design::SynthesisOptions read_synthesis(const Case& c) {
   const ControllerConfig<double>& initial = closed_loop_controller(c);
   design::SynthesisOptions o;
@@ -197,6 +208,7 @@ design::SynthesisOptions read_synthesis(const Case& c) {
   o.function_tolerance = s.positive_number("function_tolerance", o.function_tolerance);
   o.num_threads = int(s.integer("threads", o.num_threads, 1, 64));
   o.check_gradient = s.boolean("gradient_check", o.check_gradient);
+  o.line_search = read_line_search(s);
   if (s.has("weights")) {
     const YamlReader w = s.map("weights");
     if (w.has("tracking")) {
@@ -237,6 +249,7 @@ design::FitOptions read_fit(const Case& c, const std::string& data_path) {
   o.function_tolerance = s.positive_number("function_tolerance", o.function_tolerance);
   o.num_threads = int(s.integer("threads", o.num_threads, 1, 64));
   o.check_gradient = s.boolean("gradient_check", o.check_gradient);
+  o.line_search = read_line_search(s);
   o.sigma_known = s.boolean("sigma_known", false);
   if (s.has("states")) {
     if (!s.is_sequence("states")) s.fail("states", "a list of state names", "another value");

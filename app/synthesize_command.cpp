@@ -20,6 +20,7 @@
 #include "app/errors.hpp"
 #include "app/gains_file.hpp"
 #include "app/synthesize_case.hpp"
+#include "loop/synthesis_stall.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
 
@@ -149,6 +150,7 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   j["partial"] = s.partial;
   j["usable"] = s.usable;
   j["termination"] = s.termination;
+  if (const std::string stall = loop::synthesis_stall(s.iterations, s.termination); !stall.empty()) j["stall"] = stall;
   j["initial_cost"] = s.initial_cost;
   j["final_cost"] = s.final_cost;
   j["iterations"] = iterations_json(s.iterations);
@@ -184,6 +186,8 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
     if (diverged) v += "; " + std::to_string(diverged) + " scenario(s) DIVERGE with them";
     v += violated.empty() ? "; every nominal SPEC §8 inequality holds with them" : "; nominal SPEC §8 inequalities VIOLATED: " + violated;
     v += s.usable ? "." : "; Ceres found no usable step (" + s.termination + ").";
+    if (const std::string stall = loop::synthesis_stall(s.iterations, s.termination); !stall.empty())
+      v += " NOTE: " + stall + ".";
     doc.paragraph(v);
   }
   doc.paragraph("Case " + c.path + ", controller " + std::string(to_string(o.space.initial.type)) + ", " +
@@ -237,6 +241,8 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   doc.heading(1, "Ceres FullReport");
   doc.code(s.full_report);
   write_report(out_dir, doc);
+  if (const std::string stall = loop::synthesis_stall(s.iterations, s.termination); !stall.empty())
+    std::fprintf(stderr, "synthesize: %s\n", stall.c_str());
   std::fprintf(stderr, "synthesize: summed RMSE %.4g -> %.4g (%.1f %% lower)%s; wrote %s\n", before_sum, after_sum, reduction,
                s.partial ? " [partial]" : "", out_dir.c_str());
   return kExitOk;

@@ -263,7 +263,7 @@ struct SolveOutcome {
 /// (progress, history, Ctrl-C), silent.
 SolveOutcome solve_bounded(ceres::Problem* problem, std::vector<double>* x, const std::vector<double>& lo,
                            const std::vector<double>& hi, int max_iterations, double function_tolerance, int threads,
-                           ceres::IterationCallback* callback);
+                           LineSearch line_search, ceres::IterationCallback* callback);
 
 /// Progress, history and Ctrl-C for Ceres.
 class Progress final : public ceres::IterationCallback {
@@ -275,8 +275,12 @@ class Progress final : public ceres::IterationCallback {
     elapsed_ += s.iteration_time_in_seconds;
     history_->push_back({s.iteration, s.cost, s.gradient_max_norm, s.step_norm, elapsed_, s.step_is_successful});
     if (print_) {
-      std::fprintf(stderr, "%s iter %3d  cost %.6e  |grad| %.3e  |step| %.3e  %s  %.1f s\n", tag_.c_str(), s.iteration,
-                   s.cost, s.gradient_max_norm, s.step_norm, s.step_is_successful ? "ok  " : "rej ", elapsed_);
+      // A trial whose run failed has Ceres' DBL_MAX as its cost: not a number to print.
+      char cost[32];
+      if (s.cost < 1e300) std::snprintf(cost, sizeof cost, "%.6e", s.cost);
+      else std::snprintf(cost, sizeof cost, "%-12s", "(run failed)");
+      std::fprintf(stderr, "%s iter %3d  cost %s  |grad| %.3e  |step| %.3e  %s  %.1f s\n", tag_.c_str(), s.iteration,
+                   cost, s.gradient_max_norm, s.step_norm, s.step_is_successful ? "ok  " : "rej ", elapsed_);
       std::fflush(stderr);
     }
     if (interrupt_ && interrupt_->load()) {

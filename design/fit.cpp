@@ -89,7 +89,8 @@ FitSummary fit(const FitOptions& options) {
   }
   detail::Progress progress(&out.iterations, options.progress, options.interrupt, &out.partial, "fit:");
   const detail::SolveOutcome summary = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
-                                                             options.function_tolerance, options.num_threads, &progress);
+                                                             options.function_tolerance, options.num_threads,
+                                                             options.line_search, &progress);
   summary.copy_to(&out);
   out.values = param.values(x.data());
   out.final = param.config<double>(x.data());

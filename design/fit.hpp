@@ -36,6 +36,7 @@ struct FitOptions {
   bool sigma_known = false;         ///< true: σ are the noise levels (covariance not rescaled)
   int max_iterations = 50;
   double function_tolerance = 1e-10;
+  LineSearch line_search = LineSearch::cubic;  ///< design/synthesize.hpp
   int num_threads = 2;
   bool check_gradient = true;
   bool progress = false;

@@ -450,7 +450,7 @@ bool ScenarioResiduals::tracking_rms(const ControllerConfig<double>& cfg, Vec6<d
 
 SolveOutcome solve_bounded(ceres::Problem* problem, std::vector<double>* x, const std::vector<double>& lo,
                            const std::vector<double>& hi, int max_iterations, double function_tolerance, int threads,
-                           ceres::IterationCallback* callback) {
+                           LineSearch line_search, ceres::IterationCallback* callback) {
   for (std::size_t i = 0; i < x->size(); ++i) {
     if (std::isfinite(lo[i])) problem->SetParameterLowerBound(x->data(), int(i), lo[i]);
     if (std::isfinite(hi[i])) problem->SetParameterUpperBound(x->data(), int(i), hi[i]);
@@ -465,6 +465,10 @@ SolveOutcome solve_bounded(ceres::Problem* problem, std::vector<double>* x, cons
   o.parameter_tolerance = 1e-10;
   o.num_threads = threads;
   o.update_state_every_iteration = true;
+  // The projected line search Ceres runs on bounded problems: quadratic
+  // interpolation needs only costs at its trial steps (double runs); the
+  // default cubic asks a Jacobian — a whole Jet run — at every trial.
+  o.line_search_interpolation_type = line_search == LineSearch::quadratic ? ceres::QUADRATIC : ceres::CUBIC;
   o.minimizer_progress_to_stdout = false;
   o.logging_type = ceres::SILENT;
   o.callbacks.push_back(callback);
@@ -573,7 +577,8 @@ SynthesisSummary synthesize(const SynthesisOptions& options) {
 
   detail::Progress progress(&out.iterations, options.progress, options.interrupt, &out.partial, "synthesize:");
   const detail::SolveOutcome solved = detail::solve_bounded(&problem, &x, lo, hi, options.max_iterations,
-                                                            options.function_tolerance, options.num_threads, &progress);
+                                                            options.function_tolerance, options.num_threads,
+                                                            options.line_search, &progress);
   solved.copy_to(&out);
   if (stopped()) {  // also when a design run was cut short and Ceres ended at the start
     out.partial = true;

@@ -175,6 +175,11 @@ struct ResidualWeights {
 };
 inline constexpr double kNormalisationFloor = 0.01;
 
+/// The interpolation of the projected line search Ceres runs on bounded
+/// problems (every synthesis and fit): cubic (Ceres' default) asks a Jacobian
+/// — a whole Jet run — at every trial step; quadratic only costs (double runs).
+enum class LineSearch { cubic, quadratic };
+
 struct SynthesisOptions {
   ParameterSpace space;
   std::vector<DesignScenario> scenarios;
@@ -190,6 +195,7 @@ struct SynthesisOptions {
   double function_tolerance = 1e-6;
   int num_threads = 2;
   bool check_gradient = true;   ///< compare the AD Jacobian with central differences at the first iterate
+  LineSearch line_search = LineSearch::cubic;
   bool progress = false;        ///< one line per iteration on stderr
   const std::atomic<bool>* interrupt = nullptr;  ///< true: stop, keeping the best iterate (partial)
 

@@ -1,4 +1,5 @@
 #include "loop/design_loop.hpp"
+#include "loop/synthesis_stall.hpp"
 #include "loop/requirement_penalties.hpp"
 
 #include <algorithm>
@@ -263,6 +264,8 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     const design::SynthesisSummary ss = design::synthesize(so);
     r.synthesized = ss.usable;
     r.synthesis_termination = ss.termination;
+    r.synthesis_stall = synthesis_stall(ss.iterations, ss.termination);
+    if (!r.synthesis_stall.empty()) log("design: round " + std::to_string(round) + ": " + r.synthesis_stall);
     r.cost_before = ss.initial_cost;
     r.cost_after = ss.final_cost;
     if (ss.usable) gains = ss.final;

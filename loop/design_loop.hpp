@@ -73,6 +73,7 @@ struct DesignRound {
   double cost_before = 0.0, cost_after = 0.0;
   bool synthesized = false;
   std::string synthesis_termination;
+  std::string synthesis_stall;  ///< loop/synthesis_stall.hpp: why the synthesis could not move (empty: it could)
   ControllerConfig<double> gains;  ///< after this round's synthesis
   std::string verdict;             ///< the certificate's (CertificationSummary::verdict)
   double certified_fraction = 0.0; ///< volume of P where the selected forms hold

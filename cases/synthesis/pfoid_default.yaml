@@ -55,9 +55,13 @@ synthesis:
   dt_ctrl: 0.002          # design runs: 2 ms (at 4 ms the seed attitude loop with Phi = 1 sits at the discrete boundary-layer limit and its sensitivities explode); evaluation at 1 ms
   samples: 300            # residual samples per scenario and channel
   fractional_tolerance: 1.0e-4
-  max_iterations: 14      # 78-121 s on 2 cores (issue 5 target 120 s); 20 iterations: 32 % in 112-130 s, see bench/RESULTS.md
+  max_iterations: 14      # 61 s on 2 cores with the quadratic line search (123 s cubic), see bench/RESULTS.md
   threads: 2
   gradient_check: true
+  # Ceres' projected line search: quadratic interpolation costs a double run per
+  # trial step, cubic (the default) a whole Jet run. Measured on this case:
+  # 11 Jacobians instead of 41 line-search gradients, cost 2.741 -> 1.302 (cubic 1.385).
+  line_search: quadratic
   margin: 0.05
   # d+ per channel: the seed's |A_ae| + A_sn + s_en·max|d_ext| (1 + 1 + 0.1·9 rotational,
   # 1 + 1 + 0.1·7 yaw, 1 + 1 + 0.1·22 translational) plus the gust drag 0.3·3/m;

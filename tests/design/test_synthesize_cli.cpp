@@ -85,6 +85,68 @@ TEST(SynthesizeCli, UnknownKeyInSynthesisExits2) {
   expect_bad("unknown_key", base_case(kScenarios + "synthesis:\n  max_iteration: 3\n"), "max_iteration");
 }
 
+TEST(SynthesizeCli, UnknownLineSearchExits2) {
+  expect_bad("line_search", base_case(kScenarios + "synthesis:\n  line_search: cubicc\n"),
+             "line_search': expected cubic or quadratic, found 'cubicc'");
+}
+
+/// Ceres' own counts from the FullReport in report.md: `key (N)` → N.
+int report_count(const std::string& report, const std::string& key) {
+  const auto at = report.find(key);
+  if (at == std::string::npos) return -1;
+  const auto open = report.find('(', at), close = report.find(')', open);
+  return std::stoi(report.substr(open + 1, close - open - 1));
+}
+int report_value(const std::string& report, const std::string& key) {
+  const auto at = report.find(key);
+  return at == std::string::npos ? -1 : std::stoi(report.substr(at + key.size()));
+}
+
+// The quadratic line search asks Ceres for Jacobians only where a step was
+// accepted (the start and each successful step); cubic, the default, also at
+// its trial steps — a whole Jet run each (bench/RESULTS.md: 41 against 11 on
+// the default case).
+TEST(SynthesizeCli, QuadraticLineSearchEvaluatesJacobiansOnlyAtAcceptedSteps) {
+  int jacobians[2] = {0, 0};
+  for (const char* ls : {"cubic", "quadratic"}) {
+    SCOPED_TRACE(ls);
+    const auto dir = scratch(std::string("line_search_") + ls);
+    write(dir / "case.yaml", base_case(kScenarios + "synthesis:\n  free: {z: [kp, kd], psi: [kp, kd]}\n"
+                                       "  max_iterations: 6\n  gradient_check: false\n  line_search: " + ls + "\n"));
+    const CommandRun r = run_qcd("synthesize " + (dir / "case.yaml").string() + " --out " + (dir / "out").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string report = read(dir / "out" / "report.md");
+    const int successful = report_value(report, "Successful steps"), line_search = report_value(report, "Line search steps");
+    const int jacobian = report_count(report, "Jacobian & residual evaluation");
+    ASSERT_GT(successful, 0) << report;
+    ASSERT_GT(line_search, 0) << report;
+    jacobians[ls[0] == 'q'] = jacobian;
+    // Ceres counts the start among its "successful steps".
+    if (ls[0] == 'q') EXPECT_EQ(jacobian, successful) << report;
+    else EXPECT_GT(jacobian, successful) << report;
+  }
+  EXPECT_LT(jacobians[1], jacobians[0]);
+}
+
+// The seed's switching gains under a 20 ms motor lag with a thin boundary
+// layer: the design run chatters and Ceres' first step is zero — it reports
+// CONVERGENCE (parameter tolerance). qcd says the synthesis made no step.
+TEST(SynthesizeCli, ASynthesisThatCannotMoveSaysSo) {
+  const auto dir = scratch("stall");
+  std::string text = read(std::string(QCD_SOURCE_DIR) + "/cases/paper/t1_pfoid_smc_bs_nominal_sen0p1.yaml");
+  text = text.substr(0, text.find("reproduction:"));
+  write(dir / "case.yaml", text + "scenarios:\n  - name: t1_lag20\n    motor_lag: 0.02\nsynthesis:\n"
+                                  "  boundary_layer: 0.1\n  free: {all: [k, lambda]}\n  max_iterations: 3\n"
+                                  "  gradient_check: false\n");
+  const CommandRun r = run_qcd("synthesize " + (dir / "case.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("the synthesis made no step from the start"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(read(dir / "out" / "synthesis.json"));
+  ASSERT_TRUE(j.contains("stall")) << j.dump(1);
+  for (const auto& [name, p] : j["parameters"].items()) EXPECT_EQ(p["initial"], p["final"]) << name;
+  EXPECT_NE(read(dir / "out" / "report.md").find("NOTE: the synthesis made no step"), std::string::npos);
+}
+
 TEST(SynthesizeCli, DataCsvWithMissingColumnsExits2) {
   const auto dir = scratch("missing_columns_data");
   write(dir / "data.csv", "t,x,y,z\n0,0,0,0\n0.002,0,0,0\n");
