@@ -20,6 +20,6 @@ target_include_directories(qcd_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/qcd>)
 find_package(Threads REQUIRED)
-target_link_libraries(qcd_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_link_libraries(qcd_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE TBB::tbb)
 target_compile_features(qcd_core PUBLIC cxx_std_20)
 qcd_warnings(qcd_core)
