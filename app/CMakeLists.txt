@@ -11,6 +11,7 @@ add_library(qcd_app
   falsification_json.cpp
   falsify_case.cpp
   falsify_command.cpp
+  montecarlo_command.cpp
   motor_lag_sweep.cpp
   report_command.cpp
   requirements_case.cpp

@@ -37,6 +37,10 @@ int run_certify(const std::string& case_path, const std::string& out_dir);
 /// each requirement; writes DIR/falsification.json, counterexamples/<name>/trajectory.csv,
 /// DIR/report.md and DIR/index.html. Ctrl-C keeps the best so far ("partial").
 int run_falsify(const std::string& case_path, const std::string& out_dir, bool plots = true);
+/// `qcd montecarlo`: `runs` points of the case's falsification space
+/// ("sobol" or "random"), threads > 0 overrides the case's.
+int run_montecarlo(const std::string& case_path, const std::string& out_dir, long runs, const std::string& sampling,
+                   int threads, bool plots = true);
 
 /// `qcd design CASE.yaml --out DIR` (issue 17): SPEC §12's certified design loop; writes
 /// DIR/gains.yaml, DIR/certificate.json, DIR/falsification.json, DIR/design.json, DIR/report.md

@@ -92,6 +92,22 @@ int main(int argc, char** argv) {
   identify->add_option("--data", ident_data, "flight log (CSV)")->required()->check(CLI::ExistingFile);
   identify->add_option("--out", ident_out, "output directory")->required();
 
+  std::string mc_case, mc_out, mc_sampling = "sobol";
+  long mc_runs = 1000;
+  int mc_threads = 0;
+  bool mc_no_plots = false;
+  auto* montecarlo = app.add_subcommand(
+      "montecarlo", "fly runs drawn from the case's falsification space: DIR/runs.csv, DIR/montecarlo.json (failure "
+                    "probabilities with Clopper-Pearson intervals), DIR/index.html");
+  montecarlo->add_option("case", mc_case, "case file (YAML) with 'controller', 'requirements' and 'falsification.space'")
+      ->required()
+      ->check(CLI::ExistingFile);
+  montecarlo->add_option("--out", mc_out, "output directory")->required();
+  montecarlo->add_option("--runs", mc_runs, "number of runs (default 1000)")->check(CLI::Range(1L, 10000000L));
+  montecarlo->add_option("--sampling", mc_sampling, "sobol (default) or random")->check(CLI::IsMember({"sobol", "random"}));
+  montecarlo->add_option("--threads", mc_threads, "threads (default: the case's falsification.threads)")->check(CLI::Range(1, 64));
+  montecarlo->add_flag("--no-plots", mc_no_plots, "skip the SVG figures");
+
   std::vector<std::string> report_dirs;
   std::string report_out;
   auto* report = app.add_subcommand(
@@ -145,6 +161,7 @@ int main(int argc, char** argv) {
     if (*bound) return run_bound(bound_case, bound_out);
     if (*certify) return run_certify(cert_case, cert_out);
     if (*falsify) return run_falsify(fals_case, fals_out, !fals_no_plots);
+    if (*montecarlo) return run_montecarlo(mc_case, mc_out, mc_runs, mc_sampling, mc_threads, !mc_no_plots);
     if (*synthesize) return run_synthesize(synth_case, synth_out, synth_fit);
     if (*design) return run_design(design_case, design_out);
     if (*identify) return run_identify(ident_case, ident_data, ident_out);

@@ -38,7 +38,7 @@ std::string percent(double v) { return format_number(100.0 * v, 3) + " %"; }
 
 /// The result files a report folder may hold, in the order they are looked for.
 const char* const kResultFiles[] = {"design.json",      "certificate.json", "falsification.json", "reproduction.json",
-                                    "bounds.json",      "identification.json", "synthesis.json"};
+                                    "bounds.json",      "identification.json", "synthesis.json", "montecarlo.json"};
 
 /// Title and verdict of a report folder from the result file it holds (read once).
 reports::IndexEntry describe(const fs::path& dir) {
@@ -50,7 +50,8 @@ reports::IndexEntry describe(const fs::path& dir) {
     }
   if (file.empty())
     throw InputError(dir.string() + ": no qcd result file (design.json, certificate.json, falsification.json, "
-                                    "reproduction.json, bounds.json, identification.json or synthesis.json)");
+                                    "reproduction.json, bounds.json, identification.json, synthesis.json or "
+                                    "montecarlo.json)");
   const json j = read_json(dir / file);
   reports::IndexEntry e;
   if (file == "design.json") {
@@ -69,6 +70,15 @@ reports::IndexEntry describe(const fs::path& dir) {
         j["tilt_feasibility"].contains("feasible"))
       e.description += j["tilt_feasibility"]["feasible"].get<bool>() ? "; tilt limit: room for the switching gains"
                                                                      : "; tilt limit: no gains can hold";
+  } else if (file == "montecarlo.json") {
+    e.title = "Monte Carlo";
+    e.description = std::to_string(j.value("runs_flown", 0L)) + " runs";
+    for (const auto& [name, q] : j["requirements"].items())
+      e.description += "; " + name + " P(fail) " +
+                       (q["probability"].is_number() ? format_number(q["probability"].get<double>(), 3) : std::string("—")) +
+                       " [" + format_number(q["ci95"][0].get<double>(), 3) + ", " +
+                       format_number(q["ci95"][1].get<double>(), 3) + "]";
+    if (j.value("partial", false)) e.description += " (PARTIAL)";
   } else if (file == "falsification.json") {
     e.title = "Falsification";
     std::vector<std::string> broken;

@@ -12,6 +12,7 @@ add_library(qcd_verify STATIC
   certify/paving.cpp
   certification.cpp
   falsify.cpp
+  montecarlo.cpp
   tilt_feasibility.cpp
   worst_case_nlp.cpp
 )

@@ -165,6 +165,7 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
       {"falsify " + kSource + "/tests/verify/cases/falsify_gentle.yaml", "falsification", "Verdict"},
       {"bound " + kSource + "/cases/bound/paper_box.yaml", "bound", "Verdict"},
       {"synthesize " + kSource + "/tests/app/cases/synthesis_small.yaml", "synthesis", "Verdict"},
+      {"montecarlo " + kSource + "/tests/app/cases/montecarlo_threshold.yaml --runs 50", "montecarlo", "Verdict"},
       {"identify " + kSource + "/cases/identify/crazyflie_log10_test.yaml --data " + kSource +
            "/data/crazyflie/log10_30_66.csv", "identification", "Verdict"},
   };

@@ -1,0 +1,121 @@
+#include "verify/montecarlo.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <variant>
+
+#include <boost/math/special_functions/beta.hpp>
+
+#include "core/closed_loop.hpp"
+#include "core/parallel.hpp"
+
+namespace qcd::verify {
+
+bool MonteCarloOptions::is_valid(std::string* error) const {
+  if (runs < 1) {
+    *error = "runs: expected at least 1, found " + std::to_string(runs);
+    return false;
+  }
+  return base.is_valid(error);
+}
+
+ProportionInterval clopper_pearson(long failures, long n, double confidence) {
+  ProportionInterval p;
+  if (n <= 0) return p;
+  const double alpha = 1.0 - confidence;
+  const double k = double(failures), m = double(n);
+  // The lower end is the α/2 quantile of Beta(k, n − k + 1), the upper the
+  // 1 − α/2 quantile of Beta(k + 1, n − k).
+  p.lower = failures <= 0 ? 0.0 : boost::math::ibeta_inv(k, m - k + 1.0, alpha / 2.0);
+  p.upper = failures >= n ? 1.0 : boost::math::ibeta_inv(k + 1.0, m - k, 1.0 - alpha / 2.0);
+  return p;
+}
+
+long MonteCarloSummary::failures(std::size_t r) const {
+  long k = 0;
+  for (const MonteCarloRun& run : runs) k += run.fails(r) ? 1 : 0;
+  return k;
+}
+
+std::vector<std::vector<double>> monte_carlo_points(const MonteCarloOptions& o) {
+  std::vector<double> lower, upper;
+  for (const SearchDimension& d : o.base.space) {
+    lower.push_back(d.lower);
+    upper.push_back(d.upper);
+  }
+  if (o.sampling == Sampling::sobol) return sobol_points(lower, upper, int(o.runs), o.base.seed);
+  std::mt19937_64 rng(o.base.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<std::vector<double>> points(std::size_t(o.runs), std::vector<double>(lower.size()));
+  for (auto& p : points)
+    for (std::size_t k = 0; k < p.size(); ++k) p[k] = lower[k] + (upper[k] - lower[k]) * unit(rng);
+  return points;
+}
+
+namespace {
+
+/// SPEC §7 metrics of a recorded run, measured as `qcd simulate` measures
+/// them: on a step trajectory φ and θ are held level (regulated against 0).
+std::array<ChannelMetrics, kChannelCount> run_metrics(const ClosedLoopRecord& rec, bool step) {
+  std::array<ChannelMetrics, kChannelCount> m;
+  if (rec.size() < 2) return m;
+  const std::vector<double> zero(rec.size(), 0.0);
+  for (int c = 0; c < kChannelCount; ++c) {
+    std::vector<double> y(rec.size());
+    for (std::size_t k = 0; k < y.size(); ++k) y[k] = rec.state[k](kChannelState[std::size_t(c)]);
+    MetricOptions mo;
+    const bool level = step && (c == kChPhi || c == kChTheta);
+    if (level) mo.kind = ReferenceKind::regulation;
+    m[std::size_t(c)] = channel_metrics(rec.t, level ? zero : rec.ref[std::size_t(c)], y, rec.u[std::size_t(c)], mo);
+  }
+  return m;
+}
+
+}  // namespace
+
+MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
+  MonteCarloSummary out;
+  std::string error;
+  if (!options.is_valid(&error)) {
+    out.termination = Termination::invalid_options;
+    out.message = error;
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  FalsifyOptions o = options.base;
+  o.scenario.sim.interrupt = o.interrupt;  // a long run answers Ctrl-C too
+  const bool step = std::holds_alternative<StepTrajectory>(o.scenario.trajectory);
+  const auto stopped = [&] { return o.interrupt && o.interrupt->load(); };
+  const std::vector<std::vector<double>> points = monte_carlo_points(options);
+  out.runs.resize(points.size());
+  std::atomic<long> done{0};
+  parallel_for(int(points.size()), o.threads, [&](int i) {
+    MonteCarloRun& run = out.runs[std::size_t(i)];
+    run.x = flown_point(o, points[std::size_t(i)]);
+    run.robustness.assign(o.requirements.size(), 0.0);
+    run.physical = physical_point(o, run.x);
+    if (!run.physical || stopped()) return;
+    // Two double runs of the same point: the robustness (evaluate_at) and the
+    // record the metrics are measured on.
+    const FalsifyPoint p = evaluate_at(o, run.x);
+    ClosedLoopRecord rec;
+    const SimResult r = record_at(o, run.x, &rec);
+    if (r.interrupted || stopped()) return;
+    run.status = p.status;
+    run.diverged_at = p.diverged_at;
+    run.robustness = p.robustness;
+    if (r.status == SimStatus::ok) run.metrics = run_metrics(rec, step);
+    run.flown = true;
+    if (options.progress) options.progress(++done, long(points.size()));
+  });
+  for (const MonteCarloRun& run : out.runs) {
+    out.flown += run.flown ? 1 : 0;
+    out.unphysical += run.physical ? 0 : 1;
+  }
+  if (stopped()) out.termination = Termination::interrupted;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace qcd::verify
