@@ -8,7 +8,6 @@ add_library(qcd_design STATIC
   identify/identify.cpp
   synthesize.cpp
   fit.cpp
-  design_cost_4.cpp
   design_cost_10.cpp
   design_cost_18.cpp
   design_cost_30.cpp
@@ -16,4 +15,10 @@ add_library(qcd_design STATIC
 )
 add_library(qcd::design ALIAS qcd_design)
 target_link_libraries(qcd_design PUBLIC qcd::core Ceres::ceres)
+# The flattened 50-lane design run (design/design_cost.hpp): 1.75× faster
+# synthesis of 50 parameters, 5.5 min more compiling. Off by default.
+option(QCD_FLATTEN_DESIGN_JETS "flatten the Jet<50> design run (faster 50-parameter synthesis, slow to compile)" OFF)
+if(QCD_FLATTEN_DESIGN_JETS)
+  target_compile_definitions(qcd_design PUBLIC QCD_FLATTEN_DESIGN_JETS=1)
+endif()
 qcd_warnings(qcd_design)

@@ -157,12 +157,17 @@ struct FitResiduals {
   }
 };
 
-/// Only the widest Jet's run is flattened: flattened, the 50-lane run is
-/// 1.75× faster (default synthesis case: 14 s → 8 s per iteration, same
-/// iterates), but each flattened width takes GCC minutes to compile (all five
-/// widths: the qcd target 22.4 min on 2 cores instead of 4.7 min). Problems up
-/// to 30 parameters are fast enough without it.
+/// Only the widest Jet's run may be flattened, and only in a build configured
+/// with -DQCD_FLATTEN_DESIGN_JETS=ON: flattened, the 50-lane run is 1.75×
+/// faster (default synthesis case: 14 s → 8 s per iteration, same iterates),
+/// but it takes GCC 5.5 min to compile — more than the 20-min budget of a
+/// fresh clone's CI allows beside everything else (session 9: 1309 s with it).
+/// Problems up to 30 parameters are fast enough without it.
+#if defined(QCD_FLATTEN_DESIGN_JETS) && QCD_FLATTEN_DESIGN_JETS
 inline constexpr int kFlattenedJetWidth = 50;
+#else
+inline constexpr int kFlattenedJetWidth = 1 << 30;  // none
+#endif
 
 /// A ceres::CostFunction with one parameter block (the raw vector of a
 /// Parameterisation) evaluating `Model` in double or in Jet<double, N>.

@@ -52,7 +52,9 @@ bool gain_used(ControllerType type, Gain g) {
 }
 
 int jet_size_for(int n) {
-  for (int size : {4, 10, 18, 30, 50})
+  // No Jet<4>: it took GCC 112 s to compile (Jet<10> 26 s) for problems
+  // of at most 4 parameters, which Jet<10> runs fast enough.
+  for (int size : {10, 18, 30, 50})
     if (n <= size) return size;
   return 0;
 }
@@ -350,7 +352,6 @@ namespace detail {
 
 std::unique_ptr<ceres::CostFunction> scenario_cost(const Parameterisation* p, const ScenarioResiduals* m) {
   switch (jet_size_for(p->size())) {
-    case 4: return make_scenario_cost<4>(p, m);
     case 10: return make_scenario_cost<10>(p, m);
     case 18: return make_scenario_cost<18>(p, m);
     case 30: return make_scenario_cost<30>(p, m);
@@ -361,7 +362,6 @@ std::unique_ptr<ceres::CostFunction> scenario_cost(const Parameterisation* p, co
 
 std::unique_ptr<ceres::CostFunction> fit_cost(const Parameterisation* p, const FitResiduals* m) {
   switch (jet_size_for(p->size())) {
-    case 4: return make_fit_cost<4>(p, m);
     case 10: return make_fit_cost<10>(p, m);
     case 18: return make_fit_cost<18>(p, m);
     case 30: return make_fit_cost<30>(p, m);
