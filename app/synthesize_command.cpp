@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 #include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <iostream>
 
@@ -113,6 +114,29 @@ nlohmann::json iterations_json(const std::vector<design::IterationRecord>& it) {
   return out;
 }
 
+/// The case's own value of a synthesis parameter ("z.lambda", "a"), or NaN.
+double case_value(const ControllerConfig<double>& c, const std::string& name) {
+  const auto field = [](const ChannelGains<double>& g, const std::string& f) {
+    if (f == "kp") return g.kp;
+    if (f == "ki") return g.ki;
+    if (f == "kd") return g.kd;
+    if (f == "kf") return g.kf;
+    if (f == "lambda") return g.lambda;
+    if (f == "k") return g.k;
+    if (f == "gamma") return g.gamma;
+    if (f == "eta") return g.eta;
+    if (f == "a") return g.a;
+    if (f == "b") return g.b;
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  const auto dot = name.find('.');
+  if (dot == std::string::npos) return field(c.gains[0], name);  // the shared orders a, b
+  for (int ch = 0; ch < kChannelCount; ++ch)
+    if (name.compare(0, dot, kChannelNames[std::size_t(ch)]) == 0 && dot == kChannelNames[std::size_t(ch)].size())
+      return field(c.gains[std::size_t(ch)], name.substr(dot + 1));
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 void write_report(const std::string& dir, reports::Document doc) {
   doc.navigation(reports::report_navigation(dir));
   write_file_atomic((std::filesystem::path(dir) / "report.md").string(), doc.markdown());
@@ -209,9 +233,19 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
                   s.gradient_check.worst_parameter + "), " + num(s.gradient_check.seconds) + " s.");
   doc.heading(1, "Parameters");
   {
+    // "case" is what the "before" runs fly; "start" is where Ceres starts: the
+    // case's value moved into the synthesis bounds where it lies outside them.
     std::vector<std::vector<std::string>> rows;
-    for (std::size_t i = 0; i < s.names.size(); ++i) rows.push_back({s.names[i], num(s.initial_values[i]), num(s.final_values[i])});
-    doc.table({"parameter", "start", "synthesised"}, rows);
+    int moved = 0;
+    for (std::size_t i = 0; i < s.names.size(); ++i) {
+      const double own = case_value(s.initial, s.names[i]);
+      moved += own != s.initial_values[i] ? 1 : 0;
+      rows.push_back({s.names[i], num(own), num(s.initial_values[i]), num(s.final_values[i])});
+    }
+    doc.paragraph("The \"before\" runs fly the case's gains; Ceres starts from them moved into the synthesis bounds "
+                  "(k ≥ (1 + margin)·d⁺/β, λ above its stability bound, the case's own bounds): " +
+                  std::to_string(moved) + " of " + std::to_string(s.names.size()) + " parameters moved.");
+    doc.table({"parameter", "case", "start", "synthesised"}, rows);
   }
   doc.heading(1, "Scenarios: RMSE before and after");
   {

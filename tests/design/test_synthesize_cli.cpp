@@ -144,7 +144,13 @@ TEST(SynthesizeCli, ASynthesisThatCannotMoveSaysSo) {
   const auto j = nlohmann::json::parse(read(dir / "out" / "synthesis.json"));
   ASSERT_TRUE(j.contains("stall")) << j.dump(1);
   for (const auto& [name, p] : j["parameters"].items()) EXPECT_EQ(p["initial"], p["final"]) << name;
-  EXPECT_NE(read(dir / "out" / "report.md").find("NOTE: the synthesis made no step"), std::string::npos);
+  const std::string report = read(dir / "out" / "report.md");
+  EXPECT_NE(report.find("NOTE: the synthesis made no step"), std::string::npos);
+  // The case's z.lambda (2) is below its stability bound: Ceres starts above it,
+  // the "before" runs fly the case's own value, and the table shows both.
+  EXPECT_EQ(j["parameters"]["z.lambda"]["initial"].get<double>() > 2.0, true);
+  EXPECT_NE(report.find("| z.lambda | 2 | "), std::string::npos) << report;
+  EXPECT_NE(report.find("parameters moved"), std::string::npos);
 }
 
 TEST(SynthesizeCli, DataCsvWithMissingColumnsExits2) {
