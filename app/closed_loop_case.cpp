@@ -8,6 +8,7 @@
 #include "app/errors.hpp"
 #include "app/yaml_reader.hpp"
 #include "core/metrics_stream.hpp"
+#include "core/record_metrics.hpp"
 #include "core/run_signals.hpp"
 
 namespace qcd::app {
@@ -295,14 +296,7 @@ ClosedLoopOutcome run_closed_loop_case(const Case& c) {
   ClosedLoopOutcome out;
   out.record.reserve(std::size_t(c.sim.steps()) + 1);
   out.result = run_case(c, [&](const ClosedLoopView<double>& v) { out.record.add(v); });
-  const std::vector<double> zero(out.record.size(), 0.0);
-  for (int ch = 0; ch < kChannelCount; ++ch) {
-    if (out.record.size() < 2) break;
-    std::vector<double> y(out.record.size());
-    for (std::size_t k = 0; k < y.size(); ++k) y[k] = out.record.state[k](kChannelState[ch]);
-    const ChannelMeasure m = channel_measure(spec, ch);
-    out.metrics[ch] = channel_metrics(out.record.t, m.level ? zero : out.record.ref[ch], y, out.record.u[ch], m.options);
-  }
+  out.metrics = record_metrics(out.record, std::holds_alternative<StepTrajectory>(spec.trajectory), spec.metrics);
   return out;
 }
 

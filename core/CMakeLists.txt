@@ -3,6 +3,7 @@ add_library(qcd_core
   simulate.cpp
   trajectories.cpp
   metrics.cpp
+  record_metrics.cpp
   parallel.cpp
   requirements.cpp
   disturbance_model.cpp

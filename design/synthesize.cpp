@@ -1,5 +1,7 @@
 #include "design/synthesize.hpp"
 
+#include "core/record_metrics.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -332,17 +334,9 @@ ScenarioEvaluation evaluate_scenario(const ControllerConfig<double>& config, con
   const auto* step = std::get_if<StepTrajectory>(&sc.trajectory);
   MetricOptions mo;
   if (step) mo.regulation_scale = (step->to() - step->from()).cwiseAbs().maxCoeff();
-  const std::vector<double> zero(rec.size(), 0.0);
+  ev.metrics = record_metrics(rec, step != nullptr, mo);
   ev.summed_rmse = 0.0;
-  for (int c = 0; c < kChannelCount && rec.size() >= 2; ++c) {
-    std::vector<double> y(rec.size());
-    for (std::size_t k = 0; k < y.size(); ++k) y[k] = rec.state[k](kChannelState[std::size_t(c)]);
-    MetricOptions m = mo;
-    const bool level = step && (c == kChPhi || c == kChTheta);
-    if (level) m.kind = ReferenceKind::regulation;
-    ev.metrics[std::size_t(c)] = channel_metrics(rec.t, level ? zero : rec.ref[std::size_t(c)], y, rec.u[std::size_t(c)], m);
-    ev.summed_rmse += ev.metrics[std::size_t(c)].rmse.value_or(0.0);
-  }
+  for (const ChannelMetrics& m : ev.metrics) ev.summed_rmse += m.rmse.value_or(0.0);
   if (ev.result.status != SimStatus::ok) ev.summed_rmse = std::numeric_limits<double>::infinity();
   return ev;
 }

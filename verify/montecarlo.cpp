@@ -9,6 +9,7 @@
 
 #include "core/closed_loop.hpp"
 #include "core/parallel.hpp"
+#include "core/record_metrics.hpp"
 
 namespace qcd::verify {
 
@@ -53,26 +54,6 @@ std::vector<std::vector<double>> monte_carlo_points(const MonteCarloOptions& o) 
   return points;
 }
 
-namespace {
-
-/// SPEC §7 metrics of a recorded run, measured as `qcd simulate` measures
-/// them: on a step trajectory φ and θ are held level (regulated against 0).
-std::array<ChannelMetrics, kChannelCount> run_metrics(const ClosedLoopRecord& rec, bool step) {
-  std::array<ChannelMetrics, kChannelCount> m;
-  if (rec.size() < 2) return m;
-  const std::vector<double> zero(rec.size(), 0.0);
-  for (int c = 0; c < kChannelCount; ++c) {
-    std::vector<double> y(rec.size());
-    for (std::size_t k = 0; k < y.size(); ++k) y[k] = rec.state[k](kChannelState[std::size_t(c)]);
-    MetricOptions mo;
-    const bool level = step && (c == kChPhi || c == kChTheta);
-    if (level) mo.kind = ReferenceKind::regulation;
-    m[std::size_t(c)] = channel_metrics(rec.t, level ? zero : rec.ref[std::size_t(c)], y, rec.u[std::size_t(c)], mo);
-  }
-  return m;
-}
-
-}  // namespace
 
 MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
   MonteCarloSummary out;
@@ -105,7 +86,7 @@ MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
     run.status = p.status;
     run.diverged_at = p.diverged_at;
     run.robustness = p.robustness;
-    if (r.status == SimStatus::ok) run.metrics = run_metrics(rec, step);
+    if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step);
     run.flown = true;
     if (options.progress) options.progress(++done, long(points.size()));
   });
