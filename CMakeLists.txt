@@ -22,6 +22,14 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(TBB REQUIRED)
+# MPI (issue 20): `mpirun -np N qcd …` shares the independent items of a
+# command between processes (core/distributed.hpp). Without it the same
+# commands run in one process.
+option(QCD_WITH_MPI "share work items between MPI ranks (Open MPI, Debian libopenmpi-dev)" ON)
+if(QCD_WITH_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API only (the C++ bindings are deprecated)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 

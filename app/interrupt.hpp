@@ -1,7 +1,7 @@
 #pragma once
 /// Ctrl-C for long commands (simulate, synthesize, identify, bound, certify,
 /// falsify, design, reproduce): while a SigintScope is alive — the whole
-/// command, its figures included — SIGINT sets interrupt_flag() instead of
+/// command, its figures included — SIGINT (or SIGTERM) sets interrupt_flag() instead of
 /// killing the process and prints "qcd: stopping…"; the libraries poll the
 /// flag (their Options take a pointer to it, closed-loop runs every 64
 /// steps), render_svg() skips the figures still to draw, and the command
@@ -24,6 +24,7 @@ class SigintScope {
 
  private:
   void (*previous_)(int);
+  void (*previous_term_)(int);
 };
 
 }  // namespace qcd::app

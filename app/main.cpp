@@ -1,5 +1,8 @@
 // The `qcd` command: parses arguments and dispatches to app/ (no physics here).
+#include <cstdlib>
 #include <exception>
+#include <fstream>
+#include <functional>
 #include <filesystem>
 #include <iostream>
 #include <set>
@@ -8,10 +11,67 @@
 
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include "app/commands.hpp"
 #include "app/errors.hpp"
+#include "core/distributed.hpp"
+#include "reports/gnuplot.hpp"
 
+namespace {
+
+// The job every MPI rank must agree on (core/distributed.hpp): the
+// arguments, and the bytes of every file they name (a case that differs on
+// another node is caught before its numbers are mixed in).
+std::string job_fingerprint(int argc, char** argv) {
+  std::string f;
+  for (int i = 1; i < argc; ++i) {
+    f += argv[i];
+    f += '\0';
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(argv[i], ec)) {
+      std::ifstream in(argv[i], std::ios::binary);
+      f += std::string(std::istreambuf_iterator<char>(in), {});
+      f += '\0';
+    }
+  }
+  return std::to_string(std::hash<std::string>{}(f)) + ":" + std::to_string(f.size());
+}
+
+int run(int argc, char** argv);
+
+}  // namespace
+
+// Under mpirun every rank runs the command (core/distributed.hpp); rank 0
+// alone writes the output directory, the others write to a scratch
+// directory removed at the end, and a rank other than 0 that fails ends the
+// job at once (MPI_Abort names it) instead of leaving rank 0 waiting.
 int main(int argc, char** argv) {
+  qcd::distributed_start(&argc, &argv, job_fingerprint(argc, argv));
+  const int status = run(argc, argv);
+  if (qcd::distributed_rank() > 0 && status != 0) qcd::distributed_abort(status);
+  qcd::distributed_stop();
+  return status;
+}
+
+namespace {
+
+// Where a rank other than 0 writes: a private directory, removed at exit.
+std::string scratch_out() {
+  static std::string dir;
+  if (dir.empty()) {
+    std::string templ = (std::filesystem::temp_directory_path() / "qcd-rank-XXXXXX").string();
+    if (mkdtemp(templ.data()) == nullptr) throw std::runtime_error("cannot create a scratch directory in /tmp");
+    dir = templ;
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    });
+  }
+  return dir;
+}
+
+int run(int argc, char** argv) {
   using namespace qcd::app;
   CLI::App app{"qcd: design and certify robust quadcopter flight controllers"};
   app.require_subcommand(1);
@@ -154,6 +214,15 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  if (qcd::distributed_rank() > 0) {
+    qcd::reports::set_figures_off(true);
+    int k = 0;
+    for (std::string* out : {&out_dir, &repro_out, &bound_out, &cert_out, &fals_out, &design_out, &synth_out,
+                             &ident_out, &mc_out, &report_out})
+      *out = scratch_out() + "/out" + std::to_string(k++);
+  }
+
+  const auto say = [](const std::string& line) { qcd::distributed_print_error(line); };
   try {
     if (*fracop) return run_fracop(frac_order, frac_kind, frac_method, frac_dt, frac_tol);
     if (*simulate) return run_simulate(case_path, out_dir, !no_plots, sim_every, sim_precision);
@@ -167,17 +236,23 @@ int main(int argc, char** argv) {
     if (*identify) return run_identify(ident_case, ident_data, ident_out);
     if (*report) return run_report(report_dirs, report_out);
   } catch (const InputError& e) {
-    std::cerr << "qcd: error: " << e.what() << "\n";
+    say(std::string("qcd: error: ") + e.what());
     return kExitBadInput;
   } catch (const OutputError& e) {
-    std::cerr << "qcd: error: cannot write the output: " << e.what() << "\n";
+    say(std::string("qcd: error: cannot write the output: ") + e.what());
     return kExitBadInput;
   } catch (const std::filesystem::filesystem_error& e) {
-    std::cerr << "qcd: error: cannot write the output: " << e.path1().string() << ": " << e.code().message() << "\n";
+    say("qcd: error: cannot write the output: " + e.path1().string() + ": " + e.code().message());
     return kExitBadInput;
+  } catch (const qcd::RankFailure& e) {
+    // Every rank has the message; rank 0 says it.
+    if (qcd::distributed_rank() == 0) say(std::string("qcd: error: ") + e.what() + " (the job stopped; nothing was written as a result)");
+    return 1;
   } catch (const std::exception& e) {
-    std::cerr << "qcd: internal error: " << e.what() << "\n";
+    say(std::string("qcd: internal error: ") + e.what());
     return 1;
   }
   return kExitOk;
 }
+
+}  // namespace

@@ -5,6 +5,7 @@ add_library(qcd_core
   metrics.cpp
   record_metrics.cpp
   parallel.cpp
+  distributed.cpp
   requirements.cpp
   disturbance_model.cpp
   dryden.cpp
@@ -23,4 +24,8 @@ target_include_directories(qcd_core PUBLIC
 find_package(Threads REQUIRED)
 target_link_libraries(qcd_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE TBB::tbb)
 target_compile_features(qcd_core PUBLIC cxx_std_20)
+if(QCD_WITH_MPI)
+  target_compile_definitions(qcd_core PRIVATE QCD_WITH_MPI=1)
+  target_link_libraries(qcd_core PRIVATE MPI::MPI_CXX)
+endif()
 qcd_warnings(qcd_core)

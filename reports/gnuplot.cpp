@@ -64,6 +64,11 @@ bool gnuplot_available() { return !gnuplot_path().empty(); }
 
 void set_render_interrupt(const std::atomic<bool>* flag) { g_render_interrupt.store(flag); }
 
+namespace {
+std::atomic<bool> g_figures_off{false};
+}
+void set_figures_off(bool off) { g_figures_off.store(off); }
+
 Series decimate(const Series& s, std::size_t max_points) {
   if (s.x.size() <= max_points || max_points < 2) return s;
   Series out = s;
@@ -95,6 +100,10 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
   namespace fs = std::filesystem;
   if (!gnuplot_available()) {
     if (error) *error = "gnuplot is not installed; plot skipped";
+    return false;
+  }
+  if (g_figures_off.load()) {
+    if (error) *error = "plot skipped: figures are drawn by rank 0";
     return false;
   }
   if (const std::atomic<bool>* stop = g_render_interrupt.load(); stop != nullptr && stop->load()) {

@@ -37,6 +37,10 @@ bool gnuplot_available();
 /// them at once (issue 19). nullptr: never. app::SigintScope sets it.
 void set_render_interrupt(const std::atomic<bool>* flag);
 
+/// On: render_svg() draws nothing (MPI ranks other than 0, whose files are
+/// thrown away).
+void set_figures_off(bool off);
+
 /// Decimates a long series to at most `max_points` points (plots of 50 000-row
 /// trajectories stay small); keeps the first and last point.
 Series decimate(const Series& s, std::size_t max_points = 4000);

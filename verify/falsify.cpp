@@ -3,6 +3,9 @@
 // double.
 #include "verify/falsify.hpp"
 
+#include "core/bytes.hpp"
+#include "core/distributed.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -231,6 +234,30 @@ SimResult fly(const FalsifyScenario& s, const QuadParamsTpl<T>& plant, const Con
 }
 
 /// Exact robustness per requirement of a double run at x.
+namespace {
+
+std::string point_bytes(const FalsifyPoint& p) {
+  ByteWriter w;
+  w.put(p.x).put(p.robustness).put(std::int32_t(p.status)).put(p.diverged_at).put(p.source).put(std::int64_t(p.simulation));
+  w.put(p.seconds);
+  return w.take();
+}
+
+FalsifyPoint point_from_bytes(const std::string& bytes) {
+  ByteReader r(bytes);
+  FalsifyPoint p;
+  r.get(p.x);
+  r.get(p.robustness);
+  p.status = SimStatus(r.get<std::int32_t>());
+  r.get(p.diverged_at);
+  r.get(p.source);
+  p.simulation = long(r.get<std::int64_t>());
+  r.get(p.seconds);
+  return p;
+}
+
+}  // namespace
+
 FalsifyPoint evaluate_point(const FalsifyOptions& o, const std::vector<double>& requested, const std::vector<char>& used) {
   const std::vector<double> x = flown_point(o, requested);
   const FalsifyScenario s = scenario_at(o, x);
@@ -580,20 +607,23 @@ FalsifySummary falsify(const FalsifyOptions& o) {
     screen = std::move(kept);
     sources = std::move(kept_sources);
   }
+  // The screen's points are the items of a distributed loop (one process,
+  // or the ranks of mpirun: the same points, the same bits).
   std::vector<std::optional<FalsifyPoint>> slots(screen.size());
-  std::mutex io;
-  std::size_t done = 0;
-  parallel_for(int(screen.size()), o.threads, [&](int i) {
-    if (stop() || out_of_time()) return;
-    FalsifyPoint p = evaluate_point(o, screen[std::size_t(i)], used);
-    p.source = sources[std::size_t(i)];
-    p.seconds = seconds_since(t0);
-    std::lock_guard<std::mutex> lock(io);
-    slots[std::size_t(i)] = std::move(p);
-    ++done;
-    if (o.progress && (done % 8 == 0 || done == screen.size()))
-      o.progress({"screen", long(done), seconds_since(t0), kInf});
-  });
+  distributed_for(
+      int(screen.size()), o.threads, o.interrupt,
+      [&](int i) -> std::optional<std::string> {
+        if (stop() || out_of_time()) return std::nullopt;
+        FalsifyPoint p = evaluate_point(o, screen[std::size_t(i)], used);
+        p.source = sources[std::size_t(i)];
+        p.seconds = seconds_since(t0);
+        return point_bytes(p);
+      },
+      [&](int i, const std::string& bytes) { slots[std::size_t(i)] = point_from_bytes(bytes); },
+      [&](long done) {
+        if (o.progress && (done % 8 == 0 || done == long(screen.size())))
+          o.progress({"screen", done, seconds_since(t0), kInf});
+      });
   for (auto& s : slots) {
     if (!s) break;  // an interrupted screen keeps its leading, complete part
     record(std::move(*s));

@@ -1,5 +1,8 @@
 #include "verify/montecarlo.hpp"
 
+#include "core/bytes.hpp"
+#include "core/distributed.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -55,6 +58,47 @@ std::vector<std::vector<double>> monte_carlo_points(const MonteCarloOptions& o) 
 }
 
 
+namespace {
+
+void put_metrics(ByteWriter& w, const ChannelMetrics& m) {
+  for (const std::optional<double>* v : {&m.rise_time, &m.overshoot, &m.settling_time, &m.steady_state_error, &m.rmse,
+                                         &m.control_effort, &m.chattering, &m.residual_oscillation, &m.peak_time,
+                                         &m.signed_peak_deviation})
+    w.put(*v);
+  w.put(std::int32_t(m.kind));
+}
+
+void get_metrics(ByteReader& r, ChannelMetrics& m) {
+  for (std::optional<double>* v : {&m.rise_time, &m.overshoot, &m.settling_time, &m.steady_state_error, &m.rmse,
+                                   &m.control_effort, &m.chattering, &m.residual_oscillation, &m.peak_time,
+                                   &m.signed_peak_deviation})
+    r.get(*v);
+  m.kind = ReferenceKind(r.get<std::int32_t>());
+}
+
+std::string to_bytes(const MonteCarloRun& run) {
+  ByteWriter w;
+  w.put(run.x).put(char(run.physical)).put(char(run.flown)).put(std::int32_t(run.status)).put(run.diverged_at);
+  w.put(run.robustness);
+  for (const ChannelMetrics& m : run.metrics) put_metrics(w, m);
+  return w.take();
+}
+
+MonteCarloRun run_from_bytes(const std::string& bytes) {
+  ByteReader r(bytes);
+  MonteCarloRun run;
+  r.get(run.x);
+  run.physical = r.get<char>() != 0;
+  run.flown = r.get<char>() != 0;
+  run.status = SimStatus(r.get<std::int32_t>());
+  r.get(run.diverged_at);
+  r.get(run.robustness);
+  for (ChannelMetrics& m : run.metrics) get_metrics(r, m);
+  return run;
+}
+
+}  // namespace
+
 MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
   MonteCarloSummary out;
   std::string error;
@@ -70,26 +114,41 @@ MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
   const auto stopped = [&] { return o.interrupt && o.interrupt->load(); };
   const std::vector<std::vector<double>> points = monte_carlo_points(options);
   out.runs.resize(points.size());
-  std::atomic<long> done{0};
-  parallel_for(int(points.size()), o.threads, [&](int i) {
-    MonteCarloRun& run = out.runs[std::size_t(i)];
-    run.x = flown_point(o, points[std::size_t(i)]);
-    run.robustness.assign(o.requirements.size(), 0.0);
-    run.physical = physical_point(o, run.x);
-    if (!run.physical || stopped()) return;
-    // Two double runs of the same point: the robustness (evaluate_at) and the
-    // record the metrics are measured on.
-    const FalsifyPoint p = evaluate_at(o, run.x);
-    ClosedLoopRecord rec;
-    const SimResult r = record_at(o, run.x, &rec);
-    if (r.interrupted || stopped()) return;
-    run.status = p.status;
-    run.diverged_at = p.diverged_at;
-    run.robustness = p.robustness;
-    if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step);
-    run.flown = true;
-    if (options.progress) options.progress(++done, long(points.size()));
-  });
+  // Each run is an item of the distributed loop (one process, or the ranks
+  // of mpirun: the same bits); its result travels as bytes.
+  distributed_for(
+      int(points.size()), o.threads, o.interrupt,
+      [&](int i) -> std::optional<std::string> {
+        MonteCarloRun run;
+        run.x = flown_point(o, points[std::size_t(i)]);
+        run.robustness.assign(o.requirements.size(), 0.0);
+        run.physical = physical_point(o, run.x);
+        if (run.physical && !stopped()) {
+          // Two double runs of the same point: the robustness (evaluate_at)
+          // and the record the metrics are measured on.
+          const FalsifyPoint p = evaluate_at(o, run.x);
+          ClosedLoopRecord rec;
+          const SimResult r = record_at(o, run.x, &rec);
+          if (r.interrupted || stopped()) return std::nullopt;
+          run.status = p.status;
+          run.diverged_at = p.diverged_at;
+          run.robustness = p.robustness;
+          if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step);
+          run.flown = true;
+        }
+        return to_bytes(run);
+      },
+      [&](int i, const std::string& bytes) { out.runs[std::size_t(i)] = run_from_bytes(bytes); },
+      [&](long done) {
+        if (options.progress) options.progress(done, long(points.size()));
+      });
+  // An interrupted campaign keeps the runs it flew; the others stay unflown.
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (out.runs[i].x.empty()) {
+      out.runs[i].x = flown_point(o, points[i]);
+      out.runs[i].robustness.assign(o.requirements.size(), 0.0);
+      out.runs[i].physical = physical_point(o, out.runs[i].x);
+    }
   for (const MonteCarloRun& run : out.runs) {
     out.flown += run.flown ? 1 : 0;
     out.unphysical += run.physical ? 0 : 1;

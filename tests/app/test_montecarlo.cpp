@@ -5,7 +5,9 @@
 //    Sobol points within 1/N of 0.7, with pseudo-random draws within 4σ;
 //  - runs.csv has a row per run, its robustness the closed form 0.3 − z₀;
 //  - 1 and 2 threads, and a second run, give byte-identical files;
-//  - bad input (no falsification space, --runs 0) exits 2.
+//  - bad input (no falsification space, --runs 0) exits 2;
+//  - under `mpirun -np 2` the files are byte-identical to one process's,
+//    and a rank on another job, or one that fails, fails the job naming it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -85,6 +87,50 @@ TEST(MonteCarlo, BadInputExitsTwoNamingTheProblem) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("falsification"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir + "/out/montecarlo.json"));
+}
+
+#ifdef QCD_MPIEXEC
+using qcd::testing::run_qcd_mpi;
+#endif
+
+TEST(MonteCarloMpi, TwoRanksWriteTheFilesOfOneProcess) {
+  QCD_SKIP_WITHOUT_MPI();
+#ifdef QCD_MPIEXEC
+  const std::string dir = fresh_dir("montecarlo/mpi");
+  campaign(dir + "/one", "--runs 60 --threads 2");
+  for (const std::string threads : {"1", "2"}) {
+    SCOPED_TRACE(threads);
+    const std::string out = dir + "/ranks2_threads" + threads;
+    const auto r = run_qcd_mpi(2, "montecarlo " + kCase + " --out " + out + " --no-plots --runs 60 --threads " + threads);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(slurp(dir + "/one/runs.csv"), slurp(out + "/runs.csv"));
+    EXPECT_EQ(slurp(dir + "/one/montecarlo.json"), slurp(out + "/montecarlo.json"));
+    // Rank 0 alone speaks and writes: one verdict line, no second copy.
+    EXPECT_EQ(r.output.find("runs flown"), r.output.rfind("runs flown")) << r.output;
+  }
+#endif
+}
+
+// MPMD launch: rank 1 runs another job (41 runs) — rank 0 names it, exits
+// non-zero, and writes no montecarlo.json; rank 1 with a case file it cannot
+// read (a node without the file) ends the job at once, named by MPI_Abort.
+TEST(MonteCarloMpi, ARankOnAnotherJobOrFailingFailsTheJobNamingIt) {
+  QCD_SKIP_WITHOUT_MPI();
+#ifdef QCD_MPIEXEC
+  const std::string dir = fresh_dir("montecarlo/mpi_fail");
+  const std::string job = std::string(QCD_EXE) + " montecarlo " + kCase + " --no-plots --out " + dir + "/out --runs ";
+  const std::string mpmd = qcd::testing::mpirun(1) + job + "40 : -np 1 ";
+  for (const auto& [other, says] : {std::pair<std::string, std::string>{job + "41", "rank 1 runs a different job"},
+                                    {std::string(QCD_EXE) + " montecarlo " + dir + "/absent.yaml --out " + dir + "/o --runs 40",
+                                     "rank 1"}}) {
+    SCOPED_TRACE(says);
+    std::filesystem::remove_all(dir + "/out");
+    const auto [status, output] = qcd::testing::run_shell(mpmd + other);
+    EXPECT_NE(status, 0) << output;
+    EXPECT_NE(output.find(says), std::string::npos) << output;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/out/montecarlo.json")) << output;
+  }
+#endif
 }
 
 }  // namespace

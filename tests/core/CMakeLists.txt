@@ -12,3 +12,4 @@ qcd_add_test(test_guards LABEL core SOURCES test_guards.cpp LIBS qcd::core qcd::
 qcd_add_test(test_plant_lags LABEL core SOURCES test_plant_lags.cpp LIBS qcd::core)
 qcd_add_test(test_requirements LABEL core SOURCES test_requirements.cpp LIBS qcd::core Ceres::ceres)
 qcd_add_test(test_parallel LABEL core SOURCES test_parallel.cpp LIBS qcd::core)
+qcd_add_test(test_distributed LABEL core SOURCES test_distributed.cpp LIBS qcd::core)

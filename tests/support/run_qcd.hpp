@@ -13,8 +13,9 @@ struct CommandRun {
   std::string output;  // stdout and stderr together
 };
 
-inline CommandRun run_qcd(const std::string& args) {
-  const std::string cmd = std::string(QCD_EXE) + " " + args + " 2>&1";
+/// Runs a shell command line, stdout and stderr together.
+inline CommandRun run_shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   CommandRun r{-1, {}};
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -24,5 +25,23 @@ inline CommandRun run_qcd(const std::string& args) {
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return r;
 }
+
+inline CommandRun run_qcd(const std::string& args) { return run_shell(std::string(QCD_EXE) + " " + args); }
+
+/// `mpirun -np N` with the flags CI needs (it runs as root, on a machine
+/// with fewer cores than some tests' ranks), when the build has MPI.
+#ifdef QCD_MPIEXEC
+inline std::string mpirun(int ranks) {
+  return std::string(QCD_MPIEXEC) + " --allow-run-as-root --oversubscribe -np " + std::to_string(ranks) + " ";
+}
+
+/// Runs `qcd ARGS` on `ranks` MPI processes.
+inline CommandRun run_qcd_mpi(int ranks, const std::string& args) {
+  return run_shell(mpirun(ranks) + QCD_EXE + " " + args);
+}
+#define QCD_SKIP_WITHOUT_MPI() (void)0
+#else
+#define QCD_SKIP_WITHOUT_MPI() GTEST_SKIP() << "built without MPI (-DQCD_WITH_MPI=OFF)"
+#endif
 
 }  // namespace qcd::testing

@@ -20,6 +20,7 @@
 
 #include "app/certify_case.hpp"
 #include "verify/certify.hpp"
+#include "tests/support/run_qcd.hpp"
 
 namespace {
 
@@ -283,6 +284,27 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   EXPECT_GT(j["volume_by_form"]["energy"]["violated"].get<double>(), 0.0);
   EXPECT_GE(j["falsification"]["runs"].size(), 1u + 8u + 3u);  // the centre, 2³ corners, 3 Sobol points, witnesses
   EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
+}
+
+// Under `mpirun -np 2` (the falsification's runs shared between the ranks,
+// the paving on each) certificate.json is the one-process file apart from
+// its wall clock.
+TEST(CertifyCli, TwoMpiRanksWriteTheCertificateOfOneProcess) {
+  QCD_SKIP_WITHOUT_MPI();
+#ifdef QCD_MPIEXEC
+  const fs::path dir = scratch("mpi"), file = dir / "d.yaml";
+  std::string text = small_case("{m: {relative: 0.2}, s_en: [0.1, 1.0], A_sn: [0.0, 1.0]}", kPsiGains, "[z, x]");
+  text.replace(text.find("width_limit: 0.25"), 17, "width_limit: 0.125");
+  text.replace(text.find("falsification: {points: 1, seed: 1}"), 36, "falsification: {points: 5, seed: 1}");
+  write(file, text);
+  const CommandRun one = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + (dir / "one").string());
+  ASSERT_EQ(one.status, 0) << one.output;
+  const CommandRun two = run(qcd::testing::mpirun(2) + QCD_EXE + " certify " + file.string() + " --out " + (dir / "two").string());
+  ASSERT_EQ(two.status, 0) << two.output;
+  const std::string a = read(dir / "one" / "certificate.json"), b = read(dir / "two" / "certificate.json");
+  EXPECT_GT(nlohmann::json::parse(a)["falsification"]["runs"].size(), 8u);
+  EXPECT_EQ(without_wall_seconds(a), without_wall_seconds(b));
+#endif
 }
 
 // The demo certification (scripts/demo) ends by its width limit, well inside

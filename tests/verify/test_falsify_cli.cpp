@@ -173,4 +173,20 @@ TEST(FalsifyCli, BadInputExitsTwoNamingTheProblem) {
   }
 }
 
+// Under `mpirun -np 2` the screen's points are shared between the ranks;
+// falsification.json is the one-process file apart from its wall clock.
+TEST(FalsifyCli, TwoMpiRanksWriteTheFileOfOneProcess) {
+  QCD_SKIP_WITHOUT_MPI();
+#ifdef QCD_MPIEXEC
+  const std::string dir = fresh_dir("falsify_mpi");
+  const std::string c = kSource + "/tests/verify/cases/falsify_gentle.yaml";
+  const auto one = run_qcd("falsify " + c + " --no-plots --out " + dir + "/one");
+  ASSERT_EQ(one.status, 0) << one.output;
+  const auto two = qcd::testing::run_qcd_mpi(2, "falsify " + c + " --no-plots --out " + dir + "/two");
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_EQ(without_seconds(slurp(dir + "/one/falsification.json")), without_seconds(slurp(dir + "/two/falsification.json")));
+  EXPECT_GT(json::parse(slurp(dir + "/two/falsification.json"))["simulations"].get<long>(), 10);
+#endif
+}
+
 }  // namespace
