@@ -10,7 +10,8 @@
 
 #include "app/closed_loop_case.hpp"
 #include "app/interrupt.hpp"
-#include "core/parallel.hpp"
+#include "core/distributed.hpp"
+#include "core/result_bytes.hpp"
 #include "reports/gnuplot.hpp"
 #include "core/timing.hpp"
 
@@ -106,22 +107,42 @@ LagSweep run_motor_lag_sweep(const std::vector<LagSweepGroup>& groups, const std
   std::mutex io;
   std::size_t finished = 0;
   const auto start = std::chrono::steady_clock::now();
-  parallel_for(int(jobs.size()), threads, [&](int i) {
-    if (interrupted.load()) return;
-    Job& j = jobs[std::size_t(i)];
-    Case c = with_motor_lag(*j.c, j.run.motor_lag);
-    c.sim.interrupt = &interrupted;  // Ctrl-C inside a run, not only between runs (issue 19)
-    const ClosedLoopOutcome out = run_closed_loop_case(c);
-    if (out.result.interrupted) return;  // not run (interrupted)
-    j.run.result = out.result;
-    if (out.result.status == SimStatus::ok) j.run.metrics = out.metrics;
-    j.run.done = true;
-    std::lock_guard<std::mutex> lock(io);
-    const double elapsed = seconds_since(start);
-    std::fprintf(stderr, "qcd reproduce: motor lag [%zu/%zu] %s, %s, T_m = %s: %s (%.1f s elapsed)\n", ++finished,
-                 jobs.size(), j.run.group.c_str(), j.run.controller.c_str(), ms(j.run.motor_lag).c_str(),
-                 status_text(j.run).c_str(), elapsed);
-  });
+  const bool alone = distributed_size() == 1;
+  distributed_for(
+      int(jobs.size()), threads, &interrupted,
+      [&](int i) -> std::optional<std::string> {
+        if (interrupted.load()) return std::nullopt;
+        LagSweepRun run = jobs[std::size_t(i)].run;
+        Case c = with_motor_lag(*jobs[std::size_t(i)].c, run.motor_lag);
+        c.sim.interrupt = &interrupted;  // Ctrl-C inside a run, not only between runs (issue 19)
+        const ClosedLoopOutcome out = run_closed_loop_case(c);
+        if (out.result.interrupted) return std::nullopt;  // not run (interrupted)
+        run.result = out.result;
+        if (out.result.status == SimStatus::ok) run.metrics = out.metrics;
+        run.done = true;
+        if (alone) {
+          std::lock_guard<std::mutex> lock(io);
+          std::fprintf(stderr, "qcd reproduce: motor lag [%zu/%zu] %s, %s, T_m = %s: %s (%.1f s elapsed)\n", ++finished,
+                       jobs.size(), run.group.c_str(), run.controller.c_str(), ms(run.motor_lag).c_str(),
+                       status_text(run).c_str(), seconds_since(start));
+        }
+        ByteWriter w;
+        put_result(w, run.result);
+        put_metrics(w, run.metrics);
+        return w.take();
+      },
+      [&](int i, const std::string& bytes) {
+        LagSweepRun& run = jobs[std::size_t(i)].run;
+        ByteReader r(bytes);
+        get_result(r, run.result);
+        get_metrics(r, run.metrics);
+        run.done = true;
+      },
+      [&](long done) {
+        if (!alone)
+          std::fprintf(stderr, "qcd reproduce: motor lag [%ld/%zu] runs finished on %d ranks (%.1f s elapsed)\n", done,
+                       jobs.size(), distributed_size(), seconds_since(start));
+      });
   sweep.interrupted = interrupted.load();
   for (auto& j : jobs) sweep.runs.push_back(std::move(j.run));
   return sweep;

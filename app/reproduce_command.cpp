@@ -21,7 +21,8 @@
 #include "app/commands.hpp"
 #include "app/interrupt.hpp"
 #include "app/motor_lag_sweep.hpp"
-#include "core/parallel.hpp"
+#include "core/distributed.hpp"
+#include "core/result_bytes.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "reports/closed_loop_plots.hpp"
@@ -158,39 +159,73 @@ std::optional<double> position_rmse(const Scenario* s) {
   return sum;
 }
 
+std::string scenario_bytes(const Scenario& s) {
+  ByteWriter w;
+  w.put(s.seconds);
+  put_result(w, s.result);
+  put_metrics(w, s.metrics);
+  w.put(s.signals.label).put(s.signals.t);
+  for (const auto& v : s.signals.output) w.put(v);
+  for (const auto& v : s.signals.reference) w.put(v);
+  return w.take();
+}
+
+void read_scenario(const std::string& bytes, Scenario& s) {
+  ByteReader r(bytes);
+  r.get(s.seconds);
+  get_result(r, s.result);
+  get_metrics(r, s.metrics);
+  r.get(s.signals.label);
+  r.get(s.signals.t);
+  for (auto& v : s.signals.output) r.get(v);
+  for (auto& v : s.signals.reference) r.get(v);
+  s.done = true;
+}
+
+// The scenarios are the items of a distributed loop (one process, or the
+// ranks of mpirun: the same results).
 void run_all(std::vector<Scenario>* scenarios, int threads) {
   std::mutex io;
   std::size_t finished = 0;
   const auto start = std::chrono::steady_clock::now();
-  parallel_for(int(scenarios->size()), threads, [&](int i) {
-    if (g_interrupted.load()) return;
-    Scenario& s = (*scenarios)[std::size_t(i)];
-    const auto t0 = std::chrono::steady_clock::now();
-    s.c.sim.interrupt = &g_interrupted;  // Ctrl-C inside a run, not only between runs (issue 19)
-    ClosedLoopOutcome out = run_closed_loop_case(s.c);
-    if (out.result.interrupted) return;  // not run (interrupted)
-    s.seconds = seconds_since(t0);
-    s.result = out.result;
-    s.metrics = out.metrics;
-    s.signals = run_signals(out.record, s.controller);
-    // keep the figures light: every 10th sample
-    reports::RunSignals light;
-    light.label = s.signals.label;
-    for (std::size_t k = 0; k < s.signals.t.size(); k += 10) {
-      light.t.push_back(s.signals.t[k]);
-      for (int c = 0; c < 6; ++c) {
-        light.output[c].push_back(s.signals.output[c][k]);
-        light.reference[c].push_back(s.signals.reference[c][k]);
-      }
-    }
-    s.signals = std::move(light);
-    s.done = true;
-    std::lock_guard<std::mutex> lock(io);
-    ++finished;
-    const double elapsed = seconds_since(start);
-    std::fprintf(stderr, "qcd reproduce: [%zu/%zu] %s: %s (%.2f s; %.1f s elapsed)\n", finished, scenarios->size(),
-                 s.c.name.c_str(), status_text(s).c_str(), s.seconds, elapsed);
-  });
+  const bool alone = distributed_size() == 1;
+  distributed_for(
+      int(scenarios->size()), threads, &g_interrupted,
+      [&](int i) -> std::optional<std::string> {
+        if (g_interrupted.load()) return std::nullopt;
+        Scenario s = (*scenarios)[std::size_t(i)];
+        const auto t0 = std::chrono::steady_clock::now();
+        s.c.sim.interrupt = &g_interrupted;  // Ctrl-C inside a run, not only between runs (issue 19)
+        ClosedLoopOutcome out = run_closed_loop_case(s.c);
+        if (out.result.interrupted) return std::nullopt;  // not run (interrupted)
+        s.seconds = seconds_since(t0);
+        s.result = out.result;
+        s.metrics = out.metrics;
+        const reports::RunSignals full = run_signals(out.record, s.controller);
+        // keep the figures light: every 10th sample
+        s.signals = {};
+        s.signals.label = full.label;
+        for (std::size_t k = 0; k < full.t.size(); k += 10) {
+          s.signals.t.push_back(full.t[k]);
+          for (int c = 0; c < 6; ++c) {
+            s.signals.output[c].push_back(full.output[c][k]);
+            s.signals.reference[c].push_back(full.reference[c][k]);
+          }
+        }
+        s.done = true;
+        if (alone) {
+          std::lock_guard<std::mutex> lock(io);
+          std::fprintf(stderr, "qcd reproduce: [%zu/%zu] %s: %s (%.2f s; %.1f s elapsed)\n", ++finished,
+                       scenarios->size(), s.c.name.c_str(), status_text(s).c_str(), s.seconds, seconds_since(start));
+        }
+        return scenario_bytes(s);
+      },
+      [&](int i, const std::string& bytes) { read_scenario(bytes, (*scenarios)[std::size_t(i)]); },
+      [&](long done) {
+        if (!alone)
+          std::fprintf(stderr, "qcd reproduce: [%ld/%zu] runs finished on %d ranks (%.1f s elapsed)\n", done,
+                       scenarios->size(), distributed_size(), seconds_since(start));
+      });
 }
 
 std::vector<std::string> deviations() {
@@ -325,9 +360,12 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     char buf[512];
     std::snprintf(buf, sizeof buf,
                   "%zu scenarios (cases/paper) run with the controllers, disturbances and metrics of SPEC sections 3-7, "
-                  "on %d threads in %.1f s. Every number below is what these runs measured; the seed's values are "
+                  "on %s in %.1f s. Every number below is what these runs measured; the seed's values are "
                   "from its Tables 3 and 4. Differences are ours minus the seed's.%s",
-                  scenarios.size(), threads, wall, interrupted ? " INTERRUPTED: runs marked 'not run' are missing." : "");
+                  scenarios.size(),
+                  (distributed_size() > 1 ? std::to_string(distributed_size()) + " MPI ranks × " + std::to_string(threads) + " threads"
+                                          : std::to_string(threads) + " threads").c_str(),
+                  wall, interrupted ? " INTERRUPTED: runs marked 'not run' are missing." : "");
     doc.paragraph(buf);
   }
   doc.paragraph(

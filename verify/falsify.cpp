@@ -258,14 +258,20 @@ FalsifyPoint point_from_bytes(const std::string& bytes) {
 
 }  // namespace
 
-FalsifyPoint evaluate_point(const FalsifyOptions& o, const std::vector<double>& requested, const std::vector<char>& used) {
+// `record` (may be null) also receives the run, from the same flight.
+FalsifyPoint evaluate_point(const FalsifyOptions& o, const std::vector<double>& requested, const std::vector<char>& used,
+                            ClosedLoopRecord* record = nullptr, SimResult* result = nullptr) {
   const std::vector<double> x = flown_point(o, requested);
   const FalsifyScenario s = scenario_at(o, x);
   DisturbanceModel<double> dist(s.disturbances, s.plant);
   SignalRecorder<double> rec(used, o.envelope ? &*o.envelope : nullptr);
   rec.reserve(std::size_t(s.sim.steps()) + 1);
-  const SimResult res = fly<double>(s, s.plant, s.controller, dist, s.x0,
-                                    [&](const ClosedLoopView<double>& v) { rec.add(v); });
+  if (record) record->reserve(std::size_t(s.sim.steps()) + 1);
+  const SimResult res = fly<double>(s, s.plant, s.controller, dist, s.x0, [&](const ClosedLoopView<double>& v) {
+    rec.add(v);
+    if (record) record->add(v);
+  });
+  if (result) *result = res;
   FalsifyPoint p;
   p.x = x;
   p.status = res.status;
@@ -408,6 +414,11 @@ bool jet_pass(const FalsifyOptions& o, std::size_t r, const std::vector<double>&
 
 FalsifyPoint evaluate_at(const FalsifyOptions& o, const std::vector<double>& x) {
   return evaluate_point(o, x, columns_used(o));
+}
+
+FalsifyPoint evaluate_and_record_at(const FalsifyOptions& o, const std::vector<double>& x, ClosedLoopRecord* record,
+                                    SimResult* result) {
+  return evaluate_point(o, x, columns_used(o), record, result);
 }
 
 SimResult record_at(const FalsifyOptions& o, const std::vector<double>& x, ClosedLoopRecord* record) {

@@ -168,6 +168,11 @@ FalsifyPoint evaluate_at(const FalsifyOptions& options, const std::vector<double
 /// Flies the scenario at a point in double, recording every signal.
 SimResult record_at(const FalsifyOptions& options, const std::vector<double>& x, ClosedLoopRecord* record);
 
+/// evaluate_at() and record_at() from one flight (a Monte Carlo run needs
+/// both): the same robustness and the same record, bit for bit.
+FalsifyPoint evaluate_and_record_at(const FalsifyOptions& options, const std::vector<double>& x,
+                                    ClosedLoopRecord* record, SimResult* result);
+
 /// The smooth robustness of requirement `r` at x and its gradient over the
 /// differentiable dimensions (others 0), from Jet runs (one per 8 such
 /// dimensions); *exact_value, when given, is the exact robustness of the

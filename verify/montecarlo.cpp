@@ -1,6 +1,6 @@
 #include "verify/montecarlo.hpp"
 
-#include "core/bytes.hpp"
+#include "core/result_bytes.hpp"
 #include "core/distributed.hpp"
 
 #include <chrono>
@@ -60,27 +60,11 @@ std::vector<std::vector<double>> monte_carlo_points(const MonteCarloOptions& o) 
 
 namespace {
 
-void put_metrics(ByteWriter& w, const ChannelMetrics& m) {
-  for (const std::optional<double>* v : {&m.rise_time, &m.overshoot, &m.settling_time, &m.steady_state_error, &m.rmse,
-                                         &m.control_effort, &m.chattering, &m.residual_oscillation, &m.peak_time,
-                                         &m.signed_peak_deviation})
-    w.put(*v);
-  w.put(std::int32_t(m.kind));
-}
-
-void get_metrics(ByteReader& r, ChannelMetrics& m) {
-  for (std::optional<double>* v : {&m.rise_time, &m.overshoot, &m.settling_time, &m.steady_state_error, &m.rmse,
-                                   &m.control_effort, &m.chattering, &m.residual_oscillation, &m.peak_time,
-                                   &m.signed_peak_deviation})
-    r.get(*v);
-  m.kind = ReferenceKind(r.get<std::int32_t>());
-}
-
 std::string to_bytes(const MonteCarloRun& run) {
   ByteWriter w;
   w.put(run.x).put(char(run.physical)).put(char(run.flown)).put(std::int32_t(run.status)).put(run.diverged_at);
   w.put(run.robustness);
-  for (const ChannelMetrics& m : run.metrics) put_metrics(w, m);
+  put_metrics(w, run.metrics);
   return w.take();
 }
 
@@ -93,7 +77,7 @@ MonteCarloRun run_from_bytes(const std::string& bytes) {
   run.status = SimStatus(r.get<std::int32_t>());
   r.get(run.diverged_at);
   r.get(run.robustness);
-  for (ChannelMetrics& m : run.metrics) get_metrics(r, m);
+  get_metrics(r, run.metrics);
   return run;
 }
 
@@ -124,11 +108,11 @@ MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
         run.robustness.assign(o.requirements.size(), 0.0);
         run.physical = physical_point(o, run.x);
         if (run.physical && !stopped()) {
-          // Two double runs of the same point: the robustness (evaluate_at)
-          // and the record the metrics are measured on.
-          const FalsifyPoint p = evaluate_at(o, run.x);
+          // One flight gives the robustness and the record the metrics are
+          // measured on.
           ClosedLoopRecord rec;
-          const SimResult r = record_at(o, run.x, &rec);
+          SimResult r;
+          const FalsifyPoint p = evaluate_and_record_at(o, run.x, &rec, &r);
           if (r.interrupted || stopped()) return std::nullopt;
           run.status = p.status;
           run.diverged_at = p.diverged_at;

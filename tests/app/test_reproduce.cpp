@@ -369,6 +369,16 @@ TEST(Reproduce, WritesEveryCellOfTheSeedTables) {
   const CommandRun one = run_qcd("reproduce --out " + out + "/one_thread --cases " + kPaper + " --threads 1");
   ASSERT_EQ(one.status, 0) << one.output;
   EXPECT_TRUE(slurp(out + "/reproduction/reproduction.json") == slurp(out + "/one_thread/reproduction.json"));
+#ifdef QCD_MPIEXEC
+  // And on two MPI ranks (the scenarios and the motor-lag runs shared between
+  // them): rank 0 writes the same bytes.
+  const CommandRun two = qcd::testing::run_qcd_mpi(
+      2, "reproduce --no-plots --out " + out + "/two_ranks --cases " + kPaper + " --threads 1");
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_TRUE(slurp(out + "/reproduction/reproduction.json") == slurp(out + "/two_ranks/reproduction.json"));
+  EXPECT_TRUE(slurp(out + "/reproduction/motor_lag.json") == slurp(out + "/two_ranks/motor_lag.json"));
+  EXPECT_NE(slurp(out + "/two_ranks/report.md").find("on 2 MPI ranks × 1 threads"), std::string::npos);
+#endif
 }
 
 }  // namespace

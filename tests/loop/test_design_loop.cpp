@@ -167,6 +167,13 @@ TEST(DesignLoop, SameCaseTwiceGivesTheSameFiles) {
   }
   EXPECT_EQ(without_wall_time(slurp(dir + "/a/design.json")), without_wall_time(slurp(dir + "/b/design.json")));
   EXPECT_EQ(slurp(dir + "/a/gains.yaml"), slurp(dir + "/b/gains.yaml"));
+#ifdef QCD_MPIEXEC
+  // On two MPI ranks (each round's falsification screen shared): the same files.
+  const auto two = qcd::testing::run_qcd_mpi(2, "design " + kSmall + " --out " + dir + "/ranks2");
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_EQ(without_wall_time(slurp(dir + "/a/design.json")), without_wall_time(slurp(dir + "/ranks2/design.json")));
+  EXPECT_EQ(slurp(dir + "/a/gains.yaml"), slurp(dir + "/ranks2/gains.yaml"));
+#endif
   // gains.yaml drops into a case: the designed k_z is loadable.
   EXPECT_NE(slurp(dir + "/a/gains.yaml").find("achieved"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir + "/a/certificate.json"));
