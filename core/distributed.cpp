@@ -121,6 +121,32 @@ Message receive(int source) {
   }
 }
 
+[[noreturn]] void finish_quietly();
+
+// All results from rank 0 to every rank: a small point-to-point "ready"
+// with the size (waited for by polling, so a rank does not spin while rank
+// 0 finishes its last chunk), then MPI_Bcast's tree in pieces under 1 GB —
+// log2(ranks) steps instead of rank 0 sending every rank the whole set.
+void broadcast_final(std::string* bytes) {
+  std::uint64_t size = bytes->size();
+  if (g_rank == 0) {
+    ByteWriter w;
+    w.put(size);
+    const std::string ready = w.take();
+    for (int r = 1; r < g_size; ++r) send(r, kFinal, ready);
+  } else {
+    Message m = receive(0);
+    if (m.tag == kFinish) finish_quietly();
+    if (m.tag != kFinal) throw RankFailure("distributed: unexpected message from rank 0");
+    ByteReader r(m.bytes);
+    r.get(size);
+    bytes->resize(size);
+  }
+  constexpr std::uint64_t kPiece = 1u << 30;
+  for (std::uint64_t at = 0; at < size; at += kPiece)
+    MPI_Bcast(bytes->data() + at, int(std::min(kPiece, size - at)), MPI_BYTE, 0, MPI_COMM_WORLD);
+}
+
 // A rank other than 0 whose rank 0 has ended the job (it is waiting for a
 // loop rank 0 did not enter): leaves quietly.
 [[noreturn]] void finish_quietly() {
@@ -169,9 +195,9 @@ void worker_for(int n, int threads, const std::atomic<bool>* interrupt,
     pack_items(w, b, e, slots);
     send(0, kResults, w.take());
   }
-  Message m = receive(0);
-  if (m.tag == kFinish) finish_quietly();
-  ByteReader r(m.bytes);
+  std::string final_bytes;
+  broadcast_final(&final_bytes);
+  ByteReader r(final_bytes);
   const char interrupted = r.get<char>();
   const std::string failure = r.get<std::string>();
   if (!failure.empty()) throw RankFailure(failure);
@@ -284,8 +310,8 @@ void root_for(int n, int threads, const std::atomic<bool>* interrupt,
   ByteWriter w;
   w.put(char(any_stop)).put(failure);
   if (failure.empty()) pack_items(w, 0, n, slots);
-  const std::string final_bytes = w.take();
-  for (int r = 1; r < g_size; ++r) send(r, kFinal, final_bytes);
+  std::string final_bytes = w.take();
+  broadcast_final(&final_bytes);
   if (!failure.empty()) throw RankFailure(failure);
   if (any_stop && interrupt) const_cast<std::atomic<bool>*>(interrupt)->store(true);
   for (int i = 0; i < n; ++i)
