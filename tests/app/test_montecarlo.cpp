@@ -133,5 +133,34 @@ TEST(MonteCarloMpi, ARankOnAnotherJobOrFailingFailsTheJobNamingIt) {
 #endif
 }
 
+// SIGTERM to rank 1 alone (what a node's scheduler may do): rank 1 stops
+// taking runs, rank 0 learns it at rank 1's next chunk and ends the loop on
+// both; the campaign is written with every finished run of both ranks and
+// marked partial, exit 0, within seconds.
+TEST(MonteCarloMpi, SigtermOnOneRankEndsTheJobWithThePartialCampaignMerged) {
+  QCD_SKIP_WITHOUT_MPI();
+#ifdef QCD_MPIEXEC
+  const std::string dir = fresh_dir("montecarlo/mpi_sigterm");
+  const std::string demo = std::string(QCD_SOURCE_DIR) + "/cases/falsify/paper_pfoid.yaml";
+  const std::string script =
+      qcd::testing::mpirun(2) + QCD_EXE + " montecarlo " + demo + " --runs 400 --threads 1 --no-plots --out " + dir +
+      "/out > " + dir + "/log 2>&1 & P=$!; R=; for i in $(seq 200); do sleep 0.02; "
+      "for p in $(pgrep -f '" + dir + "/out'); do tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | "
+      "grep -qx OMPI_COMM_WORLD_RANK=1 && R=$p; done; [ -n \"$R\" ] && break; done; sleep 1.5; "
+      "kill -TERM $R; wait $P; echo status=$?";
+  const auto r = qcd::testing::run_shell(script);
+  EXPECT_NE(r.output.find("status=0"), std::string::npos) << r.output << slurp(dir + "/log");
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir + "/out/montecarlo.json"));
+  EXPECT_TRUE(j["partial"].get<bool>());
+  const TextCsv t = read_text_csv(dir + "/out/runs.csv");
+  const std::size_t status = t.column_index("status");
+  long flown = 0;
+  for (const auto& row : t.rows) flown += row.fields[status] != "not_run";
+  EXPECT_GT(flown, 0);
+  EXPECT_LT(flown, 400);
+  EXPECT_NE(slurp(dir + "/out/runs.csv").find("# PARTIAL"), std::string::npos);
+#endif
+}
+
 }  // namespace
 }  // namespace qcd::app
