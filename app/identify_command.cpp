@@ -322,7 +322,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   namespace fs = std::filesystem;
   fs::create_directories(out_dir);
   std::vector<std::string> notes;
-  if (s.partial) notes.push_back("interrupted (SIGINT or SIGTERM): the results are the best iterate so far, not converged");
+  if (s.partial) notes.push_back("interrupted by the user (SIGINT or SIGTERM): the results are the best iterate so far, not converged");
   // A fitted vehicle the other commands would reject (e.g. inertias that break
   // the triangle inequality) is not written as one: the report says why.
   std::string vehicle_problem;

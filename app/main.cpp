@@ -49,7 +49,10 @@ int run(int argc, char** argv);
 int main(int argc, char** argv) {
   qcd::distributed_start(&argc, &argv, job_fingerprint(argc, argv));
   const int status = run(argc, argv);
-  if (qcd::distributed_rank() > 0 && status != 0) qcd::distributed_abort(status);
+  if (qcd::distributed_rank() > 0 && status != 0) {
+    qcd::distributed_print_error("failed with exit status " + std::to_string(status) + "; ending the job");
+    qcd::distributed_abort(status);
+  }
   qcd::distributed_stop();
   return status;
 }
@@ -215,6 +218,7 @@ int run(int argc, char** argv) {
   }
 
   if (qcd::distributed_rank() > 0) {
+    qcd::distributed_quiet();
     qcd::reports::set_figures_off(true);
     int k = 0;
     for (std::string* out : {&out_dir, &repro_out, &bound_out, &cert_out, &fals_out, &design_out, &synth_out,

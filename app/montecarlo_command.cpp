@@ -124,7 +124,7 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
         }
       text += '\n';
     }
-    if (sum.partial()) text += "# PARTIAL: interrupted (SIGINT or SIGTERM); rows with status not_run were not flown\n";
+    if (sum.partial()) text += "# PARTIAL: interrupted by the user (SIGINT or SIGTERM); rows with status not_run were not flown\n";
     write_file_atomic(out_dir + "/runs.csv", text);
   }
 

@@ -116,7 +116,7 @@ int simulate_open_loop(const Case& c, const std::string& out_dir, int every, int
     csv.add(row);
   });
   const std::string partial =
-      result.interrupted ? "interrupted (SIGINT or SIGTERM) after " + std::to_string(result.steps) + " steps" : "";
+      result.interrupted ? "interrupted by the user (SIGINT or SIGTERM) after " + std::to_string(result.steps) + " steps" : "";
   csv.finish(partial);
   nlohmann::json summary = summary_json(result, nlohmann::json::object());
   summary["plant"] = plant_description(c.vehicle);
@@ -262,7 +262,7 @@ int run_simulate(const std::string& case_path, const std::string& out_dir, bool 
   });
   const bool diverged = run.result.status == SimStatus::diverged;
   const bool interrupted = run.result.interrupted;
-  csv.finish(interrupted ? "interrupted (SIGINT or SIGTERM) at t = " + std::to_string((k - 1) * c.sim.dt_ctrl) +
+  csv.finish(interrupted ? "interrupted by the user (SIGINT or SIGTERM) at t = " + std::to_string((k - 1) * c.sim.dt_ctrl) +
                                " s; no metrics"
                          : "");
   // A diverged or interrupted run has no metrics (SPEC §10): every value null, never a number.

@@ -350,17 +350,19 @@ void distributed_start(int* argc, char*** argv, const std::string& fingerprint) 
     if (g_rank == 0) std::fprintf(stderr, "qcd: error: this MPI library does not allow MPI_THREAD_SERIALIZED\n");
     MPI_Abort(MPI_COMM_WORLD, 1);
   }
-  if (g_rank > 0) {
-    // Rank 0 speaks for the job: the other ranks' progress and files are
-    // the same and would only repeat it. Their own errors still reach the
-    // terminal, through distributed_print_error's copy of stderr.
-    g_error_fd = dup(STDERR_FILENO);
-    const int null = open("/dev/null", O_WRONLY);
-    if (null >= 0) {
-      dup2(null, STDOUT_FILENO);
-      dup2(null, STDERR_FILENO);
-      close(null);
-    }
+}
+
+void distributed_quiet() {
+  if (g_rank == 0 || g_error_fd != STDERR_FILENO) return;
+  // Rank 0 speaks for the job: the other ranks' progress and files are the
+  // same and would only repeat it. Their own errors still reach the
+  // terminal, through distributed_print_error's copy of stderr.
+  g_error_fd = dup(STDERR_FILENO);
+  const int null = open("/dev/null", O_WRONLY);
+  if (null >= 0) {
+    dup2(null, STDOUT_FILENO);
+    dup2(null, STDERR_FILENO);
+    close(null);
   }
 }
 
@@ -407,6 +409,8 @@ void distributed_for(int n, int threads, const std::atomic<bool>* interrupt,
   ++g_loop;
   local_for(n, threads, interrupt, work, accept, progress);
 }
+
+void distributed_quiet() {}
 
 void distributed_print_error(const std::string& line) {
   const std::string text = line + "\n";

@@ -33,6 +33,12 @@ void distributed_start(int* argc, char*** argv, const std::string& fingerprint);
 /// leaves instead of hanging). Idempotent; no-op without MPI.
 void distributed_stop();
 
+/// On ranks other than 0: stdout and stderr go to /dev/null from here on
+/// (rank 0 speaks for the job; errors still reach the terminal through
+/// distributed_print_error). Called once the command line is parsed, so
+/// that a rank's own usage error is seen.
+void distributed_quiet();
+
 /// Writes one line of an error to the terminal: on rank 0 its stderr, on the
 /// others (whose stderr is silenced) a copy kept at start, prefixed
 /// "qcd (rank R): ".

@@ -659,6 +659,12 @@ FalsifySummary falsify(const FalsifyOptions& o) {
     if (ipopt->Initialize() != Ipopt::Solve_Succeeded) ipopt = nullptr;
   }
   const std::size_t screened = sum.points.size();
+  // The descents to run: per requirement, from its best screen points in
+  // order (only the screen decides them).
+  struct Descent {
+    std::size_t r, from;
+  };
+  std::vector<Descent> descents;
   for (std::size_t r = 0; r < nreq && Ipopt::IsValid(ipopt); ++r) {
     std::vector<std::size_t> order(screened);
     for (std::size_t i = 0; i < screened; ++i) order[i] = i;
@@ -668,71 +674,128 @@ FalsifySummary falsify(const FalsifyOptions& o) {
     if (!order.empty() && !std::isfinite(sum.points[order[0]].robustness[r])) continue;  // already −∞
     int started = 0;
     for (std::size_t oi = 0; oi < order.size() && started < o.starts; ++oi) {
-      if (stop() || out_of_time() || out_of_runs()) break;
-      const FalsifyPoint& from = sum.points[order[oi]];
-      if (!std::isfinite(from.robustness[r])) continue;
+      if (!std::isfinite(sum.points[order[oi]].robustness[r])) continue;
       ++started;
-      const std::string stage = "descent " + o.requirements[r].name;
-      std::vector<double> base = from.x, u0(diff.size());
-      for (std::size_t j = 0; j < diff.size(); ++j) u0[j] = (base[diff[j]] - lower[diff[j]]) / (upper[diff[j]] - lower[diff[j]]);
-      auto to_x = [&](const std::vector<double>& u) {
-        std::vector<double> x = base;
-        for (std::size_t j = 0; j < diff.size(); ++j) x[diff[j]] = lower[diff[j]] + u[j] * (upper[diff[j]] - lower[diff[j]]);
-        return x;
-      };
-      // The best point this descent visited by the exact robustness of its Jet runs' values.
-      std::vector<double> best_u = u0;
-      double best_exact = from.robustness[r];
-      bool hit_minus_inf = false;
-      // Line searches on a rough robustness can ask for many trial points:
-      // a descent gets at most 3 evaluations per iteration.
-      int evaluations = 0;
-      const int max_evaluations = 3 * o.iterations;
-      auto descent_over = [&] {
-        return stop() || out_of_time() || out_of_runs() || hit_minus_inf || evaluations >= max_evaluations;
-      };
-      DescentNlp::Eval eval = [&](const std::vector<double>& u, double* f, std::vector<double>* g) {
-        if (descent_over()) return false;
-        const std::vector<double> x = to_x(u);
-        if (!physical_point(o, x)) return false;  // Ipopt steps back into the physical part
-        ++evaluations;
-        std::vector<double> grad;
-        double value = 0.0, exact = 0.0;
-        const long passes = long((diff.size() + kJetWidth - 1) / kJetWidth);
-        sum.simulations += passes;
-        sum.jet_simulations += passes;
-        // The exact robustness of the Jet run's values picks the best visited point.
-        const bool ok = smooth_robustness_at(o, r, x, &value, &grad, &exact);
-        if (!ok) {
-          // Diverged (or non-finite): the worst possible; keep it, stop this descent.
-          best_u = u;
-          best_exact = -kInf;
-          hit_minus_inf = true;
-          return false;
-        }
-        g->resize(diff.size());
-        for (std::size_t j = 0; j < diff.size(); ++j) (*g)[j] = grad[diff[j]] * (upper[diff[j]] - lower[diff[j]]);
-        *f = value;
-        if (exact < best_exact) {  // re-scored in double below
-          best_exact = exact;
-          best_u = u;
-        }
-        progress(stage);
-        return true;
-      };
-      Ipopt::SmartPtr<DescentNlp> nlp = new DescentNlp(u0, eval, [&] { return !descent_over(); });
-      ipopt->OptimizeTNLP(Ipopt::GetRawPtr(nlp));
-      ++sum.requirements[r].descents;
-      // Re-score exactly in double: the best visited point and Ipopt's final one.
-      std::vector<std::vector<double>> rescore{to_x(best_u)};
-      if (!nlp->solution().empty() && nlp->solution() != best_u) rescore.push_back(to_x(nlp->solution()));
-      for (const auto& x : rescore) {
-        if (stop() || !physical_point(o, x)) break;
-        FalsifyPoint p = evaluate_point(o, x, used);
-        p.source = stage;
-        p.seconds = seconds_since(t0);
-        record(std::move(p));
+      descents.push_back({r, order[oi]});
+    }
+  }
+  // One descent, its simulations counted from `simulations` (the budget's
+  // count when it starts): the Jet passes it used and the points it
+  // re-scored in double, not yet recorded.
+  struct DescentOutcome {
+    long jet_passes = 0;
+    std::vector<FalsifyPoint> points;
+  };
+  const auto descend = [&](const Descent& d, long simulations) {
+    DescentOutcome out;
+    const std::size_t r = d.r;
+    const FalsifyPoint& from = sum.points[d.from];
+    const auto over_budget = [&] { return simulations + out.jet_passes >= o.max_simulations; };
+    const std::string stage = "descent " + o.requirements[r].name;
+    std::vector<double> base = from.x, u0(diff.size());
+    for (std::size_t j = 0; j < diff.size(); ++j) u0[j] = (base[diff[j]] - lower[diff[j]]) / (upper[diff[j]] - lower[diff[j]]);
+    auto to_x = [&](const std::vector<double>& u) {
+      std::vector<double> x = base;
+      for (std::size_t j = 0; j < diff.size(); ++j) x[diff[j]] = lower[diff[j]] + u[j] * (upper[diff[j]] - lower[diff[j]]);
+      return x;
+    };
+    // The best point this descent visited by the exact robustness of its Jet runs' values.
+    std::vector<double> best_u = u0;
+    double best_exact = from.robustness[r];
+    bool hit_minus_inf = false;
+    // Line searches on a rough robustness can ask for many trial points:
+    // a descent gets at most 3 evaluations per iteration.
+    int evaluations = 0;
+    const int max_evaluations = 3 * o.iterations;
+    auto descent_over = [&] {
+      return stop() || out_of_time() || over_budget() || hit_minus_inf || evaluations >= max_evaluations;
+    };
+    DescentNlp::Eval eval = [&](const std::vector<double>& u, double* f, std::vector<double>* g) {
+      if (descent_over()) return false;
+      const std::vector<double> x = to_x(u);
+      if (!physical_point(o, x)) return false;  // Ipopt steps back into the physical part
+      ++evaluations;
+      std::vector<double> grad;
+      double value = 0.0, exact = 0.0;
+      out.jet_passes += long((diff.size() + kJetWidth - 1) / kJetWidth);
+      // The exact robustness of the Jet run's values picks the best visited point.
+      const bool ok = smooth_robustness_at(o, r, x, &value, &grad, &exact);
+      if (!ok) {
+        // Diverged (or non-finite): the worst possible; keep it, stop this descent.
+        best_u = u;
+        best_exact = -kInf;
+        hit_minus_inf = true;
+        return false;
       }
+      g->resize(diff.size());
+      for (std::size_t j = 0; j < diff.size(); ++j) (*g)[j] = grad[diff[j]] * (upper[diff[j]] - lower[diff[j]]);
+      *f = value;
+      if (exact < best_exact) {  // re-scored in double below
+        best_exact = exact;
+        best_u = u;
+      }
+      if (o.progress) o.progress({stage, simulations + out.jet_passes, seconds_since(t0), best_so_far()});
+      return true;
+    };
+    Ipopt::SmartPtr<DescentNlp> nlp = new DescentNlp(u0, eval, [&] { return !descent_over(); });
+    ipopt->OptimizeTNLP(Ipopt::GetRawPtr(nlp));
+    // Re-score exactly in double: the best visited point and Ipopt's final one.
+    std::vector<std::vector<double>> rescore{to_x(best_u)};
+    if (!nlp->solution().empty() && nlp->solution() != best_u) rescore.push_back(to_x(nlp->solution()));
+    for (const auto& x : rescore) {
+      if (stop() || !physical_point(o, x)) break;
+      FalsifyPoint p = evaluate_point(o, x, used);
+      p.source = stage;
+      p.seconds = seconds_since(t0);
+      out.points.push_back(std::move(p));
+    }
+    return out;
+  };
+  const auto apply = [&](const Descent& d, DescentOutcome&& out) {
+    sum.simulations += out.jet_passes;
+    sum.jet_simulations += out.jet_passes;
+    ++sum.requirements[d.r].descents;
+    for (FalsifyPoint& p : out.points) record(std::move(p));
+  };
+  // Under mpirun the descents run at once on the ranks (one Ipopt per
+  // process), each counted as if it started right after the screen. Taken
+  // in order, a descent whose budget checks could not have fired at its
+  // true start (that start plus its Jet passes below the budget) is exactly
+  // the one the sequential loop runs; one that could is run again from its
+  // true start. In one process the loop runs them in order.
+  std::vector<std::optional<DescentOutcome>> ahead(descents.size());
+  const long after_screen = sum.simulations;
+  if (distributed_size() > 1 && !descents.empty()) {
+    distributed_for(
+        int(descents.size()), 1, o.interrupt,
+        [&](int i) -> std::optional<std::string> {
+          if (stop() || out_of_time()) return std::nullopt;
+          const DescentOutcome d = descend(descents[std::size_t(i)], after_screen);
+          ByteWriter w;
+          w.put(std::int64_t(d.jet_passes)).put(std::uint64_t(d.points.size()));
+          for (const FalsifyPoint& p : d.points) w.put(point_bytes(p));
+          return w.take();
+        },
+        [&](int i, const std::string& bytes) {
+          ByteReader r(bytes);
+          DescentOutcome d;
+          d.jet_passes = long(r.get<std::int64_t>());
+          d.points.resize(r.get<std::uint64_t>());
+          for (FalsifyPoint& p : d.points) p = point_from_bytes(r.get<std::string>());
+          ahead[std::size_t(i)] = std::move(d);
+        });
+  }
+  for (std::size_t i = 0; i < descents.size(); ++i) {
+    // A requirement's next start waits for a budget left (as it always did).
+    if (stop() || out_of_time() || out_of_runs()) {
+      const std::size_t r = descents[i].r;
+      while (i + 1 < descents.size() && descents[i + 1].r == r) ++i;
+      continue;
+    }
+    if (ahead[i] && sum.simulations + ahead[i]->jet_passes < o.max_simulations) {
+      apply(descents[i], std::move(*ahead[i]));
+    } else {
+      apply(descents[i], descend(descents[i], sum.simulations));
     }
   }
   if (stop()) {

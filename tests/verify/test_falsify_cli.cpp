@@ -173,19 +173,31 @@ TEST(FalsifyCli, BadInputExitsTwoNamingTheProblem) {
   }
 }
 
-// Under `mpirun -np 2` the screen's points are shared between the ranks;
-// falsification.json is the one-process file apart from its wall clock.
+// Under `mpirun -np 2` the screen's points and the Ipopt descents are shared
+// between the ranks; falsification.json is the one-process file apart from
+// its wall clock — with a budget the descents spend (a descent that could
+// have met it is run again from its true start) and with one they do not.
 TEST(FalsifyCli, TwoMpiRanksWriteTheFileOfOneProcess) {
   QCD_SKIP_WITHOUT_MPI();
 #ifdef QCD_MPIEXEC
   const std::string dir = fresh_dir("falsify_mpi");
-  const std::string c = kSource + "/tests/verify/cases/falsify_gentle.yaml";
-  const auto one = run_qcd("falsify " + c + " --no-plots --out " + dir + "/one");
-  ASSERT_EQ(one.status, 0) << one.output;
-  const auto two = qcd::testing::run_qcd_mpi(2, "falsify " + c + " --no-plots --out " + dir + "/two");
-  ASSERT_EQ(two.status, 0) << two.output;
-  EXPECT_EQ(without_seconds(slurp(dir + "/one/falsification.json")), without_seconds(slurp(dir + "/two/falsification.json")));
-  EXPECT_GT(json::parse(slurp(dir + "/two/falsification.json"))["simulations"].get<long>(), 10);
+  for (const std::string budget : {"20", "400"}) {
+    SCOPED_TRACE(budget);
+    const std::string c = edited_copy(kSource + "/tests/verify/cases/falsify_gentle.yaml",
+                                      {{"starts: 1", "starts: 2"}, {"simulations: 20", "simulations: " + budget}},
+                                      dir + "/case" + budget + ".yaml");
+    const auto one = run_qcd("falsify " + c + " --no-plots --out " + dir + "/one" + budget);
+    ASSERT_EQ(one.status, 0) << one.output;
+    const auto two = qcd::testing::run_qcd_mpi(2, "falsify " + c + " --no-plots --out " + dir + "/two" + budget);
+    ASSERT_EQ(two.status, 0) << two.output;
+    const std::string a = slurp(dir + "/one" + budget + "/falsification.json");
+    EXPECT_EQ(without_seconds(a), without_seconds(slurp(dir + "/two" + budget + "/falsification.json")));
+    const json j = json::parse(a);
+    EXPECT_GT(j["jet_simulations"].get<long>(), 0);  // the descents ran
+    if (budget == "400") {
+      EXPECT_LT(j["simulations"].get<long>(), 400);  // and the budget did not bind
+    }
+  }
 #endif
 }
 
