@@ -73,6 +73,7 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
   o.base = fc.options;
   if (threads > 0) o.base.threads = threads;
   o.runs = runs;
+  if (fc.simulation.closed_loop) o.metrics = fc.simulation.closed_loop->metrics;  // the case's `metrics:`
   o.sampling = sampling == "random" ? verify::Sampling::random : verify::Sampling::sobol;
   std::string error;
   if (!o.is_valid(&error)) throw InputError(case_path + ": " + error);

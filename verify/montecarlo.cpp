@@ -117,7 +117,7 @@ MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
           run.status = p.status;
           run.diverged_at = p.diverged_at;
           run.robustness = p.robustness;
-          if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step);
+          if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step, options.metrics);
           run.flown = true;
         }
         return to_bytes(run);

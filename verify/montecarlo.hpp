@@ -30,7 +30,9 @@ struct MonteCarloOptions {
   FalsifyOptions base;  ///< scenario, requirements, envelope, space, seed, threads, interrupt
   long runs = 1000;
   Sampling sampling = Sampling::sobol;
-  /// Called after each run from the worker that flew it (serialised by the caller's own lock).
+  /// How each run's SPEC §7 metrics are measured (the case's `metrics:`).
+  MetricOptions metrics;
+  /// Called on rank 0 as runs finish, from one thread at a time.
   std::function<void(long done, long total)> progress;
   bool is_valid(std::string* error) const;
 };
