@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 
@@ -304,6 +305,37 @@ TEST_F(SyntheticCli, WindowWithMotorsOffOnly) {
   }
   write(dir_ + "/off.csv", out.str());
   expect_bad(identify(synthetic_case("    K_tau: {}\n"), dir_ + "/off.csv"), "no run of at least", "windows");
+}
+
+// Issue 20: the segments' runs are items of the one parallel loop, so one and
+// two threads identify the same vehicle bit for bit on the real log.
+TEST(IdentifyCli, OneOrTwoThreadsGiveTheSameIdentification) {
+  const std::string dir = scratch("threads");
+  const std::string base = slurp(kSource + "/cases/identify/crazyflie_log10_test.yaml");
+  ASSERT_NE(base.find("  threads: 2\n"), std::string::npos);
+  std::string files[2][3];
+  for (int t = 1; t <= 2; ++t) {
+    std::string text = base;
+    text.replace(text.find("  threads: 2\n"), 13, "  threads: " + std::to_string(t) + "\n");
+    std::ofstream(dir + "/case.yaml") << text;
+    const std::string out = dir + "/t" + std::to_string(t);
+    const CommandRun r = run_qcd("identify " + dir + "/case.yaml --data " + kLogCsv + " --out " + out);
+    ASSERT_EQ(r.status, 0) << r.output;
+    nlohmann::json j = nlohmann::json::parse(slurp(out + "/identification.json"));
+    const std::function<void(nlohmann::json&)> strip = [&](nlohmann::json& v) {  // wall-clock fields
+      if (v.is_object()) {
+        for (const char* key : {"seconds", "wall_seconds"}) v.erase(key);
+        for (auto& [k, x] : v.items()) strip(x);
+      } else if (v.is_array()) {
+        for (auto& x : v) strip(x);
+      }
+    };
+    strip(j);
+    files[t - 1][0] = j.dump();
+    files[t - 1][1] = slurp(out + "/vehicle.yaml");
+    files[t - 1][2] = slurp(out + "/fit.csv");
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(files[0][k], files[1][k]) << k;
 }
 
 }  // namespace

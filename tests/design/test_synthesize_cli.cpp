@@ -7,12 +7,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
 #include "app/case_file.hpp"
 #include "app/gains_file.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
 namespace {
@@ -204,4 +206,39 @@ TEST(SynthesizeCli, FitRecoversOrdersFromSimulatedTrajectoryAndGainsDropIn) {
   EXPECT_NEAR(gains[0].a, a, 1e-12);
 }
 
+// Issue 20: the scenarios' runs are items of the one parallel loop, so one
+// and two threads give the same synthesis bit for bit (two scenarios: the
+// small case and a +15 % mass twin).
+TEST(SynthesizeCli, OneOrTwoThreadsGiveTheSameGainsAndIterates) {
+  const std::string dir = qcd::testing::fresh_dir("synthesize_threads");
+  std::string base = qcd::testing::slurp(std::string(QCD_SOURCE_DIR) + "/tests/app/cases/synthesis_small.yaml");
+  base.replace(base.find("  - name: climb_and_turn\n"), 25, "  - name: climb_and_turn\n  - name: heavy\n    mass_scale: 1.15\n");
+  std::string gains[2], json_text[2];
+  for (int t = 1; t <= 2; ++t) {
+    std::string text = base;
+    text.replace(text.find("synthesis:\n"), 11, "synthesis:\n  threads: " + std::to_string(t) + "\n");
+    const std::string c = dir + "/case.yaml", out = dir + "/t" + std::to_string(t);
+    std::ofstream(c) << text;
+    const CommandRun r = run_qcd("synthesize " + c + " --out " + out);
+    ASSERT_EQ(r.status, 0) << r.output;
+    gains[t - 1] = qcd::testing::slurp(out + "/gains.yaml");
+    nlohmann::json j = nlohmann::json::parse(qcd::testing::slurp(out + "/synthesis.json"));
+    ASSERT_EQ(j["scenarios"].size(), 2u);
+    // Wall-clock fields (the run's and each iteration's) are the only timing.
+    const std::function<void(nlohmann::json&)> strip = [&](nlohmann::json& v) {
+      if (v.is_object()) {
+        v.erase("seconds");
+        for (auto& [k, x] : v.items()) strip(x);
+      } else if (v.is_array()) {
+        for (auto& x : v) strip(x);
+      }
+    };
+    strip(j);
+    json_text[t - 1] = j.dump();
+  }
+  EXPECT_EQ(gains[0], gains[1]);
+  EXPECT_EQ(json_text[0], json_text[1]);
+}
+
 }  // namespace
+
