@@ -73,7 +73,9 @@ struct RankFailure : std::runtime_error {
 /// loop stores through it).
 /// `progress` (may be null) is called on rank 0 with the number of items
 /// finished, from one thread at a time. Throws RankFailure when work threw on
-/// any rank (on every rank, with the same message).
+/// any rank (on every rank, with the same message). Not nested: an item's
+/// work must not start another distributed_for (under mpirun rank 0 would
+/// name the rank whose loop count disagrees).
 void distributed_for(int n, int threads, const std::atomic<bool>* interrupt,
                      const std::function<std::optional<std::string>(int)>& work,
                      const std::function<void(int, const std::string&)>& accept,
