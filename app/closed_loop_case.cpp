@@ -6,6 +6,7 @@
 #include "app/case_file.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
+#include "app/gains_file.hpp"
 #include "app/yaml_reader.hpp"
 #include "core/metrics_stream.hpp"
 #include "core/record_metrics.hpp"
@@ -39,7 +40,18 @@ void read_gains(const YamlReader& c, ControllerConfig<double>* cfg) {
   if (!c.has("gains")) return;  // seed Table 2
   if (c.is_scalar("gains")) {
     const std::string name = c.text("gains");
-    if (name != "seed") c.fail("gains", "'seed' (Table 2) or a mapping of channels " + std::string(kChannelList), "'" + name + "'");
+    if (name == "seed") return;
+    // A gains file written by `qcd synthesize` or `qcd design` (DIR/gains.yaml),
+    // relative to the case file.
+    std::filesystem::path file(name);
+    if (file.is_relative()) file = std::filesystem::path(c.file()).parent_path() / file;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec))
+      c.fail("gains",
+             "'seed' (Table 2), a mapping of channels " + std::string(kChannelList) +
+                 ", or a gains file (DIR/gains.yaml of qcd synthesize or qcd design, relative to the case)",
+             "'" + name + "' (no such file: " + file.string() + ")");
+    cfg->gains = read_gains_file(file.string());
     return;
   }
   const YamlReader g = c.map("gains");

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "app/gains_file.hpp"
@@ -31,6 +32,53 @@ using qcd::testing::fresh_dir;
 using qcd::testing::run_qcd;
 
 const std::string kCase = std::string(QCD_SOURCE_DIR) + "/cases/paper/t1_smc_bs_nominal_sen0p1.yaml";
+
+// Issue 17: "gains.yaml loadable by every command". The gains a synthesis
+// wrote, named by a case as `gains: out/gains.yaml` (relative to the case),
+// fly exactly as the same mapping pasted inline: byte-identical
+// trajectory.csv. A missing file and a broken one exit 2 naming the key, the
+// file and what was expected.
+TEST(Cli, AGainsFileIsLoadableByACase) {
+  const std::string dir = fresh_dir("cli_gains_file");
+  const std::string small = std::string(QCD_SOURCE_DIR) + "/tests/app/cases/synthesis_small.yaml";
+  const auto synth = run_qcd("synthesize " + small + " --out " + dir + "/synth");
+  ASSERT_EQ(synth.status, 0) << synth.output;
+  const std::string gains = qcd::testing::slurp(dir + "/synth/gains.yaml");
+  const std::string text = qcd::testing::slurp(small);
+  const std::size_t from = text.find("  gains:\n"), to = text.find("trajectory:");
+  ASSERT_NE(from, std::string::npos);
+  // The file's `gains:` mapping, indented under `controller:`.
+  std::string inline_gains;
+  std::istringstream lines(gains.substr(gains.find("\ngains:") + 1));
+  for (std::string line; std::getline(lines, line);) inline_gains += "  " + line + "\n";
+  std::ofstream(dir + "/by_file.yaml") << text.substr(0, from) + "  gains: synth/gains.yaml\n" + text.substr(to);
+  std::ofstream(dir + "/inline.yaml") << text.substr(0, from) + inline_gains + text.substr(to);
+  for (const char* c : {"by_file", "inline"}) {
+    const auto r = run_qcd("simulate " + dir + "/" + c + ".yaml --no-plots --out " + dir + "/" + c);
+    ASSERT_EQ(r.status, 0) << c << r.output;
+  }
+  EXPECT_EQ(qcd::testing::slurp(dir + "/by_file/trajectory.csv"), qcd::testing::slurp(dir + "/inline/trajectory.csv"));
+  // ... and they are not the case's own gains (the synthesis moved them).
+  const auto original = run_qcd("simulate " + small + " --no-plots --out " + dir + "/original");
+  ASSERT_EQ(original.status, 0) << original.output;
+  EXPECT_NE(qcd::testing::slurp(dir + "/by_file/trajectory.csv"), qcd::testing::slurp(dir + "/original/trajectory.csv"));
+  // Missing: the key, the path looked for, what was expected.
+  std::ofstream(dir + "/missing.yaml") << text.substr(0, from) + "  gains: nowhere/gains.yaml\n" + text.substr(to);
+  const auto missing = run_qcd("simulate " + dir + "/missing.yaml --no-plots --out " + dir + "/m");
+  EXPECT_EQ(missing.status, 2) << missing.output;
+  for (const char* says : {"gains", "nowhere/gains.yaml", "no such file", "a gains file"})
+    EXPECT_NE(missing.output.find(says), std::string::npos) << says << "\n" << missing.output;
+  // Broken: a channel lost its lambda — the gains file's own line and key.
+  std::string broken = gains;
+  broken.replace(broken.find("lambda:", broken.find("  z:")), 7, "lambada:");
+  std::ofstream(dir + "/synth/broken.yaml") << broken;
+  std::ofstream(dir + "/broken.yaml") << text.substr(0, from) + "  gains: synth/broken.yaml\n" + text.substr(to);
+  const auto bad = run_qcd("simulate " + dir + "/broken.yaml --no-plots --out " + dir + "/b");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("broken.yaml"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/m/trajectory.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/b/trajectory.csv"));
+}
 
 TEST(Cli, VersionFlagPrintsWhatTheVersionCommandPrints) {
   const auto flag = run_qcd("--version");
