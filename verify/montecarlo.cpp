@@ -60,25 +60,22 @@ std::vector<std::vector<double>> monte_carlo_points(const MonteCarloOptions& o) 
 
 namespace {
 
-std::string to_bytes(const MonteCarloRun& run) {
+// What a flown run sends back: its outcome. The point, its physicality and
+// the zero robustness of a run not flown every rank sets up itself.
+std::string flight_bytes(const MonteCarloRun& run) {
   ByteWriter w;
-  w.put(run.x).put(char(run.physical)).put(char(run.flown)).put(std::int32_t(run.status)).put(run.diverged_at);
-  w.put(run.robustness);
+  w.put(std::int32_t(run.status)).put(run.diverged_at).put(run.robustness);
   put_metrics(w, run.metrics);
   return w.take();
 }
 
-MonteCarloRun run_from_bytes(const std::string& bytes) {
+void read_flight(const std::string& bytes, MonteCarloRun* run) {
   ByteReader r(bytes);
-  MonteCarloRun run;
-  r.get(run.x);
-  run.physical = r.get<char>() != 0;
-  run.flown = r.get<char>() != 0;
-  run.status = SimStatus(r.get<std::int32_t>());
-  r.get(run.diverged_at);
-  r.get(run.robustness);
-  get_metrics(r, run.metrics);
-  return run;
+  run->status = SimStatus(r.get<std::int32_t>());
+  r.get(run->diverged_at);
+  r.get(run->robustness);
+  get_metrics(r, run->metrics);
+  run->flown = true;
 }
 
 }  // namespace
@@ -98,41 +95,38 @@ MonteCarloSummary monte_carlo(const MonteCarloOptions& options) {
   const auto stopped = [&] { return o.interrupt && o.interrupt->load(); };
   const std::vector<std::vector<double>> points = monte_carlo_points(options);
   out.runs.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    MonteCarloRun& run = out.runs[i];
+    run.x = flown_point(o, points[i]);
+    run.robustness.assign(o.requirements.size(), 0.0);
+    run.physical = physical_point(o, run.x);
+  }
   // Each run is an item of the distributed loop (one process, or the ranks
-  // of mpirun: the same bits); its result travels as bytes.
+  // of mpirun: the same bits); a flown run's outcome travels as bytes, one
+  // not flown (unphysical, or the campaign stopped first) as none.
   distributed_for(
       int(points.size()), o.threads, o.interrupt,
       [&](int i) -> std::optional<std::string> {
-        MonteCarloRun run;
-        run.x = flown_point(o, points[std::size_t(i)]);
-        run.robustness.assign(o.requirements.size(), 0.0);
-        run.physical = physical_point(o, run.x);
-        if (run.physical && !stopped()) {
-          // One flight gives the robustness and the record the metrics are
-          // measured on.
-          ClosedLoopRecord rec;
-          SimResult r;
-          const FalsifyPoint p = evaluate_and_record_at(o, run.x, &rec, &r);
-          if (r.interrupted || stopped()) return std::nullopt;
-          run.status = p.status;
-          run.diverged_at = p.diverged_at;
-          run.robustness = p.robustness;
-          if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step, options.metrics);
-          run.flown = true;
-        }
-        return to_bytes(run);
+        MonteCarloRun run = out.runs[std::size_t(i)];
+        if (!run.physical || stopped()) return std::string();
+        // One flight gives the robustness and the record the metrics are
+        // measured on.
+        ClosedLoopRecord rec;
+        SimResult r;
+        const FalsifyPoint p = evaluate_and_record_at(o, run.x, &rec, &r);
+        if (r.interrupted || stopped()) return std::nullopt;
+        run.status = p.status;
+        run.diverged_at = p.diverged_at;
+        run.robustness = p.robustness;
+        if (r.status == SimStatus::ok) run.metrics = record_metrics(rec, step, options.metrics);
+        return flight_bytes(run);
       },
-      [&](int i, const std::string& bytes) { out.runs[std::size_t(i)] = run_from_bytes(bytes); },
+      [&](int i, const std::string& bytes) {
+        if (!bytes.empty()) read_flight(bytes, &out.runs[std::size_t(i)]);
+      },
       [&](long done) {
         if (options.progress) options.progress(done, long(points.size()));
       });
-  // An interrupted campaign keeps the runs it flew; the others stay unflown.
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (out.runs[i].x.empty()) {
-      out.runs[i].x = flown_point(o, points[i]);
-      out.runs[i].robustness.assign(o.requirements.size(), 0.0);
-      out.runs[i].physical = physical_point(o, out.runs[i].x);
-    }
   for (const MonteCarloRun& run : out.runs) {
     out.flown += run.flown ? 1 : 0;
     out.unphysical += run.physical ? 0 : 1;
