@@ -48,7 +48,14 @@ std::vector<std::vector<double>> monte_carlo_points(const MonteCarloOptions& o) 
     lower.push_back(d.lower);
     upper.push_back(d.upper);
   }
-  if (o.sampling == Sampling::sobol) return sobol_points(lower, upper, int(o.runs), o.base.seed);
+  if (o.sampling == Sampling::sobol) {
+    // A space whose every dimension is fixed has one point: the campaign
+    // flies it `runs` times (sobol_points draws over the free dimensions
+    // only, and there are none).
+    std::vector<std::vector<double>> points = sobol_points(lower, upper, int(o.runs), o.base.seed);
+    if (points.empty()) points.assign(std::size_t(o.runs), lower);
+    return points;
+  }
   std::mt19937_64 rng(o.base.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<std::vector<double>> points(std::size_t(o.runs), std::vector<double>(lower.size()));

@@ -76,6 +76,44 @@ TEST(MonteCarlo, OneOrTwoThreadsAndTwoRunsGiveTheSameFiles) {
   EXPECT_EQ(a, b);
 }
 
+// A space of one fixed point (s_en = 0.1, the case's own): every run is the
+// case as `qcd simulate` flies it — the same SPEC §7 metrics (measured with
+// the case's metric options: on a step the attitude band is 2 % of the
+// largest translational step) and the same robustness, bit for bit.
+TEST(MonteCarlo, AFixedPointFliesAsSimulateFliesIt) {
+  const std::string dir = fresh_dir("montecarlo/fixed_point");
+  const std::string c = qcd::testing::edited_copy(std::string(QCD_SOURCE_DIR) + "/cases/falsify/paper_pfoid.yaml",
+                                                  {{"    m: {relative: 0.2}\n    T_m: [0, 0.03]\n    s_en: [0, 0.3]\n",
+                                                    "    s_en: [0.1, 0.1]\n"}},
+                                                  dir + "/case.yaml");
+  const auto mc = run_qcd("montecarlo " + c + " --runs 2 --no-plots --out " + dir + "/mc");
+  ASSERT_EQ(mc.status, 0) << mc.output;
+  const auto sim = run_qcd("simulate " + c + " --no-plots --out " + dir + "/sim");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir + "/sim/summary.json"));
+  const TextCsv t = read_text_csv(dir + "/mc/runs.csv");
+  ASSERT_EQ(t.rows.size(), 2u);
+  int compared = 0;
+  for (const auto& row : t.rows) {
+    EXPECT_EQ(std::stod(row.fields[t.column_index("s_en")]), 0.1);
+    for (const auto& [channel, metrics] : summary["metrics"].items())
+      for (const char* metric : {"rmse", "overshoot", "settling_time", "rise_time", "steady_state_error"}) {
+        SCOPED_TRACE(channel + "_" + metric);
+        const std::string cell = row.fields[t.column_index(channel + "_" + metric)];
+        if (metrics[metric].is_null()) {
+          EXPECT_EQ(cell, "");
+        } else {
+          EXPECT_EQ(std::stod(cell), metrics[metric].get<double>());
+          ++compared;
+        }
+      }
+    for (const auto& [name, q] : summary["requirements"].items())
+      EXPECT_EQ(std::stod(row.fields[t.column_index(name + "_robustness")]), q["robustness"].get<double>()) << name;
+  }
+  EXPECT_GT(compared, 40);
+  EXPECT_EQ(summary["metrics"]["psi"]["settling_time"].get<double>(), 0.0);  // the 2 %-of-1 m band, not psi's own peak
+}
+
 TEST(MonteCarlo, BadInputExitsTwoNamingTheProblem) {
   const std::string dir = fresh_dir("montecarlo/bad");
   const auto zero = run_qcd("montecarlo " + kCase + " --out " + dir + "/zero --runs 0");
