@@ -74,6 +74,16 @@ std::string scratch_out() {
   return dir;
 }
 
+// A command that reads a case file and writes an output directory: its
+// positional `case` (must exist) and its required `--out`.
+CLI::App* case_command(CLI::App& app, const std::string& name, const std::string& what, const std::string& case_help,
+                       std::string* case_path, std::string* out) {
+  CLI::App* c = app.add_subcommand(name, what);
+  c->add_option("case", *case_path, case_help)->required()->check(CLI::ExistingFile);
+  c->add_option("--out", *out, "output directory")->required();
+  return c;
+}
+
 int run(int argc, char** argv) {
   using namespace qcd::app;
   CLI::App app{"qcd: design and certify robust quadcopter flight controllers"};
@@ -84,9 +94,8 @@ int run(int argc, char** argv) {
   app.set_version_flag("--version", [] { return version_text(); }, "print the version and exit");
 
   std::string case_path, out_dir;
-  auto* simulate = app.add_subcommand("simulate", "simulate a case: DIR/trajectory.csv, DIR/summary.json");
-  simulate->add_option("case", case_path, "case file (YAML)")->required()->check(CLI::ExistingFile);
-  simulate->add_option("--out", out_dir, "output directory")->required();
+  auto* simulate = case_command(app, "simulate", "simulate a case: DIR/trajectory.csv, DIR/summary.json", "case file (YAML)",
+                                &case_path, &out_dir);
   bool no_plots = false;
   simulate->add_flag("--no-plots", no_plots, "skip the gnuplot SVG plots of closed-loop runs");
   int sim_every = 1;
@@ -108,64 +117,48 @@ int run(int argc, char** argv) {
   reproduce->add_flag("--no-plots", repro_no_plots, "skip the comparison figures");
 
   std::string bound_case, bound_out;
-  auto* bound = app.add_subcommand("bound", "bracket the worst-case lumped disturbance d+ per channel: DIR/bounds.json");
-  bound->add_option("case", bound_case, "case file (YAML) with a 'bound' section")->required()->check(CLI::ExistingFile);
-  bound->add_option("--out", bound_out, "output directory")->required();
+  auto* bound = case_command(app, "bound", "bracket the worst-case lumped disturbance d+ per channel: DIR/bounds.json",
+                             "case file (YAML) with a 'bound' section", &bound_case, &bound_out);
 
   std::string cert_case, cert_out;
-  auto* certify = app.add_subcommand("certify", "pave a parameter box with the stability inequalities of SPEC 8: DIR/certificate.json, DIR/index.html");
-  certify->add_option("case", cert_case, "case file (YAML) with 'controller', 'bound' and 'certify' sections")->required()->check(CLI::ExistingFile);
-  certify->add_option("--out", cert_out, "output directory")->required();
+  auto* certify = case_command(app, "certify",
+                               "pave a parameter box with the stability inequalities of SPEC 8: DIR/certificate.json, DIR/index.html",
+                               "case file (YAML) with 'controller', 'bound' and 'certify' sections", &cert_case, &cert_out);
 
   std::string fals_case, fals_out;
   bool fals_no_plots = false;
-  auto* falsify = app.add_subcommand(
-      "falsify", "search the case's uncertainty for the worst robustness of its requirements (SPEC 11): DIR/falsification.json");
-  falsify->add_option("case", fals_case, "case file (YAML) with 'controller', 'requirements' and 'falsification'")
-      ->required()
-      ->check(CLI::ExistingFile);
-  falsify->add_option("--out", fals_out, "output directory")->required();
+  auto* falsify = case_command(
+      app, "falsify", "search the case's uncertainty for the worst robustness of its requirements (SPEC 11): DIR/falsification.json",
+      "case file (YAML) with 'controller', 'requirements' and 'falsification'", &fals_case, &fals_out);
   falsify->add_flag("--no-plots", fals_no_plots, "skip the SVG figures");
 
   std::string design_case, design_out;
-  auto* design = app.add_subcommand(
-      "design", "the certified design loop of SPEC 12: gains certified over the box and falsification-clean: "
-                "DIR/design.json, DIR/gains.yaml");
-  design->add_option("case", design_case, "case file (YAML) with 'bound', 'certify', 'scenarios' and 'synthesis'")
-      ->required()
-      ->check(CLI::ExistingFile);
-  design->add_option("--out", design_out, "output directory")->required();
+  auto* design = case_command(app, "design",
+                              "the certified design loop of SPEC 12: gains certified over the box and falsification-clean: "
+                              "DIR/design.json, DIR/gains.yaml",
+                              "case file (YAML) with 'bound', 'certify', 'scenarios' and 'synthesis'", &design_case, &design_out);
 
   std::string synth_case, synth_out, synth_fit;
-  auto* synthesize = app.add_subcommand(
-      "synthesize", "optimise controller gains (and fractional orders) over the case's scenarios: DIR/gains.yaml, DIR/report.md");
-  synthesize->add_option("case", synth_case, "case file (YAML) with 'scenarios' and a 'synthesis' (or 'fit') section")
-      ->required()
-      ->check(CLI::ExistingFile);
-  synthesize->add_option("--out", synth_out, "output directory")->required();
+  auto* synthesize = case_command(
+      app, "synthesize", "optimise controller gains (and fractional orders) over the case's scenarios: DIR/gains.yaml, DIR/report.md",
+      "case file (YAML) with 'scenarios' and a 'synthesis' (or 'fit') section", &synth_case, &synth_out);
   synthesize->add_option("--fit", synth_fit, "fit gains and orders to this recorded response (CSV: t, states, x_ref, y_ref, z_ref)")
       ->check(CLI::ExistingFile);
 
   std::string ident_case, ident_data, ident_out;
-  auto* identify = app.add_subcommand(
-      "identify", "identify vehicle parameters from a flight log: DIR/identification.json, DIR/report.md, DIR/vehicle.yaml");
-  identify->add_option("case", ident_case, "case file (YAML) with an 'identification' section")
-      ->required()
-      ->check(CLI::ExistingFile);
+  auto* identify = case_command(
+      app, "identify", "identify vehicle parameters from a flight log: DIR/identification.json, DIR/report.md, DIR/vehicle.yaml",
+      "case file (YAML) with an 'identification' section", &ident_case, &ident_out);
   identify->add_option("--data", ident_data, "flight log (CSV)")->required()->check(CLI::ExistingFile);
-  identify->add_option("--out", ident_out, "output directory")->required();
 
   std::string mc_case, mc_out, mc_sampling = "sobol";
   long mc_runs = 1000;
   int mc_threads = 0;
   bool mc_no_plots = false;
-  auto* montecarlo = app.add_subcommand(
-      "montecarlo", "fly runs drawn from the case's falsification space: DIR/runs.csv, DIR/montecarlo.json (failure "
-                    "probabilities with Clopper-Pearson intervals), DIR/index.html");
-  montecarlo->add_option("case", mc_case, "case file (YAML) with 'controller', 'requirements' and 'falsification.space'")
-      ->required()
-      ->check(CLI::ExistingFile);
-  montecarlo->add_option("--out", mc_out, "output directory")->required();
+  auto* montecarlo = case_command(app, "montecarlo",
+                                  "fly runs drawn from the case's falsification space: DIR/runs.csv, DIR/montecarlo.json "
+                                  "(failure probabilities with Clopper-Pearson intervals), DIR/index.html",
+                                  "case file (YAML) with 'controller', 'requirements' and 'falsification.space'", &mc_case, &mc_out);
   montecarlo->add_option("--runs", mc_runs, "number of runs (default 1000)")->check(CLI::Range(1L, 10000000L));
   montecarlo->add_option("--sampling", mc_sampling, "sobol (default) or random")->check(CLI::IsMember({"sobol", "random"}));
   montecarlo->add_option("--threads", mc_threads, "threads (default: the case's falsification.threads)")->check(CLI::Range(1, 64));
