@@ -26,21 +26,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandRun {
-  int status;
-  std::string output;
-};
-
-CommandRun run(const std::string& cmd) {
-  CommandRun r{-1, {}};
-  FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, pipe)) r.output += buf;
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using qcd::testing::CommandRun;
+const auto& run = qcd::testing::run_shell;
 
 fs::path scratch(const std::string& name) {
   const auto dir = fs::path(QCD_BINARY_DIR) / "test_scratch" / ("certify_" + name);
