@@ -121,7 +121,13 @@ Message receive(int source) {
   }
 }
 
-[[noreturn]] void finish_quietly();
+// A rank other than 0 whose rank 0 has ended the job (it is waiting for a
+// loop rank 0 did not enter): leaves quietly.
+[[noreturn]] void finish_quietly() {
+  MPI_Finalize();
+  g_stopped = true;
+  std::exit(0);
+}
 
 // All results from rank 0 to every rank: a small point-to-point "ready"
 // with the size (waited for by polling, so a rank does not spin while rank
@@ -147,13 +153,6 @@ void broadcast_final(std::string* bytes) {
     MPI_Bcast(bytes->data() + at, int(std::min(kPiece, size - at)), MPI_BYTE, 0, MPI_COMM_WORLD);
 }
 
-// A rank other than 0 whose rank 0 has ended the job (it is waiting for a
-// loop rank 0 did not enter): leaves quietly.
-[[noreturn]] void finish_quietly() {
-  MPI_Finalize();
-  g_stopped = true;
-  std::exit(0);
-}
 
 void pack_items(ByteWriter& w, int b, int e, const std::vector<std::optional<std::string>>& slots) {
   w.put(std::int32_t(b)).put(std::int32_t(e));
