@@ -60,7 +60,8 @@ int run_fracop(double order, const std::string& kind, const std::string& method,
 /// `qcd identify CASE.yaml --data LOG.csv --out DIR` (issue 6): parameter identification
 /// from a flight log; writes DIR/identification.json (SPEC §10), DIR/report.md,
 /// DIR/index.html, DIR/fit.csv and DIR/vehicle.yaml. Ctrl-C keeps the best iterate ("partial").
-int run_identify(const std::string& case_path, const std::string& data_path, const std::string& out_dir);
+int run_identify(const std::string& case_path, const std::string& data_path, const std::vector<std::string>& validate,
+                 const std::string& out_dir);
 
 /// The version string printed by `qcd version`.
 std::string version_text();

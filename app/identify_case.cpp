@@ -121,9 +121,9 @@ std::vector<FreeParameter> read_free_list(const YamlReader& s, const QuadParams&
   return out;
 }
 
-std::vector<std::pair<double, double>> read_windows(const YamlReader& s) {
+/// The list at `windows` of s.
+std::vector<std::pair<double, double>> read_window_list(const YamlReader& s) {
   std::vector<std::pair<double, double>> out;
-  if (!s.has("windows")) return out;
   const YAML::Node list = s.node("windows");
   const std::string expected = "a list of [t0, t1] pairs (s, log time base) with t0 < t1";
   if (!list.IsSequence() || list.size() == 0) s.fail("windows", expected, "another kind of value");
@@ -144,6 +144,11 @@ std::vector<std::pair<double, double>> read_windows(const YamlReader& s) {
   return out;
 }
 
+std::vector<std::pair<double, double>> read_windows(const YamlReader& s) {
+  if (!s.has("windows")) return {};
+  return read_window_list(s);
+}
+
 std::vector<ReferenceCurve> read_reference_curves(const YamlReader& s) {
   std::vector<ReferenceCurve> out;
   if (!s.has("reference_curves")) return out;
@@ -155,6 +160,95 @@ std::vector<ReferenceCurve> read_reference_curves(const YamlReader& s) {
   }
   m.finish();
   return out;
+}
+
+std::string resolve_file(const YamlReader& r, const std::string& key, const std::string& case_path) {
+  const std::string f = r.text(key);
+  const std::filesystem::path p(f);
+  return p.is_absolute() ? f : (std::filesystem::path(case_path).parent_path() / p).lexically_normal().string();
+}
+
+void read_logs(const YamlReader& s, IdentifyCase* c) {
+  if (s.has("windows"))
+    s.fail("windows", "no top-level windows when the logs are listed (each entry of 'logs' has its own)", "both");
+  const YAML::Node list = s.node("logs");
+  if (!list.IsSequence() || list.size() == 0) s.fail("logs", "a list of logs, each {name, file, windows, free}", "another kind of value");
+  const std::size_t shared = c->options.free.size();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const YamlReader e = s.item("logs", i);
+    LogSpec l;
+    l.name = e.text("name");
+    for (const auto& other : c->logs)
+      if (other.name == l.name) e.fail("name", "a name no other log has", "'" + l.name + "' twice");
+    l.file = resolve_file(e, "file", c->path);
+    if (e.has("windows")) l.windows = read_window_list(e);
+    if (e.has("free")) {
+      // The log's own nuisance terms (model terms only).
+      for (auto& f : read_free_list(e, c->options.vehicle, c->options.terms)) {
+        if (!design::is_model_term(f.id))
+          e.fail("free", "model terms only (tau_bx, tau_by, tau_bz, delay, thrust_scale): the vehicle parameters are shared",
+                 "'" + std::string(param_name(f.id)) + "'");
+        for (std::size_t k = 0; k < shared; ++k)
+          if (c->options.free[k].id == f.id)
+            e.fail("free", "a term not also freed shared under identification.free", "'" + std::string(param_name(f.id)) + "'");
+        f.log = int(i);
+        c->options.free.push_back(f);
+      }
+    }
+    e.finish();
+    c->logs.push_back(l);
+  }
+}
+
+void read_validation(const YamlReader& s, IdentifyCase* c) {
+  const YamlReader v = s.map("validation");
+  c->validation_horizon = v.positive_number("horizon", c->validation_horizon);
+  if (v.has("reference")) {
+    c->reference_vehicle = read_vehicle(v, "reference");
+    c->reference_name = c->reference_vehicle.name.empty() ? "reference" : c->reference_vehicle.name;
+    if (c->reference_vehicle.actuator.kind != ActuatorKind::command)
+      v.fail("reference", "a vehicle with actuator kind 'command'",
+             "actuator kind '" + std::string(to_string(c->reference_vehicle.actuator.kind)) + "'");
+  }
+  if (v.has("logs")) {
+    const YAML::Node list = v.node("logs");
+    if (!list.IsSequence() || list.size() == 0)
+      v.fail("logs", "a list of held-out data, each {log: NAME, windows} or {name, file, windows}", "another kind of value");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const YamlReader e = v.item("logs", i);
+      ValidationSpec spec;
+      if (e.has("log")) {
+        spec.name = e.text("log");
+        for (std::size_t k = 0; k < c->logs.size(); ++k)
+          if (c->logs[k].name == spec.name) spec.fitted_log = int(k);
+        if (spec.fitted_log < 0) {
+          std::string names;
+          for (const auto& l : c->logs) names += (names.empty() ? "" : ", ") + l.name;
+          e.fail("log", "the name of a log under identification.logs (" + (names.empty() ? "none listed" : names) + ")",
+                 "'" + spec.name + "'");
+        }
+        spec.file = e.has("file") ? resolve_file(e, "file", c->path) : c->logs[std::size_t(spec.fitted_log)].file;
+      } else {
+        spec.name = e.text("name", "validation " + std::to_string(i + 1));
+        spec.file = resolve_file(e, "file", c->path);
+      }
+      if (e.has("windows")) spec.windows = read_window_list(e);
+      if (spec.fitted_log >= 0) {
+        // Held out means not fitted: no overlap with the log's fitted windows.
+        const auto& fitted = c->logs[std::size_t(spec.fitted_log)].windows;
+        for (const auto& [a, b] : spec.windows)
+          for (const auto& [fa, fb] : fitted)
+            if (a < fb && fa < b)
+              e.fail("windows", "windows not fitted (held out): disjoint from " + spec.name + "'s fitted windows",
+                     "[" + exact_text(a) + ", " + exact_text(b) + "] overlaps [" + exact_text(fa) + ", " + exact_text(fb) + "]");
+        if (spec.windows.empty() && !fitted.empty())
+          e.fail("windows", "the held-out windows of " + spec.name + " (the whole log overlaps its fitted windows)", "none");
+      }
+      e.finish();
+      c->validation.push_back(spec);
+    }
+  }
+  v.finish();
 }
 
 }  // namespace
@@ -225,6 +319,8 @@ IdentifyCase load_identify_case(const std::string& path) {
     nz.finish();
   }
   o.free = read_free_list(s, o.vehicle, o.terms);
+  if (s.has("logs")) read_logs(s, &c);
+  if (s.has("validation")) read_validation(s, &c);
   c.reference_curves = read_reference_curves(s);
   s.finish();
   root.finish();
@@ -277,6 +373,17 @@ void check_windows(const IdentifyCase& c, const design::FlightLog& log, const st
       throw InputError(s.where("windows") + ": window " + std::to_string(i + 1) + " [" + std::to_string(a) + ", " +
                        std::to_string(b) + "] s lies outside the log " + csv_path + ", which spans [" +
                        std::to_string(log.t.front()) + ", " + std::to_string(log.t.back()) + "] s");
+  }
+}
+
+void check_windows(const std::string& where, const std::vector<std::pair<double, double>>& windows,
+                   const design::FlightLog& log, const std::string& csv_path) {
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const auto [a, b] = windows[i];
+    if (b <= log.t.front() || a >= log.t.back())
+      throw InputError(where + ": window " + std::to_string(i + 1) + " [" + exact_text(a) + ", " + exact_text(b) +
+                       "] s lies outside the log " + csv_path + ", which spans [" + exact_text(log.t.front()) + ", " +
+                       exact_text(log.t.back()) + "] s");
   }
 }
 

@@ -29,11 +29,31 @@ struct ReferenceCurve {
   double c0 = 0.0, c1 = 0.0, c2 = 0.0;
 };
 
+/// One flight of a joint identification (`identification.logs`).
+struct LogSpec {
+  std::string name;  ///< names its nuisance terms ("tau_bx[log10]")
+  std::string file;  ///< resolved against the case's folder
+  std::vector<std::pair<double, double>> windows;  ///< empty: all of it
+};
+
+/// Held-out data to predict (`identification.validation`, or --validate).
+struct ValidationSpec {
+  std::string name;  ///< a fitted log's name (its nuisance terms apply) or a new one
+  std::string file;
+  std::vector<std::pair<double, double>> windows;  ///< empty: all of it
+  int fitted_log = -1;  ///< index in IdentifyCase::logs when it names one
+};
+
 struct IdentifyCase {
   std::string path, name, description;
   LogColumns columns;
   design::IdentificationOptions options;  ///< vehicle, free parameters, windows, solver settings
   std::vector<ReferenceCurve> reference_curves;
+  std::vector<LogSpec> logs;              ///< empty: one log, given by --data (windows in options)
+  std::vector<ValidationSpec> validation;
+  double validation_horizon = 0.05;       ///< s, open-loop prediction horizon
+  std::string reference_name;             ///< the reference set to predict with (empty: none)
+  QuadParams reference_vehicle;
 };
 
 /// Loads and validates a case (top-level keys: name, description, vehicle,
@@ -48,5 +68,8 @@ design::FlightLog read_flight_log(const std::string& csv_path, const LogColumns&
 /// Checks the case's windows against the log: each must overlap the logged
 /// time span (InputError naming the window otherwise).
 void check_windows(const IdentifyCase& c, const design::FlightLog& log, const std::string& csv_path);
+/// The same for a list of windows under `key` of the identification section.
+void check_windows(const std::string& where, const std::vector<std::pair<double, double>>& windows,
+                   const design::FlightLog& log, const std::string& csv_path);
 
 }  // namespace qcd::app

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -34,7 +35,7 @@ std::string fmt(double v, const char* f = "%.6g") {
 }
 
 nlohmann::json identification_json(const IdentifyCase& c, const design::IdentificationSummary& s,
-                                   const std::string& data_path) {
+                                   const std::vector<std::string>& data_paths) {
   nlohmann::json j;
   // SPEC §10 fields.
   nlohmann::json params = nlohmann::json::object();
@@ -64,10 +65,29 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   j["residual_variance"] = s.residual_variance;
   j["covariance"] = s.covariance_message;
   j["case"] = c.path;
-  j["data"] = data_path;
+  j["data"] = data_paths.size() == 1 ? nlohmann::json(data_paths[0]) : nlohmann::json(data_paths);
   nlohmann::json windows = nlohmann::json::array();
-  for (const auto& [a, b] : c.options.windows) windows.push_back({a, b});
+  for (std::size_t w = 0; w < s.windows.size(); ++w) {
+    nlohmann::json x = nlohmann::json::array({s.windows[w].first, s.windows[w].second});
+    windows.push_back(x);
+  }
   j["windows"] = windows;
+  if (s.log_names.size() > 1 || !c.logs.empty()) {
+    nlohmann::json logs = nlohmann::json::array();
+    for (std::size_t l = 0; l < s.log_names.size(); ++l) {
+      nlohmann::json w = nlohmann::json::array();
+      for (std::size_t k = 0; k < s.windows.size(); ++k)
+        if (s.log_of_window[k] == int(l)) w.push_back({s.windows[k].first, s.windows[k].second});
+      const auto& t = s.fitted_terms_of_log[l];
+      logs.push_back({{"name", s.log_names[l]},
+                      {"file", data_paths[l]},
+                      {"windows", w},
+                      {"model_terms",
+                       {{"torque_bias", {t.torque_bias(0), t.torque_bias(1), t.torque_bias(2)}}, {"delay", t.delay},
+                        {"thrust_scale", t.thrust_scale}}}});
+    }
+    j["logs"] = logs;
+  }
   nlohmann::json un = nlohmann::json::array();
   for (const auto& u : s.unidentifiable) {
     nlohmann::json x;
@@ -87,7 +107,8 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   j["signals"] = sig;
   j["hover_command"] = number_or_null(design::hover_command(s.fitted));
   j["model_terms"] = {{"torque_bias", {s.fitted_terms.torque_bias(0), s.fitted_terms.torque_bias(1), s.fitted_terms.torque_bias(2)}},
-                      {"delay", s.fitted_terms.delay}};
+                      {"delay", s.fitted_terms.delay},
+                      {"thrust_scale", s.fitted_terms.thrust_scale}};
   j["noise_method"] = s.noise_method;
   return j;
 }
@@ -125,20 +146,21 @@ struct PlotFile {
 };
 
 /// Measured vs predicted plots, one set per window (gnuplot SVG via reports/).
-std::vector<PlotFile> make_plots(const IdentifyCase& c, const design::IdentificationSummary& s, const std::string& dir,
+std::vector<PlotFile> make_plots(const design::IdentificationSummary& s, const std::string& dir,
                                  std::vector<std::string>* notes) {
   std::vector<PlotFile> out;
   if (!reports::gnuplot_available()) {
     notes->push_back("gnuplot not found: plots skipped");
     return out;
   }
-  const int nwin = std::max<int>(1, int(c.options.windows.size()));
+  const int nwin = std::max<int>(1, int(s.windows.size()));
   const char* names[4] = {"gyro_x", "gyro_y", "gyro_z", "specific_force_z"};
   const char* labels[4] = {"p (rad/s)", "q (rad/s)", "r (rad/s)", "specific force z (m/s^2)"};
   for (int w = 0; w < nwin; ++w) {
     for (int sig = 0; sig < 4; ++sig) {
       reports::Plot plot;
       plot.title = std::string(names[sig]) + ": measured vs predicted, window " + std::to_string(w + 1);
+      if (s.log_names.size() > 1) plot.title += " (" + s.log_names[std::size_t(s.log_of_window[std::size_t(w)])] + ")";
       plot.xlabel = "t (s)";
       plot.ylabel = labels[sig];
       plot.width = 1000;
@@ -170,8 +192,9 @@ std::vector<PlotFile> make_plots(const IdentifyCase& c, const design::Identifica
 }
 
 reports::Document make_report(const IdentifyCase& c, const design::IdentificationSummary& s, const design::FlightLog& log,
-                              const std::string& data_path, const std::vector<PlotFile>& plots,
-                              const std::vector<std::string>& notes) {
+                              const std::string& data_text, const std::vector<PlotFile>& plots,
+                              const std::vector<design::ValidationResult>& validation,
+                              const std::vector<PlotFile>& validation_plots, const std::vector<std::string>& notes) {
   using reports::Document;
   Document d("Identification: " + c.name);
   {
@@ -195,8 +218,7 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   d.bullets({"case: " + c.path,
              "plant (SPEC section 2): the rigid-body model with `command` rotors whose normalised command passes the "
              "motor lag T_m (thrust lagged, Omega-bar from the lagged speeds); T_m is a fitted or held parameter",
-             "data: " + data_path + " (" + std::to_string(log.size()) + " samples, " +
-                                    fmt(log.t.front()) + " to " + fmt(log.t.back()) + " s)",
+             "data: " + data_text,
              "segments: " + std::to_string(s.segments.size()) + " of about " + fmt(c.options.segment_length) +
                  " s, cut at steps > " + fmt(c.options.gap_factor) + " x median step (" + fmt(s.median_step * 1e3) +
                  " ms) and where all motors are off",
@@ -275,6 +297,21 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
                 fmt(1e3 * s.fitted_terms.delay, "%.4g") + " ms. Whitening levels: " + s.noise_method + ".");
   }
 
+  if (!validation.empty()) {
+    d.heading(1, "Prediction on data not fitted");
+    d.paragraph("Open-loop prediction over short horizons of held-out data: each horizon starts from the measured body "
+                "rates (and the set's own lagged commands) and is integrated over the logged commands; 'hold' keeps "
+                "each horizon's first sample. RMS over every sample after a horizon's first. The reference set is "
+                "flown without the fitted torque bias and delay; the fitted set with the fitted shared terms and, on "
+                "a fitted log's held-out windows, that log's own.");
+    std::vector<std::vector<std::string>> vr;
+    for (const auto& v : validation)
+      for (const auto& e : v.errors)
+        vr.push_back({v.name, std::to_string(v.horizons) + " x " + fmt(1e3 * v.horizon, "%.0f") + " ms", e.name,
+                      fmt(e.rms(0), "%.4g"), fmt(e.rms(1), "%.4g"), fmt(e.rms(2), "%.4g"), fmt(e.rms(3), "%.4g")});
+    d.table({"data", "horizons", "set", "RMS p (rad/s)", "RMS q (rad/s)", "RMS r (rad/s)", "RMS sf z (m/s^2)"}, vr);
+    for (const auto& p : validation_plots) d.image(p.file, p.caption);
+  }
   if (!plots.empty()) {
     d.heading(1, "Measured and predicted signals");
     for (const auto& p : plots) d.image(p.file, p.caption);
@@ -291,27 +328,132 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
 
 }  // namespace
 
-int run_identify(const std::string& case_path, const std::string& data_path, const std::string& out_dir) {
+namespace {
+
+/// Predicted vs measured body rates of a validation run: its first second, the axis it excites most.
+std::vector<PlotFile> validation_plots(const std::vector<design::ValidationResult>& results, const std::string& dir,
+                                       std::vector<std::string>* notes) {
+  std::vector<PlotFile> out;
+  if (!reports::gnuplot_available()) return out;
+  const char* axis_name[3] = {"p", "q", "r"};
+  for (std::size_t v = 0; v < results.size(); ++v) {
+    const auto& r = results[v];
+    if (r.t.empty()) continue;
+    int axis = 0;
+    Vec3<double> ms = Vec3<double>::Zero();
+    for (const auto& y : r.measured) ms += y.head<3>().cwiseAbs2();
+    ms.maxCoeff(&axis);
+    reports::Plot plot;
+    plot.title = r.name + ": " + axis_name[axis] + " measured vs predicted over " + fmt(1e3 * r.horizon, "%.0f") +
+                 " ms horizons (first second)";
+    plot.xlabel = "t (s)";
+    plot.ylabel = std::string(axis_name[axis]) + " (rad/s)";
+    plot.width = 1000;
+    plot.height = 380;
+    const char* colors[] = {"#999999", "#2ca02c", "#d62728", "#1f77b4", "#9467bd"};
+    std::vector<reports::Series> series(r.errors.size() + 1);
+    series[0].title = "measured";
+    series[0].color = colors[0];
+    for (std::size_t e = 0; e < r.errors.size(); ++e) {
+      series[e + 1].title = r.errors[e].name;
+      series[e + 1].color = colors[(e + 1) % 5];
+    }
+    for (std::size_t k = 0; k < r.t.size() && r.t[k] <= r.t.front() + 1.0; ++k) {
+      series[0].x.push_back(r.t[k]);
+      series[0].y.push_back(r.measured[k](axis));
+      for (std::size_t e = 0; e < r.errors.size(); ++e) {
+        series[e + 1].x.push_back(r.t[k]);
+        series[e + 1].y.push_back(r.predicted[e][k](axis));
+      }
+    }
+    plot.series = series;
+    const std::string file = "validation_" + std::to_string(v + 1) + ".svg";
+    std::string err;
+    if (reports::render_svg(plot, dir + "/" + file, &err)) out.push_back({file, plot.title});
+    else notes->push_back("plot " + file + " failed: " + err);
+  }
+  return out;
+}
+
+nlohmann::json validation_json(const design::ValidationResult& v) {
+  nlohmann::json sets = nlohmann::json::object();
+  for (const auto& e : v.errors)
+    sets[e.name] = {{"gyro_x", number_or_null(e.rms(0))}, {"gyro_y", number_or_null(e.rms(1))},
+                    {"gyro_z", number_or_null(e.rms(2))}, {"specific_force_z", number_or_null(e.rms(3))}};
+  return {{"name", v.name}, {"horizon", v.horizon}, {"horizons", v.horizons}, {"samples", v.samples}, {"rms", sets}};
+}
+
+}  // namespace
+
+int run_identify(const std::string& case_path, const std::string& data_path, const std::vector<std::string>& validate,
+                 const std::string& out_dir) {
   const IdentifyCase c = load_identify_case(case_path);
-  const design::FlightLog log = read_flight_log(data_path, c.columns);
-  check_windows(c, log, data_path);
-  std::string why;
-  if (!log.is_valid(&why)) throw InputError(data_path + ": " + why);
-  const auto segments = design::cut_segments(log, c.options);
+  if (!c.logs.empty() && !data_path.empty())
+    throw InputError("--data " + data_path + ": the case " + case_path +
+                     " lists its logs under identification.logs; give the logs there or --data, not both");
+  if (c.logs.empty() && data_path.empty())
+    throw InputError("qcd identify: --data LOG.csv is required: the case " + case_path +
+                     " lists no logs (identification.logs)");
+  // The flights to fit (one log read once even when validation also names it).
+  std::vector<design::LogInput> inputs;
+  std::vector<std::string> files;
+  std::map<std::string, design::FlightLog> read;
+  const auto load = [&](const std::string& file, const std::string& where) -> const design::FlightLog& {
+    auto it = read.find(file);
+    if (it != read.end()) return it->second;
+    if (!std::filesystem::is_regular_file(file)) throw InputError(where + ": no such file " + file);
+    design::FlightLog log = read_flight_log(file, c.columns);
+    std::string why;
+    if (!log.is_valid(&why)) throw InputError(file + ": " + why);
+    return read.emplace(file, std::move(log)).first->second;
+  };
+  if (c.logs.empty()) {
+    const design::FlightLog& log = load(data_path, "--data");
+    check_windows(c, log, data_path);
+    inputs.push_back({"", log, c.options.windows});
+    files.push_back(data_path);
+  } else {
+    for (std::size_t i = 0; i < c.logs.size(); ++i) {
+      const std::string where = case_path + ": identification.logs[" + std::to_string(i) + "].file";
+      const design::FlightLog& log = load(c.logs[i].file, where);
+      check_windows(case_path + ": identification.logs[" + std::to_string(i) + "].windows", c.logs[i].windows, log,
+                    c.logs[i].file);
+      inputs.push_back({c.logs[i].name, log, c.logs[i].windows});
+      files.push_back(c.logs[i].file);
+    }
+  }
+  std::vector<ValidationSpec> validation = c.validation;
+  for (const auto& v : validate) validation.push_back({std::filesystem::path(v).stem().string(), v, {}, -1});
+  for (std::size_t i = 0; i < validation.size(); ++i) {
+    const std::string where = i < c.validation.size()
+                                  ? case_path + ": identification.validation.logs[" + std::to_string(i) + "]"
+                                  : "--validate " + validation[i].file;
+    const design::FlightLog& log = load(validation[i].file, where);
+    check_windows(where + ".windows", validation[i].windows, log, validation[i].file);
+  }
+  const design::JoinedLogs joined = design::join_logs(inputs);
+  design::IdentificationOptions cut = c.options;
+  cut.windows = joined.windows;
+  const auto segments = design::cut_segments(joined.log, cut);
   if (segments.empty())
     throw InputError(case_path + ": identification.windows: the windows hold no run of at least " +
-                     std::to_string(c.options.min_segment_samples) + " samples with motors on in " + data_path);
+                     std::to_string(c.options.min_segment_samples) + " samples with motors on in " + files[0]);
 
   ensure_output_dir(out_dir);
   design::IdentificationOptions opt = c.options;
   opt.progress = true;
   opt.interrupt = &interrupt_flag();
-  std::fprintf(stderr, "identify: %s on %s: %zu samples, %zu segments, %zu free parameters\n", c.name.c_str(),
-               data_path.c_str(), log.size(), segments.size(), opt.free.size());
+  std::string data_text;
+  for (std::size_t l = 0; l < inputs.size(); ++l)
+    data_text += (l ? "; " : "") + (inputs[l].name.empty() ? std::string() : inputs[l].name + " = ") + files[l] + " (" +
+                 std::to_string(inputs[l].log.size()) + " samples, " + fmt(inputs[l].log.t.front()) + " to " +
+                 fmt(inputs[l].log.t.back()) + " s)";
+  std::fprintf(stderr, "identify: %s on %s: %zu segments, %zu free parameters\n", c.name.c_str(), data_text.c_str(),
+               segments.size(), opt.free.size());
   design::IdentificationSummary s;
   {
     SigintScope guard;
-    s = design::identify(log, opt);
+    s = inputs.size() == 1 && c.logs.empty() ? design::identify(inputs[0].log, opt) : design::identify(inputs, opt);
   }
   if (!s.ok) {
     std::fprintf(stderr, "identify: %s\n", s.message.c_str());
@@ -330,8 +472,34 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   if (!vehicle_ok)
     notes.push_back("vehicle.yaml not written: the fitted vehicle is not physical (" + vehicle_problem +
                     "); see the identifiability section");
-  const auto plots = make_plots(c, s, out_dir, &notes);
-  reports::Document report = make_report(c, s, log, data_path, plots, notes);
+
+  // Prediction on held-out data: the fitted set (its shared terms; a fitted
+  // log's own terms on that log's held-out windows), the reference, hold.
+  std::vector<design::ValidationResult> results;
+  for (const auto& v : validation) {
+    std::vector<design::PredictionSet> sets;
+    design::ModelTerms terms = c.options.terms;
+    if (v.fitted_log >= 0) {
+      terms = s.fitted_terms_of_log[std::size_t(v.fitted_log)];
+    } else {
+      for (const auto& e : s.parameters)
+        if (design::is_model_term(e.id) && e.name == param_name(e.id)) {
+          QuadParams unused = s.fitted;
+          design::set_param(&unused, &terms, e.id, e.value);
+        }
+    }
+    sets.push_back({"fitted", s.fitted, terms});
+    if (!c.reference_name.empty()) sets.push_back({c.reference_name, c.reference_vehicle, design::ModelTerms()});
+    design::ValidationResult r =
+        design::validate_prediction(read.at(v.file), v.windows, c.validation_horizon, sets, c.options.gap_factor);
+    r.name = v.name + (v.windows.empty() ? std::string() : " (held-out windows)");
+    std::fprintf(stdout, "validation %s\n", r.brief().c_str());
+    results.push_back(std::move(r));
+  }
+
+  const auto plots = make_plots(s, out_dir, &notes);
+  const auto vplots = validation_plots(results, out_dir, &notes);
+  reports::Document report = make_report(c, s, joined.log, data_text, plots, results, vplots, notes);
   report.navigation(reports::report_navigation(out_dir));
 
   std::vector<std::vector<double>> rows;
@@ -344,9 +512,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
                                 "specific_force_z", "specific_force_z_pred"},
                                rows));
   if (vehicle_ok) {
-    write_file_atomic(out_dir + "/vehicle.yaml",
-                      vehicle_yaml(s.fitted, s.fitted_terms, "qcd identify " + case_path + " --data " + data_path,
-                                   s.partial));
+    const std::string source = "qcd identify " + case_path + (data_path.empty() ? "" : " --data " + data_path);
+    write_file_atomic(out_dir + "/vehicle.yaml", vehicle_yaml(s.fitted, s.fitted_terms, source, s.partial));
   } else {
     std::error_code ec;
     fs::remove(out_dir + "/vehicle.yaml", ec);
@@ -355,9 +522,14 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   }
   write_file_atomic(out_dir + "/report.md", report.markdown());
   write_file_atomic(out_dir + "/index.html", report.html());
-  nlohmann::json j = identification_json(c, s, data_path);
+  nlohmann::json j = identification_json(c, s, files);
   j["vehicle_file"] = vehicle_ok ? nlohmann::json("vehicle.yaml") : nlohmann::json(nullptr);
   if (!vehicle_ok) j["vehicle_problem"] = vehicle_problem;
+  if (!results.empty()) {
+    nlohmann::json v = nlohmann::json::array();
+    for (const auto& r : results) v.push_back(validation_json(r));
+    j["validation"] = v;
+  }
   write_file_atomic(out_dir + "/identification.json", j.dump(2) + "\n");
 
   std::printf("%s", s.brief_report().c_str());

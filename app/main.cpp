@@ -149,7 +149,12 @@ int run(int argc, char** argv) {
   auto* identify = case_command(
       app, "identify", "identify vehicle parameters from a flight log: DIR/identification.json, DIR/report.md, DIR/vehicle.yaml",
       "case file (YAML) with an 'identification' section", &ident_case, &ident_out);
-  identify->add_option("--data", ident_data, "flight log (CSV)")->required()->check(CLI::ExistingFile);
+  std::vector<std::string> ident_validate;
+  identify->add_option("--data", ident_data, "flight log (CSV); for a case that lists no identification.logs")
+      ->check(CLI::ExistingFile);
+  identify->add_option("--validate", ident_validate,
+                       "held-out flight log (CSV) to predict with the fitted set, the reference and 'hold' (repeatable)")
+      ->check(CLI::ExistingFile);
 
   std::string mc_case, mc_out, mc_sampling = "sobol";
   long mc_runs = 1000;
@@ -230,7 +235,7 @@ int run(int argc, char** argv) {
     if (*montecarlo) return run_montecarlo(mc_case, mc_out, mc_runs, mc_sampling, mc_threads, !mc_no_plots);
     if (*synthesize) return run_synthesize(synth_case, synth_out, synth_fit);
     if (*design) return run_design(design_case, design_out);
-    if (*identify) return run_identify(ident_case, ident_data, ident_out);
+    if (*identify) return run_identify(ident_case, ident_data, ident_validate, ident_out);
     if (*report) return run_report(report_dirs, report_out);
   } catch (const InputError& e) {
     say(std::string("qcd: error: ") + e.what());

@@ -158,6 +158,16 @@ YamlReader YamlReader::map(const std::string& key) const {
   return YamlReader(n, file_, key_path(key));
 }
 
+YamlReader YamlReader::item(const std::string& key, std::size_t i) const {
+  const YAML::Node list = get(key);
+  if (!list.IsSequence() || i >= list.size()) fail(key, "a list with an entry " + std::to_string(i + 1), describe(list));
+  const YAML::Node n = list[i];
+  const std::string path = key_path(key) + "[" + std::to_string(i) + "]";
+  if (!n.IsMap())
+    throw InputError(mark_of(file_, n) + ": key '" + path + "': expected a mapping of keys, found " + describe(n));
+  return YamlReader(n, file_, path);
+}
+
 void YamlReader::finish() const {
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     if (!it->first.IsScalar())

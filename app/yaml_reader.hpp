@@ -38,6 +38,8 @@ class YamlReader {
   std::vector<double> numbers(const std::string& key, std::size_t size = 0) const;
   /// A nested mapping.
   YamlReader map(const std::string& key) const;
+  /// Entry i of the list at `key`, which must be a mapping (path "key[i]").
+  YamlReader item(const std::string& key, std::size_t i) const;
   /// The raw node (marks the key as used); for values of several shapes.
   YAML::Node node(const std::string& key) const;
   /// Whether the value at key is a scalar / map / sequence.

@@ -23,9 +23,9 @@ enum class Param : int {
   // scenario (DisturbanceOptions)
   s_en, A_ae, A_sn, wind, gust_start, ext_phase, aero_phase,
   // identification model terms (design/identify.hpp ModelTerms)
-  tau_bx, tau_by, tau_bz, delay,
+  tau_bx, tau_by, tau_bz, delay, thrust_scale,
 };
-inline constexpr int kParamTotal = int(Param::delay) + 1;
+inline constexpr int kParamTotal = int(Param::thrust_scale) + 1;
 
 /// Where a parameter lives.
 enum class ParamHome { vehicle, disturbances, model_term };
@@ -69,6 +69,8 @@ inline constexpr std::array<ParamInfo, kParamTotal> kParamRegistry = {{
     {Param::tau_by, "tau_by", "N·m", ParamHome::model_term, ParamSign::any, "pitch torque bias"},
     {Param::tau_bz, "tau_bz", "N·m", ParamHome::model_term, ParamSign::any, "yaw torque bias"},
     {Param::delay, "delay", "s", ParamHome::model_term, ParamSign::nonnegative, "command delay"},
+    {Param::thrust_scale, "thrust_scale", "", ParamHome::model_term, ParamSign::positive,
+     "thrust of this flight per thrust of the curve (battery state; per log)"},
 }};
 
 constexpr const ParamInfo& param_info(Param p) { return kParamRegistry[static_cast<std::size_t>(p)]; }

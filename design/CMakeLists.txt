@@ -6,6 +6,7 @@ add_library(qcd_design STATIC
   identify/equation_error.cpp
   identify/identifiability.cpp
   identify/identify.cpp
+  identify/validation.cpp
   synthesize.cpp
   fit.cpp
   design_cost_10.cpp

@@ -61,11 +61,15 @@ template <class T>
 struct ModelTermsTpl {
   Vec3<T> torque_bias = Vec3<T>::Zero();  ///< constant body torque added to the rotors' (N·m)
   T delay = T(0);                         ///< the command reaching the lag at t is the one logged at t − delay (s)
+  /// Every rotor's thrust is the curve's times this (a flight's battery
+  /// state: the hover command differs between logs; per log, one log at 1).
+  T thrust_scale = T(1);
   template <class U>
   ModelTermsTpl<U> cast() const {
     ModelTermsTpl<U> m;
     m.torque_bias = torque_bias.template cast<U>();
     m.delay = U(delay);
+    m.thrust_scale = U(thrust_scale);
     return m;
   }
 };
@@ -82,6 +86,7 @@ T get_param(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& m, IdentParam id)
     case IdentParam::tau_by: return m.torque_bias(1);
     case IdentParam::tau_bz: return m.torque_bias(2);
     case IdentParam::delay: return m.delay;
+    case IdentParam::thrust_scale: return m.thrust_scale;
     default: return vehicle_value(p, id);
   }
 }
@@ -97,6 +102,7 @@ void set_param(QuadParamsTpl<T>* p, ModelTermsTpl<T>* m, IdentParam id, const T&
     case IdentParam::tau_by: m->torque_bias(1) = v; break;
     case IdentParam::tau_bz: m->torque_bias(2) = v; break;
     case IdentParam::delay: m->delay = v; break;
+    case IdentParam::thrust_scale: m->thrust_scale = v; break;
     default: set_vehicle_value(p, id, v); break;
   }
 }
@@ -109,6 +115,10 @@ struct FreeParameter {
   double upper = std::numeric_limits<double>::infinity();
   double prior_mean = std::numeric_limits<double>::quiet_NaN();
   double prior_std = 0.0;  ///< > 0: adds the residual (value − prior_mean)/prior_std
+  /// −1: one value shared by every log. k ≥ 0: a nuisance term of log k of a
+  /// joint identification only (model terms only: torque bias, delay), each
+  /// log its own value; named "tau_bx[log10]".
+  int log = -1;
 };
 
 enum class RobustLoss { none, huber, cauchy };
@@ -163,6 +173,28 @@ struct Segment {
   std::size_t begin = 0, end = 0;
   int window = 0;
 };
+
+/// One flight of a joint identification: its samples, the windows to fit
+/// (its own time base; empty: all of it) and a name for its nuisance terms.
+struct LogInput {
+  std::string name;
+  FlightLog log;
+  std::vector<std::pair<double, double>> windows;
+};
+
+/// Several logs as one: log k's samples follow log k−1's after a gap of
+/// `kJoinGap` seconds (so no shooting segment, lag or delay spans two
+/// flights), its times shifted by offset[k]; the windows in the joined time
+/// base, each with its log. One log is joined to itself (offset 0).
+struct JoinedLogs {
+  FlightLog log;
+  std::vector<double> offset;                      ///< per log: joined time = log time + offset
+  std::vector<std::pair<double, double>> windows;  ///< joined time base
+  std::vector<int> log_of_window;
+  std::vector<std::size_t> first_sample;           ///< per log, its first sample in `log`
+};
+inline constexpr double kJoinGap = 10.0;
+JoinedLogs join_logs(const std::vector<LogInput>& logs);
 
 struct ParameterEstimate {
   IdentParam id = IdentParam::T_m;
@@ -223,15 +255,19 @@ struct IdentificationSummary {
   std::vector<ParameterEstimate> parameters;
   std::vector<Unidentifiable> unidentifiable;
   std::vector<SignalStats> signals;
-  std::vector<Segment> segments;
+  std::vector<Segment> segments;  ///< in the joined log (JoinedLogs) of the logs fitted
   double median_step = 0.0;
   QuadParams fitted;        ///< the vehicle with the estimates in place
-  ModelTerms fitted_terms;  ///< the model terms with the estimates in place
+  ModelTerms fitted_terms;  ///< the model terms with the estimates in place (log 0's for per-log terms)
+  std::vector<ModelTerms> fitted_terms_of_log;     ///< per log: shared and its own terms in place
+  std::vector<std::string> log_names;              ///< per log (LogInput::name)
+  std::vector<std::pair<double, double>> windows;  ///< fitted windows, each in its log's time base
+  std::vector<int> log_of_window;
   std::string noise_method; ///< how the whitening levels were obtained
   int first_stage_iterations = 0;  ///< iterations of the first solve (noise_from_residuals), included in `iterations`
 
   // Per used sample, for plots (final parameters).
-  std::vector<double> t;
+  std::vector<double> t;  ///< its log's time base
   std::vector<int> window_of_sample;
   std::vector<Vec4<double>> measured, predicted;  ///< gyro x, y, z, specific force z
 
@@ -249,6 +285,43 @@ struct IdentificationSummary {
 /// ok = false with the reason (check the log and the options first with
 /// their is_valid).
 IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& options);
+/// Joint identification over several flights of one vehicle: the vehicle
+/// parameters shared, each log's nuisance terms (FreeParameter::log) its
+/// own, options.windows ignored (each log has its windows). Every log must
+/// contribute at least one segment (ok = false naming the log otherwise).
+IdentificationSummary identify(const std::vector<LogInput>& logs, const IdentificationOptions& options);
+
+/// A parameter set whose open-loop predictions are compared on held-out data.
+struct PredictionSet {
+  std::string name;  ///< "fitted", "crazyflie2", …
+  QuadParams vehicle;
+  ModelTerms terms;
+};
+
+/// Open-loop prediction error on data not fitted: the data are cut into
+/// horizons of about `horizon` seconds (SPEC-free choice: cut as the shooting
+/// segments are, gaps and motor cut-offs respected); each horizon starts from
+/// the measured body rates and the set's own lagged commands, and is
+/// integrated open loop over the logged commands. "hold" predicts the rates
+/// and specific force of each horizon's first sample unchanged.
+struct PredictionError {
+  std::string name;  ///< the set's, or "hold"
+  Vec4<double> rms = Vec4<double>::Zero();  ///< gyro x, y, z (rad/s), specific force z (m/s²)
+};
+struct ValidationResult {
+  std::string name;  ///< the data's
+  double horizon = 0.05;
+  long horizons = 0, samples = 0;  ///< samples compared (each horizon's first one excluded)
+  std::vector<PredictionError> errors;  ///< "hold" first, then the sets in order
+  // Per compared sample, for a figure: time, measured, and each set's prediction.
+  std::vector<double> t;
+  std::vector<Vec4<double>> measured;
+  std::vector<std::vector<Vec4<double>>> predicted;  ///< [set][sample]
+  /// One line: the RMS of each set.
+  std::string brief() const;
+};
+ValidationResult validate_prediction(const FlightLog& log, const std::vector<std::pair<double, double>>& windows,
+                                     double horizon, const std::vector<PredictionSet>& sets, double gap_factor = 3.0);
 
 // ---- building blocks (exposed for tests) ----
 

@@ -33,6 +33,28 @@ double median_step(const FlightLog& log) {
   return dt[dt.size() / 2];
 }
 
+JoinedLogs join_logs(const std::vector<LogInput>& logs) {
+  JoinedLogs j;
+  for (std::size_t k = 0; k < logs.size(); ++k) {
+    const FlightLog& l = logs[k].log;
+    // Log 0 keeps its times (one log is joined to itself bit for bit).
+    const double offset = k == 0 || l.t.empty() || j.log.t.empty() ? 0.0 : j.log.t.back() + kJoinGap - l.t.front();
+    j.offset.push_back(offset);
+    j.first_sample.push_back(j.log.t.size());
+    for (std::size_t i = 0; i < l.size(); ++i) j.log.t.push_back(l.t[i] + offset);
+    j.log.gyro.insert(j.log.gyro.end(), l.gyro.begin(), l.gyro.end());
+    j.log.specific_force_z.insert(j.log.specific_force_z.end(), l.specific_force_z.begin(), l.specific_force_z.end());
+    j.log.command.insert(j.log.command.end(), l.command.begin(), l.command.end());
+    std::vector<std::pair<double, double>> w = logs[k].windows;
+    if (w.empty() && !l.t.empty()) w.emplace_back(l.t.front(), l.t.back());
+    for (const auto& [a, b] : w) {
+      j.windows.emplace_back(a + offset, b + offset);
+      j.log_of_window.push_back(int(k));
+    }
+  }
+  return j;
+}
+
 std::vector<Segment> cut_segments(const FlightLog& log, const IdentificationOptions& opt) {
   std::vector<Segment> out;
   const std::size_t n = log.size();

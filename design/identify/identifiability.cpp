@@ -9,25 +9,28 @@
 namespace qcd::design::identify_detail {
 
 Eigen::MatrixXd reduced_information(SegmentCache* cache, const std::vector<std::unique_ptr<SegmentCost>>& evaluators,
-                                    std::vector<std::array<double, 7>>* states, std::vector<double>* theta) {
+                                    std::vector<std::array<double, 7>>* states, std::vector<double>* theta,
+                                    std::vector<SegmentInformation>* per_segment) {
   const std::size_t nfree = theta->size();
   Eigen::MatrixXd info = Eigen::MatrixXd::Zero(long(nfree), long(nfree));
   cache->PrepareForEvaluation(true, true);
   for (std::size_t s = 0; s < evaluators.size(); ++s) {
     const int rows = evaluators[s]->num_residuals();
+    const std::vector<std::size_t>& global = evaluators[s]->context().global;
+    const std::size_t nloc = global.size();
     std::vector<double> res(static_cast<std::size_t>(rows));
     Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor> js(rows, 7);
-    Eigen::MatrixXd jp(rows, long(nfree));
-    std::vector<std::vector<double>> jcols(nfree, std::vector<double>(std::size_t(rows)));
-    std::vector<const double*> params(1 + nfree);
-    std::vector<double*> jacs(1 + nfree);
+    Eigen::MatrixXd jp = Eigen::MatrixXd::Zero(rows, long(nfree));
+    std::vector<std::vector<double>> jcols(nloc, std::vector<double>(std::size_t(rows)));
+    std::vector<const double*> params(1 + nloc);
+    std::vector<double*> jacs(1 + nloc);
     params[0] = (*states)[s].data();
     jacs[0] = js.data();
-    for (std::size_t i = 0; i < nfree; ++i) { params[1 + i] = &(*theta)[i]; jacs[1 + i] = jcols[i].data(); }
+    for (std::size_t i = 0; i < nloc; ++i) { params[1 + i] = &(*theta)[global[i]]; jacs[1 + i] = jcols[i].data(); }
     if (!cache->lookup(s, params.data(), res.data(), jacs.data()))
       evaluators[s]->Evaluate(params.data(), res.data(), jacs.data());
-    for (std::size_t i = 0; i < nfree; ++i)
-      for (int r = 0; r < rows; ++r) jp(r, long(i)) = jcols[i][std::size_t(r)];
+    for (std::size_t i = 0; i < nloc; ++i)
+      for (int r = 0; r < rows; ++r) jp(r, long(global[i])) = jcols[i][std::size_t(r)];
     const Eigen::Matrix<double, 7, 7> hss = js.transpose() * js;
     const Eigen::Matrix<double, 7, Eigen::Dynamic> hsp = js.transpose() * jp;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 7, 7>> eig(hss);
@@ -36,7 +39,14 @@ Eigen::MatrixXd reduced_information(SegmentCache* cache, const std::vector<std::
     for (int i = 0; i < 7; ++i)
       if (eig.eigenvalues()(i) > 1e-14 * lmax)
         hss_pinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / eig.eigenvalues()(i);
-    info += jp.transpose() * jp - hsp.transpose() * hss_pinv * hsp;
+    const Eigen::MatrixXd info_s = jp.transpose() * jp - hsp.transpose() * hss_pinv * hsp;
+    info += info_s;
+    if (per_segment) {
+      // The reduced gradient: the segment state's part eliminated as in the information.
+      const Eigen::Map<const Eigen::VectorXd> r(res.data(), rows);
+      const Eigen::Matrix<double, 7, 1> gs = js.transpose() * r;
+      per_segment->push_back({0.5 * (info_s + info_s.transpose()), jp.transpose() * r - hsp.transpose() * (hss_pinv * gs)});
+    }
   }
   return 0.5 * (info + info.transpose());
 }

@@ -55,11 +55,16 @@ namespace {
 /// The state identify() carries from one stage to the next; each method is
 /// one stage, run in the order identify() calls them.
 struct Identification {
-  Identification(const FlightLog& l, const IdentificationOptions& o, IdentificationSummary* s)
-      : log(l), opt(o), sum(*s), nfree(o.free.size()) {
+  Identification(const JoinedLogs& j, const std::vector<LogInput>& logs, const IdentificationOptions& o,
+                 IdentificationSummary* s)
+      : joined(j), log(j.log), opt(o), sum(*s), nfree(o.free.size()) {
     ctx.log = &log;
     held.assign(nfree, false);
-    for (const auto& f : opt.free) free_names.push_back(std::string(param_name(f.id)));
+    for (const auto& f : opt.free)
+      free_names.push_back(std::string(param_name(f.id)) + (f.log >= 0 ? "[" + logs[std::size_t(f.log)].name + "]" : ""));
+    log_of_segment.reserve(sum.segments.size());
+    for (const auto& seg : sum.segments) log_of_segment.push_back(joined.log_of_window[std::size_t(seg.window)]);
+    contexts.resize(logs.size());
   }
 
   /// Noise levels for whitening (SPEC-free choice: robust second differences).
@@ -91,11 +96,17 @@ struct Identification {
   /// Holds the members of `groups` (all but the first of a set) at their start values.
   void hold(std::vector<Unidentifiable> groups, const std::string& when);
 
+  /// The per-log contexts: ctx's values, each with the free parameters its segments see.
+  void make_contexts();
+
+  const JoinedLogs& joined;
   const FlightLog& log;
   const IdentificationOptions& opt;
   IdentificationSummary& sum;
   const std::size_t nfree;
-  ModelContext ctx;
+  ModelContext ctx;                    ///< what every log shares; its `free` are all free parameters
+  std::vector<ModelContext> contexts;  ///< per log
+  std::vector<int> log_of_segment;
   QuadParams p_start, p_init;
   ModelTerms terms_start, terms_init;
   std::vector<double> theta, theta_start;
@@ -142,20 +153,43 @@ void Identification::choose_start() {
   p_start = start_vehicle(opt);
   terms_start = start_terms(opt);
   terms_init = terms_start;
-  p_init =
-      opt.equation_error_guess ? equation_error_estimate(log, sum.segments, opt, &terms_init) : p_start;
+  // The equation-error fit knows one value per parameter: a per-log term starts
+  // where the fit over all logs puts it.
+  IdentificationOptions shared = opt;
+  shared.free.clear();
+  for (const auto& f : opt.free)
+    if (!find_free(shared, f.id)) shared.free.push_back(f);
+  p_init = opt.equation_error_guess ? equation_error_estimate(log, sum.segments, shared, &terms_init) : p_start;
   ctx.base = p_init;
   ctx.base_terms = terms_init;
   ctx.delayed = terms_init.delay > 0.0 || is_free(opt, IdentParam::delay);
   theta.assign(nfree, 0.0);
   for (std::size_t i = 0; i < nfree; ++i) {
     ctx.free.push_back(opt.free[i].id);
+    ctx.global.push_back(i);
     ctx.scale.push_back(scale_for(opt.free[i], get_param(p_start, terms_start, opt.free[i].id), p_start));
     theta[i] = get_param(p_init, terms_init, opt.free[i].id) / ctx.scale[i];
   }
 }
 
+void Identification::make_contexts() {
+  for (std::size_t l = 0; l < contexts.size(); ++l) {
+    ModelContext& c = contexts[l];
+    c = ctx;
+    c.free.clear();
+    c.scale.clear();
+    c.global.clear();
+    for (std::size_t i = 0; i < nfree; ++i)
+      if (opt.free[i].log < 0 || std::size_t(opt.free[i].log) == l) {
+        c.free.push_back(ctx.free[i]);
+        c.scale.push_back(ctx.scale[i]);
+        c.global.push_back(i);
+      }
+  }
+}
+
 void Identification::build_problem() {
+  make_contexts();
   // Segment states: measured rates and the lagged command at each segment's start.
   const auto a0 = lagged_commands(log, p_init.actuator.motor_lag, opt.gap_factor * sum.median_step, terms_init.delay);
   states.assign(sum.segments.size(), {});
@@ -170,20 +204,20 @@ void Identification::build_problem() {
   std::vector<const SegmentCost*> costs;
   std::vector<std::vector<const double*>> cost_params;
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
-    evaluators.push_back(std::make_unique<SegmentCost>(&ctx, sum.segments[s]));
+    const ModelContext& c = contexts[std::size_t(log_of_segment[s])];
+    evaluators.push_back(std::make_unique<SegmentCost>(&c, sum.segments[s]));
     costs.push_back(evaluators.back().get());
     cost_params.push_back({states[s].data()});
-    for (std::size_t i = 0; i < nfree; ++i) cost_params.back().push_back(&theta[i]);
+    for (std::size_t g : c.global) cost_params.back().push_back(&theta[g]);
   }
   cache = std::make_unique<SegmentCache>(costs, cost_params, opt.num_threads);
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   problem_options.evaluation_callback = cache.get();
   problem = std::make_unique<ceres::Problem>(problem_options);
-  std::vector<double*> blocks(1 + nfree);
   for (std::size_t s = 0; s < sum.segments.size(); ++s) {
-    blocks[0] = states[s].data();
-    for (std::size_t i = 0; i < nfree; ++i) blocks[1 + i] = &theta[i];
+    std::vector<double*> blocks{states[s].data()};
+    for (std::size_t g : evaluators[s]->context().global) blocks.push_back(&theta[g]);
     problem->AddResidualBlock(new CachedSegmentCost(cache.get(), s, evaluators[s].get()), nullptr, blocks);
     for (int i = 3; i < 7; ++i) {
       problem->SetParameterLowerBound(states[s].data(), i, 0.0);
@@ -279,6 +313,7 @@ void Identification::solve() {
       if (!std::isnan(opt.noise_sigma(sig)) || r.empty()) continue;
       ctx.sigma(sig) = std::max(detail::normal_mad(&r), ctx.sigma(sig));
     }
+    for (auto& c : contexts) c.sigma = ctx.sigma;
     cache->invalidate();
     sum.noise_method = "1.4826 MAD of the residuals after a first solve of " +
                        std::to_string(sum.first_stage_iterations) + " iterations (model error included)";
@@ -328,10 +363,13 @@ void Identification::solve() {
 
 void Identification::summarise_fit() {
   QuadParams fitted = p_init;
-  ModelTerms fitted_terms = terms_init;
-  for (std::size_t i = 0; i < nfree; ++i) set_param(&fitted, &fitted_terms, opt.free[i].id, theta[i] * ctx.scale[i]);
+  sum.fitted_terms_of_log.assign(contexts.size(), terms_init);
+  for (std::size_t i = 0; i < nfree; ++i)
+    for (std::size_t l = 0; l < contexts.size(); ++l)
+      if (opt.free[i].log < 0 || std::size_t(opt.free[i].log) == l)
+        set_param(&fitted, &sum.fitted_terms_of_log[l], opt.free[i].id, theta[i] * ctx.scale[i]);
   sum.fitted = fitted;
-  sum.fitted_terms = fitted_terms;
+  sum.fitted_terms = sum.fitted_terms_of_log.front();
 
   // Per-sample predictions and residual statistics per signal.
   std::vector<Vec4<double>> pred_start;
@@ -339,7 +377,7 @@ void Identification::summarise_fit() {
     evaluators[s]->predict(states[s].data(), theta, &sum.predicted);
     evaluators[s]->predict(states_start[s].data(), theta_start, &pred_start);
     for (std::size_t k = sum.segments[s].begin; k < sum.segments[s].end; ++k) {
-      sum.t.push_back(log.t[k]);
+      sum.t.push_back(log.t[k] - joined.offset[std::size_t(log_of_segment[s])]);
       sum.window_of_sample.push_back(sum.segments[s].window);
       sum.measured.emplace_back(log.gyro[k](0), log.gyro[k](1), log.gyro[k](2), log.specific_force_z[k]);
     }
@@ -368,7 +406,7 @@ void Identification::summarise_fit() {
   for (std::size_t i = 0; i < nfree; ++i) {
     ParameterEstimate e;
     e.id = opt.free[i].id;
-    e.name = std::string(param_name(e.id));
+    e.name = free_names[i];
     e.initial = get_param(p_start, terms_start, e.id);
     e.equation_error = get_param(p_init, terms_init, e.id);
     e.value = theta[i] * ctx.scale[i];
@@ -477,19 +515,59 @@ void Identification::standard_errors() {
 }  // namespace
 
 IdentificationSummary identify(const FlightLog& log, const IdentificationOptions& opt) {
+  return identify(std::vector<LogInput>{{"", log, opt.windows}}, opt);
+}
+
+IdentificationSummary identify(const std::vector<LogInput>& logs, const IdentificationOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   IdentificationSummary sum;
   std::string why;
-  if (!log.is_valid(&why)) { sum.message = "invalid log: " + why; return sum; }
-  if (!opt.is_valid(&why)) { sum.message = "invalid options: " + why; return sum; }
-  sum.median_step = median_step(log);
-  sum.segments = cut_segments(log, opt);
-  if (sum.segments.empty()) {
-    sum.message = "no usable data: the windows hold no run of at least " + std::to_string(opt.min_segment_samples) +
-                  " samples with motors on";
-    return sum;
+  if (logs.empty()) { sum.message = "invalid options: no log to fit"; return sum; }
+  for (const auto& l : logs) {
+    if (!l.log.is_valid(&why)) {
+      sum.message = "invalid log" + (l.name.empty() ? std::string() : " " + l.name) + ": " + why;
+      return sum;
+    }
+    sum.log_names.push_back(l.name);
   }
-  Identification id(log, opt, &sum);
+  if (!opt.is_valid(&why)) { sum.message = "invalid options: " + why; return sum; }
+  for (const auto& f : opt.free)
+    if (f.log >= int(logs.size())) {
+      sum.message = "invalid options: " + std::string(param_name(f.id)) + " belongs to log " + std::to_string(f.log) +
+                    " of " + std::to_string(logs.size());
+      return sum;
+    }
+  JoinedLogs joined = join_logs(logs);
+  // A later log's windows start after the largest delay it may be given, so
+  // that no delayed command reaches back across the join into the previous flight.
+  double reach = opt.terms.delay;
+  for (const auto& f : opt.free)
+    if (f.id == IdentParam::delay) reach = std::max(reach, std::isfinite(f.upper) ? f.upper : 0.25);
+  for (std::size_t w = 0; w < joined.windows.size(); ++w) {
+    const std::size_t l = std::size_t(joined.log_of_window[w]);
+    if (l > 0) joined.windows[w].first = std::max(joined.windows[w].first, joined.log.t[joined.first_sample[l]] + reach);
+  }
+  IdentificationOptions cut = opt;
+  cut.windows = joined.windows;
+  sum.median_step = median_step(joined.log);
+  sum.segments = cut_segments(joined.log, cut);
+  for (std::size_t w = 0; w < joined.windows.size(); ++w) {
+    const std::size_t l = std::size_t(joined.log_of_window[w]);
+    sum.windows.emplace_back(joined.windows[w].first - joined.offset[l], joined.windows[w].second - joined.offset[l]);
+  }
+  sum.log_of_window = joined.log_of_window;
+  for (std::size_t l = 0; l < logs.size(); ++l) {
+    const bool used = std::any_of(sum.segments.begin(), sum.segments.end(),
+                                  [&](const Segment& s) { return joined.log_of_window[std::size_t(s.window)] == int(l); });
+    if (!used) {
+      sum.message = "no usable data" + (logs.size() > 1 ? " in log " + logs[l].name : std::string()) +
+                    ": the windows hold no run of at least " + std::to_string(opt.min_segment_samples) +
+                    " samples with motors on";
+      if (logs.size() == 1) sum.segments.clear();
+      return sum;
+    }
+  }
+  Identification id(joined, logs, opt, &sum);
   id.estimate_noise();
   id.choose_start();
   id.build_problem();

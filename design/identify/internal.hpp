@@ -60,8 +60,9 @@ struct ModelContext {
   QuadParams base;                  ///< fixed parameter values
   ModelTerms base_terms;            ///< fixed model-term values
   bool delayed = false;             ///< the delay is free or nonzero
-  std::vector<IdentParam> free;     ///< free parameters, in block order
+  std::vector<IdentParam> free;     ///< free parameters of this log's segments, in block order
   std::vector<double> scale;        ///< parameter = θ·scale
+  std::vector<std::size_t> global;  ///< block i's index among all free parameters (θ)
   Vec4<double> sigma;               ///< whitening noise levels
   RobustLoss loss = RobustLoss::huber;
   double loss_scale = 3.0;
@@ -79,8 +80,11 @@ class SegmentCost final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
-  /// Predicted gyro and specific force at every sample (double), for statistics and plots.
+  /// Predicted gyro and specific force at every sample (double), for statistics and plots;
+  /// theta: all free parameters (ModelContext::global picks this segment's).
   void predict(const double* state, const std::vector<double>& theta, std::vector<Vec4<double>>* out) const;
+  const ModelContext& context() const { return *ctx_; }
+  const Segment& segment() const { return seg_; }
 
  private:
   /// The residuals (N = 0) or residuals and Jacobians with Jet<double, N> (design/identify/segment_cost.cpp).
@@ -224,11 +228,20 @@ class CachedSegmentCost final : public ceres::CostFunction {
 
 // ---- identifiability (identifiability.cpp)
 
+/// One segment's share of the reduced problem: its Schur complement of JᵀJ
+/// and of Jᵀr (the segment state eliminated), in θ coordinates.
+struct SegmentInformation {
+  Eigen::MatrixXd information;
+  Eigen::VectorXd gradient;
+};
+
 /// Information matrix of the free parameters with the segment states
 /// eliminated: the sum over segments of the Schur complement of JᵀJ (data
-/// residuals only), from the same Jacobians Ceres uses, at the current values.
+/// residuals only), from the same Jacobians Ceres uses, at the current values;
+/// with per_segment, each segment's share (and reduced gradient) appended.
 Eigen::MatrixXd reduced_information(SegmentCache* cache, const std::vector<std::unique_ptr<SegmentCost>>& evaluators,
-                                    std::vector<std::array<double, 7>>* states, std::vector<double>* theta);
+                                    std::vector<std::array<double, 7>>* states, std::vector<double>* theta,
+                                    std::vector<SegmentInformation>* per_segment = nullptr);
 
 /// What the information matrix says about the parameters `considered`.
 struct Identifiability {

@@ -13,7 +13,7 @@ namespace {
 constexpr IdentParam kAllParams[] = {IdentParam::T_m, IdentParam::c0,  IdentParam::c1,  IdentParam::c2,
                                      IdentParam::K_tau, IdentParam::Jxx, IdentParam::Jyy, IdentParam::Jzz,
                                      IdentParam::Jr,  IdentParam::m,   IdentParam::tau_bx, IdentParam::tau_by,
-                                     IdentParam::tau_bz, IdentParam::delay};
+                                     IdentParam::tau_bz, IdentParam::delay, IdentParam::thrust_scale};
 
 }  // namespace
 
@@ -37,11 +37,27 @@ bool IdentificationOptions::is_valid(std::string* error) const {
   std::ostringstream msg;
   auto check = [&](bool ok, const std::string& what) { if (!ok) msg << (msg.tellp() > 0 ? "; " : "") << what; };
   check(vehicle.actuator.kind == ActuatorKind::command, "the vehicle's actuator must be of kind 'command'");
-  check(int(free.size()) <= kMaxIdentifiedParameters, "at most " + std::to_string(kMaxIdentifiedParameters) + " free parameters");
+  {
+    // What one segment sees: the shared parameters and its own log's terms.
+    int shared = 0, most = 0;
+    for (const auto& f : free) shared += f.log < 0;
+    for (const auto& f : free) {
+      int own = 0;
+      for (const auto& g : free) own += g.log >= 0 && g.log == f.log;
+      most = std::max(most, own);
+    }
+    check(shared + most <= kMaxIdentifiedParameters,
+          "at most " + std::to_string(kMaxIdentifiedParameters) + " free parameters (shared plus one log's own)");
+  }
   for (std::size_t i = 0; i < free.size(); ++i) {
     const FreeParameter& f = free[i];
     const std::string name(param_name(f.id));
-    for (std::size_t j = 0; j < i; ++j) check(free[j].id != f.id, "parameter " + name + " is freed twice");
+    for (std::size_t j = 0; j < i; ++j)
+      if (free[j].id == f.id)
+        check(free[j].log >= 0 && f.log >= 0 && free[j].log != f.log,
+              "parameter " + name + (free[j].log < 0 || f.log < 0 ? " is freed both shared and per log" : " is freed twice"));
+    check(f.log >= -1, name + ": log index must be >= 0 (or -1: shared)");
+    if (f.log >= 0) check(is_model_term(f.id), name + ": only model terms (torque bias, delay, thrust scale) can be per log; vehicle parameters are shared");
     const double x0 = std::isnan(f.initial) ? get_param(vehicle, terms, f.id) : f.initial;
     check(std::isfinite(x0), name + ": initial value must be finite");
     if (f.id == IdentParam::delay) check(x0 >= 0.0, "delay: initial value must be >= 0");

@@ -44,7 +44,7 @@ void simulate_segment(const QuadParamsTpl<T>& p, const ModelTermsTpl<T>& terms, 
     T omega_bar, thrust;
   };
   const auto forces = [&](const Vec4<T>& a) {
-    const Vec4<T> f = rotor_thrusts(p.actuator, a);
+    const Vec4<T> f = rotor_thrusts(p.actuator, a) * terms.thrust_scale;
     Forces out;
     out.torque(0) = arm_y(0) * f(0) + arm_y(1) * f(1) + arm_y(2) * f(2) + arm_y(3) * f(3) + terms.torque_bias(0);
     out.torque(1) = arm_x(0) * f(0) + arm_x(1) * f(1) + arm_x(2) * f(2) + arm_x(3) * f(3) + terms.torque_bias(1);
@@ -128,7 +128,8 @@ bool SegmentCost::Evaluate(double const* const* parameters, double* residuals, d
 void SegmentCost::predict(const double* state, const std::vector<double>& theta, std::vector<Vec4<double>>* out) const {
   QuadParams p = ctx_->base;
   ModelTerms terms = ctx_->base_terms;
-  for (std::size_t i = 0; i < ctx_->free.size(); ++i) set_param(&p, &terms, ctx_->free[i], theta[i] * ctx_->scale[i]);
+  for (std::size_t i = 0; i < ctx_->free.size(); ++i)
+    set_param(&p, &terms, ctx_->free[i], theta[ctx_->global[i]] * ctx_->scale[i]);
   RateState<double> x0;
   for (int i = 0; i < 7; ++i) x0(i) = state[i];
   simulate_segment(p, terms, ctx_->delayed, *ctx_->log, seg_, x0, [&](std::size_t, const RateState<double>& x, double sf) {
@@ -191,6 +192,7 @@ void segment_residuals(const FlightLog& log, const Segment& segment, const Ident
   ctx.delayed = options.terms.delay > 0.0;
   for (const auto& f : options.free) {
     if (f.id == IdentParam::delay) ctx.delayed = true;
+    ctx.global.push_back(ctx.free.size());
     ctx.free.push_back(f.id);
     ctx.scale.push_back(1.0);
   }
