@@ -318,6 +318,13 @@ IdentifyCase load_identify_case(const std::string& path) {
     o.first_stage_iterations = int(nz.integer("first_stage_iterations", o.first_stage_iterations, 1, 100000));
     nz.finish();
   }
+  if (s.has("bootstrap")) {
+    const YamlReader b = s.map("bootstrap");
+    o.bootstrap_replicates = int(b.integer("replicates", 1000, 0, 1000000));
+    o.bootstrap_block = b.positive_number("block", o.bootstrap_block);
+    o.bootstrap_seed = (unsigned long)b.integer("seed", 1, 0, 4294967295L);
+    b.finish();
+  }
   o.free = read_free_list(s, o.vehicle, o.terms);
   if (s.has("logs")) read_logs(s, &c);
   if (s.has("validation")) read_validation(s, &c);

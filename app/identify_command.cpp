@@ -47,6 +47,11 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
                                                        : nlohmann::json(nullptr);
     p["identifiable"] = e.identifiable;
     p["held"] = e.held;
+    if (s.bootstrap_replicates > 0) {
+      p["bootstrap_std"] = number_or_null(e.boot_std);
+      p["bootstrap_ci95"] = std::isfinite(e.boot_low) ? nlohmann::json::array({e.boot_low, e.boot_high})
+                                                       : nlohmann::json(nullptr);
+    }
     params[e.name] = p;
   }
   j["parameters"] = params;
@@ -64,6 +69,14 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   j["final_cost"] = s.final_cost;
   j["residual_variance"] = s.residual_variance;
   j["covariance"] = s.covariance_message;
+  j["ci95_method"] = "Gauss-Newton: value +- 1.96 std from the covariance above";
+  if (s.bootstrap_replicates > 0) {
+    j["bootstrap"] = {{"method", s.bootstrap_message},
+                      {"replicates", s.bootstrap_replicates},
+                      {"blocks", s.bootstrap_blocks},
+                      {"segments_per_block", s.bootstrap_block_segments},
+                      {"seconds", s.bootstrap_seconds}};
+  }
   j["case"] = c.path;
   j["data"] = data_paths.size() == 1 ? nlohmann::json(data_paths[0]) : nlohmann::json(data_paths);
   nlohmann::json windows = nlohmann::json::array();
@@ -228,15 +241,34 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
                  fmt(s.residual_variance) + ", RMS whitened residual " + fmt(s.rms_residual),
              "wall time " + fmt(s.seconds, "%.3f") + " s (Ceres " + fmt(s.solver_seconds, "%.3f") + " s, covariance " +
                  fmt(s.covariance_seconds, "%.3f") + " s)",
-             "uncertainty: " + s.covariance_message});
+             "uncertainty: the 'std' and '95% CI' columns are Gauss-Newton (" + s.covariance_message +
+                 ", value +- 1.96 std)" +
+                 (s.bootstrap_replicates > 0 ? "; the 'bootstrap' columns are a " + s.bootstrap_message +
+                                                   " (they see correlated residuals and process noise, which the "
+                                                   "Gauss-Newton intervals assume away)"
+                                             : std::string("; no bootstrap (identification.bootstrap)"))});
   d.heading(1, "Parameters");
   std::vector<std::vector<std::string>> rows;
-  for (const auto& e : s.parameters)
-    rows.push_back({e.name, fmt(e.initial), fmt(e.equation_error), fmt(e.value), e.identifiable ? fmt(e.std, "%.3g") : "—",
-                    e.identifiable && std::isfinite(e.std) ? "[" + fmt(e.ci_low) + ", " + fmt(e.ci_high) + "]" : "—",
-                    std::string(e.identifiable ? "yes" : "NO") + (e.at_bound ? " (at bound)" : "") +
-                        (e.held ? " (held at its start value)" : "")});
-  d.table({"parameter", "start", "equation error", "output error", "std", "95% CI", "identifiable"}, rows);
+  const bool boot = s.bootstrap_replicates > 0;
+  for (const auto& e : s.parameters) {
+    std::vector<std::string> row{e.name, fmt(e.initial), fmt(e.equation_error), fmt(e.value),
+                                 e.identifiable ? fmt(e.std, "%.3g") : "—",
+                                 e.identifiable && std::isfinite(e.std) ? "[" + fmt(e.ci_low) + ", " + fmt(e.ci_high) + "]" : "—"};
+    if (boot) {
+      row.push_back(std::isfinite(e.boot_std) ? fmt(e.boot_std, "%.3g") : "—");
+      row.push_back(std::isfinite(e.boot_low) ? "[" + fmt(e.boot_low) + ", " + fmt(e.boot_high) + "]" : "—");
+    }
+    row.push_back(std::string(e.identifiable ? "yes" : "NO") + (e.at_bound ? " (at bound)" : "") +
+                  (e.held ? " (held at its start value)" : ""));
+    rows.push_back(row);
+  }
+  std::vector<std::string> head{"parameter", "start", "equation error", "output error", "std (GN)", "95% CI (GN)"};
+  if (boot) {
+    head.push_back("std (bootstrap)");
+    head.push_back("95% CI (bootstrap)");
+  }
+  head.push_back("identifiable");
+  d.table(head, rows);
   if (!s.unidentifiable.empty()) {
     d.heading(2, "Not separable by these data");
     std::vector<std::string> items;

@@ -162,6 +162,14 @@ struct IdentificationOptions {
   int first_stage_iterations = 15;    ///< iteration limit of the first solve when noise_from_residuals
   /// Fixed noise levels (gyro x, y, z in rad/s, specific force in m/s²); NaN: estimated from the data.
   Vec4<double> noise_sigma = Vec4<double>::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// Segment block bootstrap of the estimates (0: off): replicates drawn by
+  /// resampling blocks of consecutive shooting segments (about
+  /// bootstrap_block seconds, within one window) with replacement, each
+  /// replicate one Gauss–Newton step from the solution on the reweighted
+  /// segments (their reduced information and gradient at the solution).
+  int bootstrap_replicates = 0;
+  double bootstrap_block = 1.0;  ///< s
+  unsigned long bootstrap_seed = 1;
   bool progress = false;                         ///< one line per iteration on stderr
   const std::atomic<bool>* interrupt = nullptr;  ///< when it becomes true the solver stops, keeping the best iterate
 
@@ -204,6 +212,10 @@ struct ParameterEstimate {
   double value = 0.0;            ///< output-error estimate
   double std = std::numeric_limits<double>::quiet_NaN();  ///< standard error, NaN when not identifiable
   double ci_low = std::numeric_limits<double>::quiet_NaN(), ci_high = std::numeric_limits<double>::quiet_NaN();
+  /// Segment block bootstrap (IdentificationOptions::bootstrap_replicates):
+  /// standard deviation and 2.5/97.5 percentiles of the replicates.
+  double boot_std = std::numeric_limits<double>::quiet_NaN();
+  double boot_low = std::numeric_limits<double>::quiet_NaN(), boot_high = std::numeric_limits<double>::quiet_NaN();
   bool identifiable = true;
   bool at_bound = false;
   /// Held at its start value: found at the start not informed, or not the
@@ -252,6 +264,11 @@ struct IdentificationSummary {
   double rms_residual = 0.0;       ///< RMS of the whitened residuals
   bool covariance_ok = false;
   std::string covariance_message;
+  int bootstrap_replicates = 0;       ///< replicates used (0: no bootstrap)
+  int bootstrap_block_segments = 0;   ///< segments per block
+  int bootstrap_blocks = 0;           ///< blocks resampled per replicate
+  double bootstrap_seconds = 0.0;
+  std::string bootstrap_message;      ///< what the bootstrap intervals are
   std::vector<ParameterEstimate> parameters;
   std::vector<Unidentifiable> unidentifiable;
   std::vector<SignalStats> signals;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <random>
 #include <sstream>
 
 #include "core/timing.hpp"
@@ -38,6 +39,8 @@ std::string IdentificationSummary::brief_report() const {
   for (const auto& e : parameters) {
     s << "  " << e.name << " = " << e.value;
     if (e.identifiable && std::isfinite(e.std)) s << " +- " << e.std << " (95% CI [" << e.ci_low << ", " << e.ci_high << "])";
+    if (std::isfinite(e.boot_std))
+      s << " bootstrap +- " << e.boot_std << " [" << e.boot_low << ", " << e.boot_high << "]";
     if (!e.identifiable) s << " (not identifiable)";
     if (e.at_bound) s << " (at a bound)";
     s << "\n";
@@ -83,6 +86,8 @@ struct Identification {
   void summarise_fit();
   /// Identifiability at the solution, combinations, standard errors.
   void standard_errors();
+  /// The segment block bootstrap over the parameters `in` (identifiable, not held).
+  void bootstrap(const std::vector<bool>& in);
 
   std::size_t free_index(const std::string& name) const {
     return std::size_t(std::find(free_names.begin(), free_names.end(), name) - free_names.begin());
@@ -488,6 +493,7 @@ void Identification::standard_errors() {
         }
       }
     }
+    if (opt.bootstrap_replicates > 0) bootstrap(in_covariance);
     for (std::size_t i = 0; i < nfree; ++i) {
       auto& e = sum.parameters[i];
       e.held = held[i];
@@ -510,6 +516,89 @@ void Identification::standard_errors() {
       e.ci_high = e.value + 1.959963984540054 * e.std;
     }
   }
+}
+
+void Identification::bootstrap(const std::vector<bool>& in) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<long> idx;
+  for (std::size_t i = 0; i < nfree; ++i)
+    if (in[i]) idx.push_back(long(i));
+  if (idx.empty()) return;
+  const long n = long(idx.size());
+  std::vector<SegmentInformation> seg;
+  reduced_information(cache.get(), evaluators, &states, &theta, &seg);
+  // Blocks: runs of consecutive segments of one window, about bootstrap_block seconds long.
+  const int per_block = std::max(1, int(std::lround(opt.bootstrap_block / opt.segment_length)));
+  std::vector<std::vector<std::size_t>> blocks;
+  for (std::size_t s = 0; s < sum.segments.size(); ++s) {
+    const bool fresh = blocks.empty() || sum.segments[s].window != sum.segments[blocks.back().front()].window ||
+                       int(blocks.back().size()) >= per_block;
+    if (fresh) blocks.emplace_back();
+    blocks.back().push_back(s);
+  }
+  // The priors are not data: their information and gradient enter every replicate unchanged.
+  Eigen::MatrixXd h_prior = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd g_prior = Eigen::VectorXd::Zero(n);
+  for (long a = 0; a < n; ++a) {
+    const FreeParameter& f = opt.free[std::size_t(idx[a])];
+    if (!(f.prior_std > 0.0)) continue;
+    const double sc = ctx.scale[std::size_t(idx[a])];
+    const double jac = sc / f.prior_std;
+    h_prior(a, a) = jac * jac;
+    g_prior(a) = jac * (theta[std::size_t(idx[a])] * sc - f.prior_mean) / f.prior_std;
+  }
+  std::mt19937_64 rng(opt.bootstrap_seed);
+  std::uniform_int_distribution<std::size_t> pick(0, blocks.size() - 1);
+  std::vector<std::vector<double>> draws(static_cast<std::size_t>(n));
+  std::vector<int> weight(sum.segments.size());
+  int failed = 0;
+  for (int b = 0; b < opt.bootstrap_replicates; ++b) {
+    std::fill(weight.begin(), weight.end(), 0);
+    for (std::size_t k = 0; k < blocks.size(); ++k)
+      for (std::size_t s : blocks[pick(rng)]) ++weight[s];
+    Eigen::MatrixXd h = h_prior;
+    Eigen::VectorXd g = g_prior;
+    for (std::size_t s = 0; s < seg.size(); ++s) {
+      if (weight[s] == 0) continue;
+      for (long a = 0; a < n; ++a) {
+        g(a) += weight[s] * seg[s].gradient(idx[a]);
+        for (long c = 0; c < n; ++c) h(a, c) += weight[s] * seg[s].information(idx[a], idx[c]);
+      }
+    }
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) { ++failed; continue; }
+    const Eigen::VectorXd step = ldlt.solve(g);
+    for (long a = 0; a < n; ++a)
+      draws[std::size_t(a)].push_back((theta[std::size_t(idx[a])] - step(a)) * ctx.scale[std::size_t(idx[a])]);
+  }
+  for (long a = 0; a < n; ++a) {
+    std::vector<double>& d = draws[std::size_t(a)];
+    if (d.size() < 2) continue;
+    double mean = 0.0, ss = 0.0;
+    for (double v : d) mean += v;
+    mean /= double(d.size());
+    for (double v : d) ss += (v - mean) * (v - mean);
+    ParameterEstimate& e = sum.parameters[std::size_t(idx[a])];
+    e.boot_std = std::sqrt(ss / double(d.size() - 1));
+    std::sort(d.begin(), d.end());
+    const auto quantile = [&](double q) {
+      const double pos = q * double(d.size() - 1);
+      const std::size_t lo = std::size_t(pos);
+      const double frac = pos - double(lo);
+      return lo + 1 < d.size() ? d[lo] * (1.0 - frac) + d[lo + 1] * frac : d[lo];
+    };
+    e.boot_low = quantile(0.025);
+    e.boot_high = quantile(0.975);
+  }
+  sum.bootstrap_replicates = opt.bootstrap_replicates - failed;
+  sum.bootstrap_block_segments = per_block;
+  sum.bootstrap_blocks = int(blocks.size());
+  sum.bootstrap_message = "segment block bootstrap: " + std::to_string(sum.bootstrap_replicates) + " replicates (" +
+                          std::to_string(failed) + " with singular information dropped), " +
+                          std::to_string(blocks.size()) + " blocks of up to " + std::to_string(per_block) +
+                          " consecutive segments resampled with replacement, each replicate one Gauss-Newton step "
+                          "from the solution; 95 % intervals are the 2.5 and 97.5 percentiles";
+  sum.bootstrap_seconds = seconds_since(start);
 }
 
 }  // namespace
