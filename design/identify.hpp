@@ -170,6 +170,7 @@ struct IdentificationOptions {
   int bootstrap_replicates = 0;
   double bootstrap_block = 1.0;  ///< s
   unsigned long bootstrap_seed = 1;
+  bool bootstrap_leverage_correction = true;  ///< each block's gradient as at the fit without it (see identify.cpp)
   bool progress = false;                         ///< one line per iteration on stderr
   const std::atomic<bool>* interrupt = nullptr;  ///< when it becomes true the solver stops, keeping the best iterate
 
@@ -319,7 +320,8 @@ struct PredictionSet {
 /// horizons of about `horizon` seconds (SPEC-free choice: cut as the shooting
 /// segments are, gaps and motor cut-offs respected); each horizon starts from
 /// the measured body rates and the set's own lagged commands, and is
-/// integrated open loop over the logged commands. "hold" predicts the rates
+/// integrated open loop over the logged commands (not within `warmup` of
+/// where the lagged commands restart: the actuator state is unknown there). "hold" predicts the rates
 /// and specific force of each horizon's first sample unchanged.
 struct PredictionError {
   std::string name;  ///< the set's, or "hold"
@@ -328,6 +330,7 @@ struct PredictionError {
 struct ValidationResult {
   std::string name;  ///< the data's
   double horizon = 0.05;
+  double warmup = 0.1;  ///< s after a lag restart (log start, gap, motors off) before a horizon may start
   long horizons = 0, samples = 0;  ///< samples compared (each horizon's first one excluded)
   std::vector<PredictionError> errors;  ///< "hold" first, then the sets in order
   // Per compared sample, for a figure: time, measured, and each set's prediction.

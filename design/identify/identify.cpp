@@ -547,23 +547,44 @@ void Identification::bootstrap(const std::vector<bool>& in) {
     h_prior(a, a) = jac * jac;
     g_prior(a) = jac * (theta[std::size_t(idx[a])] * sc - f.prior_mean) / f.prior_std;
   }
+  // Per block, its information and its gradient corrected for its own
+  // leverage: at the solution a block's residuals are fitted partly by the
+  // block itself (its segment states and its share of θ), which shrinks its
+  // gradient; g̃_b = H (H − I_b)⁻¹ g_b is the gradient the block would have
+  // at the fit without it (the linearised leave-block-out fit, as a
+  // jackknife over blocks uses), so the resampled spread is not too narrow.
+  std::vector<Eigen::MatrixXd> block_info;
+  std::vector<Eigen::VectorXd> block_grad;
+  Eigen::MatrixXd h_all = h_prior;
+  for (const auto& b : blocks) {
+    Eigen::MatrixXd ib = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd gb = Eigen::VectorXd::Zero(n);
+    for (std::size_t s : b)
+      for (long a = 0; a < n; ++a) {
+        gb(a) += seg[s].gradient(idx[a]);
+        for (long c = 0; c < n; ++c) ib(a, c) += seg[s].information(idx[a], idx[c]);
+      }
+    h_all += ib;
+    block_info.push_back(ib);
+    block_grad.push_back(gb);
+  }
+  if (opt.bootstrap_leverage_correction)
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+      const Eigen::LDLT<Eigen::MatrixXd> without(h_all - block_info[b]);
+      if (without.info() == Eigen::Success && without.vectorD().minCoeff() > 0.0)
+        block_grad[b] = h_all * without.solve(block_grad[b]);
+    }
   std::mt19937_64 rng(opt.bootstrap_seed);
   std::uniform_int_distribution<std::size_t> pick(0, blocks.size() - 1);
   std::vector<std::vector<double>> draws(static_cast<std::size_t>(n));
-  std::vector<int> weight(sum.segments.size());
   int failed = 0;
   for (int b = 0; b < opt.bootstrap_replicates; ++b) {
-    std::fill(weight.begin(), weight.end(), 0);
-    for (std::size_t k = 0; k < blocks.size(); ++k)
-      for (std::size_t s : blocks[pick(rng)]) ++weight[s];
     Eigen::MatrixXd h = h_prior;
     Eigen::VectorXd g = g_prior;
-    for (std::size_t s = 0; s < seg.size(); ++s) {
-      if (weight[s] == 0) continue;
-      for (long a = 0; a < n; ++a) {
-        g(a) += weight[s] * seg[s].gradient(idx[a]);
-        for (long c = 0; c < n; ++c) h(a, c) += weight[s] * seg[s].information(idx[a], idx[c]);
-      }
+    for (std::size_t k = 0; k < blocks.size(); ++k) {
+      const std::size_t b = pick(rng);
+      h += block_info[b];
+      g += block_grad[b];
     }
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) { ++failed; continue; }

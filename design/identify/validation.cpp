@@ -12,8 +12,8 @@ using namespace identify_detail;
 
 std::string ValidationResult::brief() const {
   std::ostringstream s;
-  s << name << ": " << horizons << " horizons of " << horizon * 1e3 << " ms, " << samples
-    << " samples; RMS gyro x, y, z (rad/s), specific force z (m/s^2):";
+  s << name << ": " << horizons << " horizons of " << horizon * 1e3 << " ms (starting " << warmup * 1e3
+    << " ms or more after a lag restart), " << samples << " samples; RMS gyro x, y, z (rad/s), specific force z (m/s^2):";
   for (const auto& e : errors)
     s << "\n  " << e.name << ": " << e.rms(0) << ", " << e.rms(1) << ", " << e.rms(2) << ", " << e.rms(3);
   return s.str();
@@ -28,9 +28,23 @@ ValidationResult validate_prediction(const FlightLog& log, const std::vector<std
   cut.segment_length = horizon;
   cut.gap_factor = gap_factor;
   cut.min_segment_samples = 3;
-  const std::vector<Segment> horizons = cut_segments(log, cut);
-  out.horizons = long(horizons.size());
   const double gap = gap_factor * median_step(log);
+  // The lagged commands restart (at the command) at the log's start, after
+  // a gap and after all motors were off: the actuator state is not known
+  // there. Horizons start only 5 motor lags (of the slowest set, ≥ 0.1 s) after a restart.
+  double slowest = 0.0;
+  for (const auto& s : sets) slowest = std::max(slowest, s.vehicle.actuator.motor_lag);
+  out.warmup = std::max(0.1, 5.0 * slowest);
+  std::vector<double> since(log.size(), 0.0);
+  double restart = log.t.front();
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    if (k > 0 && (log.t[k] - log.t[k - 1] > gap || log.command[k - 1].maxCoeff() <= 0.0)) restart = log.t[k];
+    since[k] = log.t[k] - restart;
+  }
+  std::vector<Segment> horizons;
+  for (const Segment& h : cut_segments(log, cut))
+    if (since[h.begin] >= out.warmup) horizons.push_back(h);
+  out.horizons = long(horizons.size());
   // hold, then each set.
   std::vector<Vec4<double>> sum2(sets.size() + 1, Vec4<double>::Zero());
   out.predicted.assign(sets.size() + 1, {});

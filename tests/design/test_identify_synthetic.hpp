@@ -26,6 +26,10 @@ struct SyntheticOptions {
   double yaw_rate = 3.0;
   double ref_period = 0.12;      ///< s between reference changes
   int substeps = 1;              ///< RK4 steps per log interval
+  /// The body-rate controller's gain (1/s): torque = J·rate_gain·(reference − ω).
+  /// A feedback gain makes the commands depend on the torque disturbances
+  /// (closed-loop data); a low one leaves them mostly exogenous.
+  double rate_gain = 40.0;
   std::vector<double> gaps = {0.9};           ///< times of 6-step gaps
   std::vector<double> cutoffs = {1.7};        ///< times of 40 ms all-motors-off periods
   Vec3<double> torque_bias = Vec3<double>::Zero();  ///< constant body torque on the vehicle (N·m)
@@ -35,6 +39,15 @@ struct SyntheticOptions {
   /// false: the delayed held command itself, switching inside the step
   /// (resolved to the RK4 substep: use many substeps).
   bool delay_as_step_mean = false;
+  /// Unmeasured torque disturbance (process noise): a Gauss–Markov process
+  /// per axis of stationary σ torque_noise (N·m) and correlation time
+  /// torque_noise_time (s), held over each log step.
+  double torque_noise = 0.0;
+  double torque_noise_time = 0.02;
+  /// Coloured measurement noise: AR(1) per signal, e_k = ρ e_{k−1} + √(1−ρ²) σ ξ_k.
+  double noise_rho = 0.0;
+  /// Seed of the noise and disturbance stream (0: seed + 7919).
+  unsigned noise_seed = 0;
 };
 
 /// The true vehicle of the synthetic tests (Crazyflie-like, c0 ≠ 0).
@@ -53,6 +66,10 @@ inline QuadParams synthetic_truth() {
 
 inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptions& o) {
   std::mt19937_64 rng(o.seed);
+  std::mt19937_64 noise_rng(o.noise_seed ? o.noise_seed : o.seed + 7919);
+  Vec3<double> disturbance = Vec3<double>::Zero();
+  Vec4<double> colour = Vec4<double>::Zero();
+  bool first_sample = true;
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
   design::FlightLog log;
@@ -74,7 +91,7 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
       next_ref += o.ref_period;
     }
     const Vec3<double> omega = s.segment<3>(kRbRate);
-    const Vec3<double> torque = j.cwiseProduct(40.0 * (ref - omega));
+    const Vec3<double> torque = j.cwiseProduct(o.rate_gain * (ref - omega));
     const Vec4<double> wrench(thrust_scale * p.m * p.g, torque(0), torque(1), torque(2));
     Vec4<double> u = actuator_command(p.layout, p.actuator, wrench).state;
     for (double c : o.cutoffs)
@@ -83,8 +100,17 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
     const RotorOutput<double> rot = rotor_output(p, a, a);  // `command`: the thrust follows the lagged state
     const Vec3<double> sf = specific_force(p, s, rot, Vec3<double>(Vec3<double>::Zero()));
     log.t.push_back(t);
-    log.gyro.push_back(omega + o.sigma_gyro * Vec3<double>(gauss(rng), gauss(rng), gauss(rng)));
-    log.specific_force_z.push_back(sf(2) + o.sigma_acc * gauss(rng));
+    if (o.noise_rho > 0.0) {
+      const double rho = first_sample ? 0.0 : o.noise_rho, w = std::sqrt(1.0 - rho * rho);
+      for (int i = 0; i < 3; ++i) colour(i) = rho * colour(i) + w * o.sigma_gyro * gauss(noise_rng);
+      colour(3) = rho * colour(3) + w * o.sigma_acc * gauss(noise_rng);
+      log.gyro.push_back(omega + colour.head<3>());
+      log.specific_force_z.push_back(sf(2) + colour(3));
+    } else {
+      log.gyro.push_back(omega + o.sigma_gyro * Vec3<double>(gauss(rng), gauss(rng), gauss(rng)));
+      log.specific_force_z.push_back(sf(2) + o.sigma_acc * gauss(rng));
+    }
+    first_sample = false;
     log.command.push_back(u);
     // Step to the next sample with the command held.
     double h = o.dt * (1.0 + o.jitter * uni(rng));
@@ -104,6 +130,11 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
       history.command.push_back(u);
       u_mean = design::delayed_command(history, log.t.size() - 1, o.delay);
     }
+    if (o.torque_noise > 0.0) {
+      const double e = std::exp(-h / o.torque_noise_time), w = o.torque_noise * std::sqrt(1.0 - e * e);
+      for (int i = 0; i < 3; ++i) disturbance(i) = e * disturbance(i) + w * gauss(noise_rng);
+    }
+    const Vec3<double> body_torque = o.torque_bias + disturbance;
     using Full = Eigen::Matrix<double, 17, 1>;
     Full x;
     x << s, a;
@@ -112,7 +143,7 @@ inline design::FlightLog synthetic_log(const QuadParams& p, const SyntheticOptio
       RigidVec<double> ys = y.head<13>();
       const Vec4<double> ya = y.tail<4>();
       Full d;
-      d.head<13>() = rigid_body_derivative(p, ys, rotor_output(p, ya, ya), Vec3<double>(Vec3<double>::Zero()), o.torque_bias);
+      d.head<13>() = rigid_body_derivative(p, ys, rotor_output(p, ya, ya), Vec3<double>(Vec3<double>::Zero()), body_torque);
       d.tail<4>() = actuator_rate(p.actuator, ya, u_plant);
       return d;
     };
