@@ -123,6 +123,19 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
                       {"delay", s.fitted_terms.delay},
                       {"thrust_scale", s.fitted_terms.thrust_scale}};
   j["noise_method"] = s.noise_method;
+  j["warnings"] = s.warnings;
+  nlohmann::json ex = nlohmann::json::array();
+  for (const auto& e : s.excitation) {
+    const auto v3 = [](const Vec3<double>& v) { return nlohmann::json::array({v(0), v(1), v(2)}); };
+    ex.push_back({{"log", e.log}, {"samples", e.samples}, {"rate_rms", v3(e.rate_rms)},
+                  {"rotor_torque_spread", v3(e.torque_spread)}, {"unexplained_torque_spread", v3(e.unexplained_spread)},
+                  {"unexplained_to_rotor_ratio", v3(e.ratio)}, {"correlation", v3(e.correlation)}});
+  }
+  j["excitation"] = ex;
+  nlohmann::json share = nlohmann::json::object();
+  for (std::size_t i = 0; i < s.information_share.size() && i < s.parameters.size(); ++i)
+    share[s.parameters[i].name] = s.information_share[i];
+  j["information_share_by_window"] = share;
   return j;
 }
 
@@ -227,6 +240,11 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
          (s.converged ? std::string("converged") : "did NOT converge (" + s.termination + ")") + ".";
     d.paragraph(v);
   }
+  if (!s.warnings.empty()) {
+    std::vector<std::string> w;
+    for (const auto& x : s.warnings) w.push_back("WARNING: " + x);
+    d.bullets(w);
+  }
   d.paragraph(c.description);
   d.bullets({"case: " + c.path,
              "plant (SPEC section 2): the rigid-body model with `command` rotors whose normalised command passes the "
@@ -279,6 +297,37 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
       items.push_back(item);
     }
     d.bullets(items);
+  }
+  d.heading(1, "Excitation");
+  d.paragraph("Per log and body axis: RMS body rate, the spread (1.4826 MAD) of the rotor torque the fitted model "
+              "applies and of the torque it does not explain (J dw/dt + w x Jw - Jr w x Omega - tau, dw/dt by local "
+              "regression over +-20 samples), their ratio and correlation. A ratio above " +
+              fmt(c.options.weak_excitation_ratio, "%.2f") +
+              " marks an axis the log excites weakly: unmeasured torques rival the commanded ones, and under "
+              "closed-loop flight the controller's opposition to them biases the inertias. Below: the share of each "
+              "parameter's information (diagonal of the reduced information) each fitted window gives.");
+  {
+    std::vector<std::vector<std::string>> er;
+    const char* ax[3] = {"x (roll)", "y (pitch)", "z (yaw)"};
+    for (const auto& e : s.excitation)
+      for (int a = 0; a < 3; ++a)
+        er.push_back({e.log.empty() ? "log" : e.log, ax[a], fmt(e.rate_rms(a), "%.3g"), fmt(e.torque_spread(a), "%.3g"),
+                      fmt(e.unexplained_spread(a), "%.3g"), fmt(e.ratio(a), "%.2f") + (e.ratio(a) > c.options.weak_excitation_ratio ? " (weak)" : ""),
+                      fmt(e.correlation(a), "%.2f")});
+    d.table({"log", "axis", "RMS rate (rad/s)", "rotor torque spread (N m)", "unexplained spread (N m)", "ratio",
+             "correlation"},
+            er);
+    std::vector<std::vector<std::string>> ir;
+    std::vector<std::string> head{"parameter"};
+    for (std::size_t w = 0; w < s.windows.size(); ++w)
+      head.push_back((s.log_names.size() > 1 ? s.log_names[std::size_t(s.log_of_window[w])] + " " : std::string()) + "[" +
+                     fmt(s.windows[w].first, "%.4g") + ", " + fmt(s.windows[w].second, "%.4g") + "] s");
+    for (std::size_t i = 0; i < s.information_share.size(); ++i) {
+      std::vector<std::string> row{s.parameters[i].name};
+      for (double v : s.information_share[i]) row.push_back(fmt(100.0 * v, "%.1f") + " %");
+      ir.push_back(row);
+    }
+    if (!ir.empty()) d.table(head, ir);
   }
   d.heading(1, "Residuals per signal");
   std::vector<std::vector<std::string>> sr;
@@ -565,6 +614,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   write_file_atomic(out_dir + "/identification.json", j.dump(2) + "\n");
 
   std::printf("%s", s.brief_report().c_str());
+  for (const auto& w : s.warnings) std::printf("WARNING: %s\n", w.c_str());
   std::printf("specific-force RMS residual %.6g m/s^2, hover command %.6g; results in %s\n", s.signals[3].rms,
               design::hover_command(s.fitted), out_dir.c_str());
   return kExitOk;

@@ -7,6 +7,7 @@ add_library(qcd_design STATIC
   identify/identifiability.cpp
   identify/identify.cpp
   identify/validation.cpp
+  identify/excitation.cpp
   synthesize.cpp
   fit.cpp
   design_cost_10.cpp

@@ -171,6 +171,10 @@ struct IdentificationOptions {
   double bootstrap_block = 1.0;  ///< s
   unsigned long bootstrap_seed = 1;
   bool bootstrap_leverage_correction = true;  ///< each block's gradient as at the fit without it (see identify.cpp)
+  /// A log whose unexplained-to-rotor torque spread ratio on an axis
+  /// exceeds this excites that axis weakly (ExcitationStats); an inertia or
+  /// K_τ that takes half or more of its information from such logs is warned of.
+  double weak_excitation_ratio = 0.5;
   bool progress = false;                         ///< one line per iteration on stderr
   const std::atomic<bool>* interrupt = nullptr;  ///< when it becomes true the solver stops, keeping the best iterate
 
@@ -245,6 +249,24 @@ struct SignalStats {
   long samples = 0;
 };
 
+/// How strongly one log excites the rotational dynamics beyond what
+/// unmeasured torques do (per body axis x, y, z), from the fitted model: the
+/// torque the rotors apply (commanded, lagged) and the torque the model does
+/// not explain, J ω̇ + ω × Jω − Jr ω × Ω̄ − τ with ω̇ by local regression over
+/// ±20 samples; spreads are 1.4826·MAD about the median. Under closed-loop
+/// hover the on-board controller's torque mostly opposes unmeasured torques:
+/// the ratio is near 1 and the commanded torque anti-correlates with the
+/// unexplained one, which biases the inertias (and K_τ) the data give.
+struct ExcitationStats {
+  std::string log;
+  Vec3<double> rate_rms = Vec3<double>::Zero();        ///< RMS body rate (rad/s)
+  Vec3<double> torque_spread = Vec3<double>::Zero();   ///< spread of the rotor torque (N·m)
+  Vec3<double> unexplained_spread = Vec3<double>::Zero();  ///< spread of the unexplained torque (N·m)
+  Vec3<double> ratio = Vec3<double>::Zero();           ///< unexplained / rotor torque spread
+  Vec3<double> correlation = Vec3<double>::Zero();     ///< of rotor and unexplained torque (Pearson)
+  long samples = 0;
+};
+
 struct IdentificationSummary {
   bool ok = false;          ///< the solver ran (false: no usable data; see message)
   bool converged = false;   ///< Ceres reported CONVERGENCE
@@ -273,6 +295,13 @@ struct IdentificationSummary {
   std::vector<ParameterEstimate> parameters;
   std::vector<Unidentifiable> unidentifiable;
   std::vector<SignalStats> signals;
+  std::vector<ExcitationStats> excitation;  ///< per log
+  /// [parameter][window]: the share of the parameter's information (the
+  /// diagonal of the reduced information) each fitted window contributes.
+  std::vector<std::vector<double>> information_share;
+  /// Warnings a reader must see (e.g. an inertia informed only by weakly
+  /// excited closed-loop data), one sentence each.
+  std::vector<std::string> warnings;
   std::vector<Segment> segments;  ///< in the joined log (JoinedLogs) of the logs fitted
   double median_step = 0.0;
   QuadParams fitted;        ///< the vehicle with the estimates in place

@@ -26,12 +26,6 @@ constexpr double kLagSearchMax = 0.5;
 /// kLagSearchMax, and the delay grid's default span is 0.1 s.
 constexpr double kCommandWarmup = 5.2;
 
-/// The local-regression rate ω and its derivative ω̇ at one sample.
-struct RateSample {
-  std::size_t k;
-  Vec3<double> w, wd;
-};
-
 /// Golden-section search for the minimum of f over [a, b] (`iterations`
 /// steps); returns the final bracket.
 template <class F>
@@ -203,29 +197,7 @@ void EquationErrorStart::set_thrust(QuadParams* q, double tm, const Vec3<double>
   }
 }
 
-void EquationErrorStart::differentiate_rates() {
-  const int half = 8;  // local-regression half-width (samples)
-  for (const auto& s : segments_) {
-    for (std::size_t k = s.begin; k < s.end; ++k) {
-      const std::size_t lo = k >= s.begin + half ? k - half : s.begin;
-      const std::size_t hi = std::min(k + half + 1, s.end);
-      if (hi - lo < 5) continue;
-      double tm_mean = 0.0;
-      Vec3<double> w_mean = Vec3<double>::Zero();
-      for (std::size_t j = lo; j < hi; ++j) { tm_mean += log_.t[j]; w_mean += log_.gyro[j]; }
-      tm_mean /= double(hi - lo);
-      w_mean /= double(hi - lo);
-      double stt = 0.0;
-      Vec3<double> stw = Vec3<double>::Zero();
-      for (std::size_t j = lo; j < hi; ++j) {
-        stt += (log_.t[j] - tm_mean) * (log_.t[j] - tm_mean);
-        stw += (log_.t[j] - tm_mean) * (log_.gyro[j] - w_mean);
-      }
-      const Vec3<double> wd = stw / stt;
-      rates_.push_back({k, w_mean + wd * (log_.t[k] - tm_mean), wd});
-    }
-  }
-}
+void EquationErrorStart::differentiate_rates() { rates_ = local_rate_derivatives(log_, segments_, 8); }
 
 double EquationErrorStart::fit_torque(const QuadParams& pt, double delay, QVec* q_out) {
   *q_out = q0_;

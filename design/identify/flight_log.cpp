@@ -119,6 +119,32 @@ std::vector<Vec4<double>> lagged_commands(const FlightLog& log, const std::vecto
   }
   return a;
 }
+std::vector<RateSample> local_rate_derivatives(const FlightLog& log, const std::vector<Segment>& segments, int half) {
+  std::vector<RateSample> out;
+  const std::size_t h = std::size_t(half);
+  for (const auto& s : segments) {
+    for (std::size_t k = s.begin; k < s.end; ++k) {
+      const std::size_t lo = k >= s.begin + h ? k - h : s.begin;
+      const std::size_t hi = std::min(k + h + 1, s.end);
+      if (hi - lo < 5) continue;
+      double tm_mean = 0.0;
+      Vec3<double> w_mean = Vec3<double>::Zero();
+      for (std::size_t j = lo; j < hi; ++j) { tm_mean += log.t[j]; w_mean += log.gyro[j]; }
+      tm_mean /= double(hi - lo);
+      w_mean /= double(hi - lo);
+      double stt = 0.0;
+      Vec3<double> stw = Vec3<double>::Zero();
+      for (std::size_t j = lo; j < hi; ++j) {
+        stt += (log.t[j] - tm_mean) * (log.t[j] - tm_mean);
+        stw += (log.t[j] - tm_mean) * (log.gyro[j] - w_mean);
+      }
+      const Vec3<double> wd = stw / stt;
+      out.push_back({k, w_mean + wd * (log.t[k] - tm_mean), wd});
+    }
+  }
+  return out;
+}
+
 std::vector<Vec4<double>> lagged_commands(const FlightLog& log, double time_constant, double gap, double delay) {
   return lagged_commands(log, delayed_commands(log, delay), time_constant, gap);
 }

@@ -88,6 +88,13 @@ struct Identification {
   void standard_errors();
   /// The segment block bootstrap over the parameters `in` (identifiable, not held).
   void bootstrap(const std::vector<bool>& in);
+  /// Excitation per log, information shares per window, warnings.
+  void diagnose_excitation();
+  /// Each segment's reduced information and gradient at the current values (computed once).
+  const std::vector<SegmentInformation>& segment_information() {
+    if (seg_info.empty()) reduced_information(cache.get(), evaluators, &states, &theta, &seg_info);
+    return seg_info;
+  }
 
   std::size_t free_index(const std::string& name) const {
     return std::size_t(std::find(free_names.begin(), free_names.end(), name) - free_names.begin());
@@ -128,6 +135,7 @@ struct Identification {
   double first_stage_initial_cost = -1.0;
   int resolve_iterations = 0;
   std::optional<Eigen::MatrixXd> final_info;  // at the solution, when no second solve moved it
+  std::vector<SegmentInformation> seg_info;
 };
 
 void Identification::estimate_noise() {
@@ -518,6 +526,58 @@ void Identification::standard_errors() {
   }
 }
 
+void Identification::diagnose_excitation() {
+  const double gap = opt.gap_factor * sum.median_step;
+  for (std::size_t l = 0; l < contexts.size(); ++l) {
+    std::vector<Segment> mine;
+    for (std::size_t s = 0; s < sum.segments.size(); ++s)
+      if (log_of_segment[s] == int(l)) mine.push_back(sum.segments[s]);
+    ExcitationStats e = excitation_stats(log, mine, sum.fitted, sum.fitted_terms_of_log[l], gap);
+    e.log = sum.log_names[l];
+    sum.excitation.push_back(e);
+  }
+  if (nfree == 0) return;
+  const auto& seg = segment_information();
+  const std::size_t nwin = joined.windows.size();
+  sum.information_share.assign(nfree, std::vector<double>(nwin, 0.0));
+  for (std::size_t i = 0; i < nfree; ++i) {
+    double total = 0.0;
+    for (std::size_t s = 0; s < seg.size(); ++s) {
+      sum.information_share[i][std::size_t(sum.segments[s].window)] += seg[s].information(long(i), long(i));
+      total += seg[s].information(long(i), long(i));
+    }
+    for (double& v : sum.information_share[i]) v = total > 0.0 ? v / total : 0.0;
+  }
+  // Inertias and K_τ informed mostly by weakly excited logs.
+  const char* axis_name[3] = {"roll", "pitch", "yaw"};
+  for (std::size_t i = 0; i < nfree; ++i) {
+    const IdentParam id = opt.free[i].id;
+    const int axis = id == IdentParam::Jxx ? 0 : id == IdentParam::Jyy ? 1 : (id == IdentParam::Jzz || id == IdentParam::K_tau) ? 2 : -1;
+    if (axis < 0 || held[i]) continue;
+    std::vector<double> share_of_log(contexts.size(), 0.0);
+    for (std::size_t w = 0; w < nwin; ++w) share_of_log[std::size_t(joined.log_of_window[w])] += sum.information_share[i][w];
+    double weak = 0.0;
+    std::string which;
+    for (std::size_t l = 0; l < contexts.size(); ++l) {
+      const ExcitationStats& e = sum.excitation[l];
+      if (!(e.ratio(axis) > opt.weak_excitation_ratio)) continue;
+      weak += share_of_log[l];
+      char buf[320];
+      std::snprintf(buf, sizeof buf, "%s%s gives %.0f %% of its information with unexplained/rotor torque spread %.2f on %s "
+                    "(correlation %.2f)",
+                    which.empty() ? "" : "; ", e.log.empty() ? "the log" : e.log.c_str(), 100.0 * share_of_log[l],
+                    e.ratio(axis), axis_name[axis], e.correlation(axis));
+      which += buf;
+    }
+    if (weak >= 0.5)
+      sum.warnings.push_back(free_names[i] + " is informed mainly by weakly excited data (" + which + " > " +
+                             std::to_string(opt.weak_excitation_ratio).substr(0, 4) +
+                             "): unmeasured torques rival the commanded ones there, and under closed-loop flight the "
+                             "controller's opposition to them biases the estimate; fit it on a flight that excites the " +
+                             axis_name[axis] + " axis");
+  }
+}
+
 void Identification::bootstrap(const std::vector<bool>& in) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<long> idx;
@@ -525,8 +585,7 @@ void Identification::bootstrap(const std::vector<bool>& in) {
     if (in[i]) idx.push_back(long(i));
   if (idx.empty()) return;
   const long n = long(idx.size());
-  std::vector<SegmentInformation> seg;
-  reduced_information(cache.get(), evaluators, &states, &theta, &seg);
+  const std::vector<SegmentInformation>& seg = segment_information();
   // Blocks: runs of consecutive segments of one window, about bootstrap_block seconds long.
   const int per_block = std::max(1, int(std::lround(opt.bootstrap_block / opt.segment_length)));
   std::vector<std::vector<std::size_t>> blocks;
@@ -687,6 +746,7 @@ IdentificationSummary identify(const std::vector<LogInput>& logs, const Identifi
   id.summarise_fit();
   const auto cov_start = std::chrono::steady_clock::now();
   id.standard_errors();
+  id.diagnose_excitation();
   sum.covariance_seconds = seconds_since(cov_start);
   sum.seconds = seconds_since(start);
   return sum;

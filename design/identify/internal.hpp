@@ -52,6 +52,21 @@ std::vector<Vec4<double>> lagged_commands(const FlightLog& log, const std::vecto
                                           std::size_t hi = std::numeric_limits<std::size_t>::max());
 std::vector<Vec4<double>> lagged_commands(const FlightLog& log, double time_constant, double gap, double delay = 0.0);
 
+/// The local-regression rate ω and its derivative ω̇ at one sample.
+struct RateSample {
+  std::size_t k;
+  Vec3<double> w, wd;
+};
+/// ω and ω̇ at every sample of the segments by a local linear regression over
+/// ±half samples (within the segment; samples with fewer than 5 left out).
+std::vector<RateSample> local_rate_derivatives(const FlightLog& log, const std::vector<Segment>& segments, int half);
+
+// ---- excitation (excitation.cpp)
+
+/// ExcitationStats of the samples of `segments` (one log's) with the fitted vehicle and that log's terms.
+ExcitationStats excitation_stats(const FlightLog& log, const std::vector<Segment>& segments, const QuadParams& p,
+                                 const ModelTerms& terms, double gap);
+
 // ---- the segment cost (segment_cost.cpp)
 
 /// What every segment cost shares.

@@ -151,3 +151,82 @@ TEST(IdentifyUncertainty, FittedSetPredictsHeldOutDataAsTheTruthDoesAndBeatsHold
 
 }  // namespace
 }  // namespace qcd::design
+
+namespace qcd::design {
+namespace {
+
+/// A 10-s flight under the rate controller with Gauss–Markov torque
+/// disturbances of σ 1e-4 N·m (50 ms): hover-like for small reference amplitudes.
+FlightLog closed_loop_flight(double amplitude, unsigned seed, double duration = 10.0) {
+  SyntheticOptions so;
+  so.seed = seed;
+  so.duration = duration;
+  so.gaps = {};
+  so.cutoffs = {};
+  so.sigma_gyro = 0.02;
+  so.sigma_acc = 0.3;
+  so.noise_rho = 0.8;
+  so.torque_noise = 1.0e-4;
+  so.torque_noise_time = 0.05;
+  so.roll_pitch_rate = amplitude;
+  so.yaw_rate = amplitude;
+  return synthetic_log(synthetic_truth(), so);
+}
+
+bool warned(const IdentificationSummary& s, const std::string& name) {
+  for (const auto& w : s.warnings)
+    if (w.rfind(name + " ", 0) == 0) return true;
+  return false;
+}
+
+TEST(IdentifyExcitation, ClosedLoopHoverBiasIsFlaggedWheneverTheInertiaErrorExceedsTenPercent) {
+  const QuadParams truth = synthetic_truth();
+  int flagged_large = 0, quiet_small = 0;
+  for (double amplitude : {0.1, 0.3, 0.6, 1.0, 2.0, 4.0}) {
+    IdentificationOptions o = synthetic_options(truth);
+    o.max_iterations = 40;
+    o.noise_from_residuals = true;
+    const IdentificationSummary s = identify(closed_loop_flight(amplitude, 77), o);
+    ASSERT_TRUE(s.ok) << s.message;
+    for (const auto& e : s.parameters) {
+      if (e.id != IdentParam::Jxx && e.id != IdentParam::Jyy) continue;
+      const double error = e.value / get_param(truth, e.id) - 1.0;
+      const bool flag = warned(s, e.name);
+      const int axis = e.id == IdentParam::Jxx ? 0 : 1;
+      std::printf("reference amplitude %.1f rad/s: %s error %+.1f %%, unexplained/rotor torque %.2f, %s\n", amplitude,
+                  e.name.c_str(), 100.0 * error, s.excitation[0].ratio(axis), flag ? "FLAGGED" : "not flagged");
+      if (std::abs(error) > 0.10) {
+        EXPECT_TRUE(flag) << e.name << " is " << 100.0 * error << " % off and not flagged";
+        flagged_large += flag;
+      }
+      if (!flag) quiet_small += std::abs(error) <= 0.10;
+    }
+  }
+  EXPECT_GT(flagged_large, 0) << "the sweep must reach fits the closed loop biases by more than 10 %";
+  EXPECT_GT(quiet_small, 0) << "and fits the diagnostic rightly leaves alone";
+}
+
+TEST(IdentifyExcitation, JointWithAnExcitationLogTheInertiasComeWithinTwoPercent) {
+  const QuadParams truth = synthetic_truth();
+  IdentificationOptions o = synthetic_options(truth);
+  o.max_iterations = 40;
+  o.noise_from_residuals = true;
+  const IdentificationSummary hover = identify(closed_loop_flight(0.1, 78), o);
+  const IdentificationSummary joint = identify({{"hover", closed_loop_flight(0.1, 78), {}}, {"excitation", closed_loop_flight(4.0, 79, 30.0), {}}}, o);
+  ASSERT_TRUE(hover.ok && joint.ok) << joint.message;
+  for (std::size_t i = 0; i < joint.parameters.size(); ++i) {
+    const auto& e = joint.parameters[i];
+    if (e.id != IdentParam::Jxx && e.id != IdentParam::Jyy) continue;
+    const double v = get_param(truth, e.id);
+    std::printf("%s: hover alone %+.1f %%, joint %+.2f %% (bootstrap-free GN std %.2f %%, share of the excitation "
+                "log %.2f)\n",
+                e.name.c_str(), 100.0 * (hover.parameters[i].value / v - 1.0), 100.0 * (e.value / v - 1.0),
+                100.0 * e.std / v, joint.information_share[i][1]);
+    EXPECT_GT(std::abs(hover.parameters[i].value / v - 1.0), 0.10) << "the hover log alone must be biased for this to test anything";
+    EXPECT_NEAR(e.value, v, 0.02 * v) << e.name;
+    EXPECT_FALSE(warned(joint, e.name));
+  }
+}
+
+}  // namespace
+}  // namespace qcd::design
