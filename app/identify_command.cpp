@@ -126,7 +126,9 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   j["warnings"] = s.warnings;
   nlohmann::json ex = nlohmann::json::array();
   for (const auto& e : s.excitation) {
-    const auto v3 = [](const Vec3<double>& v) { return nlohmann::json::array({v(0), v(1), v(2)}); };
+    const auto v3 = [](const Vec3<double>& v) {
+      return nlohmann::json::array({number_or_null(v(0)), number_or_null(v(1)), number_or_null(v(2))});
+    };
     ex.push_back({{"log", e.log}, {"samples", e.samples}, {"rate_rms", v3(e.rate_rms)},
                   {"rotor_torque_spread", v3(e.torque_spread)}, {"unexplained_torque_spread", v3(e.unexplained_spread)},
                   {"unexplained_to_rotor_ratio", v3(e.ratio)}, {"correlation", v3(e.correlation)}});

@@ -553,7 +553,8 @@ void Identification::diagnose_excitation() {
   for (std::size_t i = 0; i < nfree; ++i) {
     const IdentParam id = opt.free[i].id;
     const int axis = id == IdentParam::Jxx ? 0 : id == IdentParam::Jyy ? 1 : (id == IdentParam::Jzz || id == IdentParam::K_tau) ? 2 : -1;
-    if (axis < 0 || held[i]) continue;
+    // Parameters the data do not inform are reported as such already.
+    if (axis < 0 || held[i] || !sum.parameters[i].identifiable) continue;
     std::vector<double> share_of_log(contexts.size(), 0.0);
     for (std::size_t w = 0; w < nwin; ++w) share_of_log[std::size_t(joined.log_of_window[w])] += sum.information_share[i][w];
     double weak = 0.0;
@@ -562,11 +563,13 @@ void Identification::diagnose_excitation() {
       const ExcitationStats& e = sum.excitation[l];
       if (!(e.ratio(axis) > opt.weak_excitation_ratio)) continue;
       weak += share_of_log[l];
-      char buf[320];
-      std::snprintf(buf, sizeof buf, "%s%s gives %.0f %% of its information with unexplained/rotor torque spread %.2f on %s "
+      char ratio[64] = "unbounded (no rotor torque variation)";
+      if (std::isfinite(e.ratio(axis))) std::snprintf(ratio, sizeof ratio, "%.2f", e.ratio(axis));
+      char buf[360];
+      std::snprintf(buf, sizeof buf, "%s%s gives %.0f %% of its information with unexplained/rotor torque spread %s on %s "
                     "(correlation %.2f)",
-                    which.empty() ? "" : "; ", e.log.empty() ? "the log" : e.log.c_str(), 100.0 * share_of_log[l],
-                    e.ratio(axis), axis_name[axis], e.correlation(axis));
+                    which.empty() ? "" : "; ", e.log.empty() ? "the log" : e.log.c_str(), 100.0 * share_of_log[l], ratio,
+                    axis_name[axis], e.correlation(axis));
       which += buf;
     }
     if (weak >= 0.5)

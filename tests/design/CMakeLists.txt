@@ -11,3 +11,7 @@ target_compile_definitions(test_synthesize_cli PRIVATE QCD_EXE="$<TARGET_FILE:qc
 add_dependencies(test_synthesize_cli qcd)
 qcd_add_test(test_identify_uncertainty LABEL design SOURCES test_identify_uncertainty.cpp LIBS qcd::design)
 target_include_directories(test_identify_uncertainty PRIVATE ${PROJECT_SOURCE_DIR})
+qcd_add_test(test_identify_logs_cli LABEL design SOURCES test_identify_logs_cli.cpp LIBS qcd::app nlohmann_json::nlohmann_json)
+target_include_directories(test_identify_logs_cli PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(test_identify_logs_cli PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
+add_dependencies(test_identify_logs_cli qcd)
