@@ -460,6 +460,12 @@ void Identification::standard_errors() {
       }
     sum.unidentifiable = held_groups;
     sum.unidentifiable.insert(sum.unidentifiable.end(), post.groups.begin(), post.groups.end());
+    {
+      std::vector<double> values(nfree);
+      for (std::size_t i = 0; i < nfree; ++i) values[i] = sum.parameters[i].value;
+      for (auto& u : sum.unidentifiable)
+        best_combination(&u, info, post.rest, free_names, theta, values, sum.residual_variance, opt.rank_tolerance);
+    }
 
     // Standard errors: ceres::Covariance (SuiteSparse QR) with the
     // non-identifiable parameters held, scaled by the residual variance. The

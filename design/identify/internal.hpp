@@ -282,4 +282,15 @@ Identifiability analyse_identifiability(const Eigen::MatrixXd& info, const std::
 /// along the null direction u; sets u->combination and returns e.
 double name_combination(Unidentifiable* u);
 
+/// For a set of three or more parameters the data cannot separate: of the
+/// pairs of its first member with another, p_a · p_b^e (e = −u_a/u_b, so it
+/// does not change along the set's direction u), the one the data determine
+/// best — smallest standard error of its logarithm by the information at
+/// the current values over `rest` and the set, with the directions of
+/// eigenvalue below rank_tolerance removed. Sets u's combination, value and
+/// std and adds the other pairs' relative errors to its reason.
+void best_combination(Unidentifiable* u, const Eigen::MatrixXd& info, const std::vector<long>& rest,
+                      const std::vector<std::string>& names, const std::vector<double>& theta,
+                      const std::vector<double>& values, double variance, double rank_tolerance);
+
 }  // namespace qcd::design::identify_detail

@@ -145,6 +145,52 @@ TEST(Identify, YawOnlyDataDetermineOnlyKtauOverJzz) {
   EXPECT_TRUE(found_jxx) << "Jxx must be reported as not informed";
 }
 
+TEST(Identify, YawOnlyDataNameKtauOverJzzWhateverElseIsFree) {
+  // Yaw-only data with the actuator, all three inertias and the torque
+  // biases free: roll and pitch see only the biases, so the inertias and K_τ
+  // scale together along one exact null direction (a set of four); the data
+  // still fix K_τ/Jzz through the yaw equation, and the tool must name it
+  // rather than report either part identifiable (issue 18).
+  QuadParams truth = synthetic_truth();
+  truth.Jr = 0.0;
+  SyntheticOptions so;
+  so.roll_pitch_rate = 0.0;
+  so.substeps = 4;
+  so.sigma_gyro = 0.01;
+  so.sigma_acc = 0.1;
+  const FlightLog log = synthetic_log(truth, so);
+  IdentificationOptions o;
+  o.vehicle = truth;
+  for (IdentParam id : {IdentParam::T_m, IdentParam::c1, IdentParam::c2, IdentParam::K_tau, IdentParam::Jzz, IdentParam::Jxx,
+                        IdentParam::Jyy, IdentParam::tau_bx, IdentParam::tau_by, IdentParam::tau_bz}) {
+    FreeParameter f;
+    f.id = id;
+    const double v = get_param(truth, id);
+    f.initial = v * 1.2;
+    f.lower = v == 0.0 ? -1e-3 : 0.0;
+    if (v == 0.0) f.upper = 1e-3;
+    o.free.push_back(f);
+  }
+  const IdentificationSummary s = identify(log, o);
+  std::printf("%s\n", s.brief_report().c_str());
+  ASSERT_TRUE(s.ok) << s.message;
+  for (const auto& e : s.parameters)
+    if (e.name == "K_tau" || e.name == "Jzz") {
+      EXPECT_FALSE(e.identifiable) << e.name << " alone is not in the data";
+      EXPECT_TRUE(std::isnan(e.std)) << e.name;
+    }
+  const double ratio = truth.layout.yaw_per_thrust / truth.Jzz;
+  bool named = false;
+  for (const auto& u : s.unidentifiable)
+    if (u.combination == "K_tau/Jzz") {
+      named = true;
+      EXPECT_NEAR(u.value, ratio, 0.01 * ratio);
+      EXPECT_LT(u.std, 0.01 * ratio);
+      EXPECT_LT(std::abs(u.value - ratio), 4.0 * u.std);
+    }
+  EXPECT_TRUE(named) << "the combination K_tau/Jzz must be named";
+}
+
 /// The synthetic options with the torque bias and the command delay free as well.
 IdentificationOptions options_with_terms(const QuadParams& truth) {
   IdentificationOptions o = synthetic_options(truth);
