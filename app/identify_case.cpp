@@ -262,6 +262,11 @@ IdentifyCase load_identify_case(const std::string& path) {
   if (!root.has("vehicle")) throw InputError(root.where() + ": missing required key 'vehicle'");
   auto& o = c.options;
   o.vehicle = read_vehicle(root, "vehicle");
+  {
+    const YAML::Node v = root.yaml()["vehicle"];
+    const YAML::Node a = v.IsMap() ? v["actuator"] : YAML::Node();
+    c.motor_lag_given = a.IsDefined() && a.IsMap() && a["motor_lag"].IsDefined();
+  }
   if (o.vehicle.actuator.kind != ActuatorKind::command)
     root.fail("vehicle", "a vehicle with actuator kind 'command' (logged normalised motor commands)",
               "actuator kind '" + std::string(to_string(o.vehicle.actuator.kind)) + "'");

@@ -53,6 +53,7 @@ struct IdentifyCase {
   std::vector<ValidationSpec> validation;
   double validation_horizon = 0.05;       ///< s, open-loop prediction horizon
   std::string reference_name;             ///< the reference set to predict with (empty: none)
+  bool motor_lag_given = false;           ///< the case sets vehicle.actuator.motor_lag (not a preset's guess)
   QuadParams reference_vehicle;
 };
 

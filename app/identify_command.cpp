@@ -544,6 +544,15 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
     return kExitOk;
   }
 
+  bool lag_free = false;
+  for (const auto& f : c.options.free) lag_free = lag_free || f.id == design::IdentParam::T_m;
+  if (!lag_free && !c.motor_lag_given)
+    s.warnings.insert(s.warnings.begin(),
+                      "T_m is held at " + exact_text(c.options.vehicle.actuator.motor_lag) +
+                          " s, the vehicle preset's guess (the case sets no vehicle.actuator.motor_lag): the motor lag "
+                          "dominates the rate response to the commands, so every other estimate absorbs its error; free "
+                          "it (identification.free: T_m) or give the measured value");
+
   namespace fs = std::filesystem;
   fs::create_directories(out_dir);
   std::vector<std::string> notes;

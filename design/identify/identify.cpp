@@ -352,6 +352,12 @@ void Identification::solve() {
       ceres::Solver::Summary resolve_summary;
       ceres::Solve(resolve_options, problem.get(), &resolve_summary);
       resolve_summary.initial_cost = solved.initial_cost;
+      // The re-solve's own ending is the fit's: with the iteration budget
+      // spent by the first solve it gets one iteration, and says so.
+      if (solver_options.max_num_iterations - resolve_iterations < 1)
+        resolve_summary.message = "the re-solve after holding " + found.front().names.back() +
+                                  " got 1 iteration (the first solve used the whole budget of " +
+                                  std::to_string(solver_options.max_num_iterations) + "): " + resolve_summary.message;
       solved = resolve_summary;
     }
   }

@@ -240,6 +240,22 @@ TEST_F(SyntheticCli, ParameterTheDataCannotInformIsReportedNotFatal) {
   EXPECT_NE(slurp(dir_ + "/out/report.md").find("Jxx is not informed by the data"), std::string::npos);
 }
 
+TEST_F(SyntheticCli, AMotorLagLeftAtThePresetsGuessIsWarnedOf) {
+  // The case's vehicle gives motor_lag: no warning. Without it (the preset's
+  // 20 ms guess) and T_m not free, the dominant actuator term is a guess.
+  const CommandRun given = identify(synthetic_case("    K_tau: {}\n"), csv_);
+  ASSERT_EQ(given.status, 0) << given.output;
+  EXPECT_EQ(given.output.find("T_m is held at"), std::string::npos) << given.output;
+  std::string text = synthetic_case("    K_tau: {}\n");
+  const std::size_t at = text.find("motor_lag: ");
+  text.erase(at, text.find(',', at) + 2 - at);
+  const CommandRun guessed = identify(text, csv_);
+  ASSERT_EQ(guessed.status, 0) << guessed.output;
+  EXPECT_NE(guessed.output.find("WARNING: T_m is held at 0.02 s, the vehicle preset's guess"), std::string::npos)
+      << guessed.output;
+  EXPECT_NE(slurp(dir_ + "/out/identification.json").find("T_m is held at 0.02 s"), std::string::npos);
+}
+
 TEST_F(SyntheticCli, MissingColumn) {
   std::string text = csv_text_;
   // Drop gyro_z: rename the header field so the mapping cannot find it.
