@@ -42,8 +42,34 @@ void BM_Identify(benchmark::State& state, double t0, double t1) {
   state.SetLabel(s.linear_solver);
 }
 
+/// The joint Crazyflie case (issue 18): log10 35-60 s and log15 55-85 s
+/// (270 segments, 15 free), with and without its 1000-replicate bootstrap.
+void BM_IdentifyJoint(benchmark::State& state, bool bootstrap) {
+  const auto c = qcd::app::load_identify_case(std::string(QCD_SOURCE_DIR) + "/cases/identify/crazyflie_joint.yaml");
+  std::vector<qcd::design::LogInput> logs;
+  for (const auto& l : c.logs) logs.push_back({l.name, qcd::app::read_flight_log(l.file, c.columns), l.windows});
+  qcd::design::IdentificationOptions o = c.options;
+  if (!bootstrap) o.bootstrap_replicates = 0;
+  qcd::design::IdentificationSummary s;
+  for (auto _ : state) {
+    s = qcd::design::identify(logs, o);
+    benchmark::DoNotOptimize(s.final_cost);
+  }
+  state.counters["segments"] = double(s.segments.size());
+  state.counters["iterations"] = s.iterations;
+  state.counters["solver_s"] = s.solver_seconds;
+  state.counters["jacobian_s"] = s.jacobian_seconds;
+  state.counters["covariance_s"] = s.covariance_seconds;
+  state.counters["bootstrap_s"] = s.bootstrap_seconds;
+  state.counters["converged"] = s.converged;
+  state.counters["free"] = double(o.free.size());
+  state.SetLabel(s.linear_solver);
+}
+
 }  // namespace
 
+BENCHMARK_CAPTURE(BM_IdentifyJoint, log10_25s_log15_30s, false)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK_CAPTURE(BM_IdentifyJoint, log10_25s_log15_30s_bootstrap1000, true)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_CAPTURE(BM_Identify, log_5s, 35.0, 40.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_CAPTURE(BM_Identify, log_15s, 35.0, 50.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_CAPTURE(BM_Identify, log_30s, 35.0, 65.0)->Unit(benchmark::kSecond)->Iterations(1)->MeasureProcessCPUTime()->UseRealTime();

@@ -153,5 +153,38 @@ TEST_F(JointCli, BadLogsAndValidationKeys) {
   EXPECT_NE(none.output.find("--data LOG.csv is required"), std::string::npos) << none.output;
 }
 
+// The shipped joint case on the real logs: converges, every log gives
+// segments, and on log15's held-out windows (roll/pitch excitation) the fitted
+// set predicts the rates better than holding them and better than the preset.
+// On log10's held-out hover it predicts roll and pitch worse than hold (the
+// unexplained torques there rival the commanded ones: see the excitation
+// table): printed, not asserted either way.
+TEST(JointCrazyflie, ShippedCaseConvergesAndPredictsTheExcitationFlightBetterThanHold) {
+  const std::string dir = qcd::testing::fresh_dir("identify_logs/shipped");
+  const CommandRun r = run_qcd("identify " + std::string(QCD_SOURCE_DIR) + "/cases/identify/crazyflie_joint.yaml --out " + dir);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = nlohmann::json::parse(slurp(dir + "/identification.json"));
+  EXPECT_EQ(j["termination"], "CONVERGENCE");
+  ASSERT_EQ(j["validation"].size(), 2u);
+  for (const auto& v : j["validation"]) {
+    std::printf("%s: %ld horizons;", v["name"].get<std::string>().c_str(), v["horizons"].get<long>());
+    for (const char* set : {"fitted", "hold", "crazyflie2"})
+      std::printf(" %s p %.3f q %.3f r %.3f sf %.3f;", set, v["rms"][set]["gyro_x"].get<double>(),
+                  v["rms"][set]["gyro_y"].get<double>(), v["rms"][set]["gyro_z"].get<double>(),
+                  v["rms"][set]["specific_force_z"].get<double>());
+    std::printf("\n");
+  }
+  const auto& log15 = j["validation"][1]["rms"];
+  for (const char* sig : {"gyro_x", "gyro_y"}) {
+    EXPECT_LT(log15["fitted"][sig].get<double>(), log15["hold"][sig].get<double>()) << sig;
+    EXPECT_LT(log15["fitted"][sig].get<double>(), log15["crazyflie2"][sig].get<double>()) << sig;
+  }
+  // The bootstrap intervals hold the estimate and are wider than the Gauss-Newton ones (correlated residuals).
+  const auto& jxx = j["parameters"]["Jxx"];
+  EXPECT_LT(jxx["bootstrap_ci95"][0].get<double>(), jxx["value"].get<double>());
+  EXPECT_GT(jxx["bootstrap_ci95"][1].get<double>(), jxx["value"].get<double>());
+  EXPECT_GT(jxx["bootstrap_std"].get<double>(), jxx["std"].get<double>());
+}
+
 }  // namespace
 }  // namespace qcd::app
