@@ -107,7 +107,31 @@ reports::IndexEntry describe(const fs::path& dir) {
     e.description = "d⁺ " + list;
   } else if (file == "identification.json") {
     e.title = "Identification";
-    e.description = "vehicle parameters fitted to a flight log";
+    int free = 0, identified = 0;
+    for (const auto& [name, p] : j["parameters"].items()) {
+      if (p.value("held", false)) continue;
+      ++free;
+      identified += p.value("identifiable", false) && p["std"].is_number();
+    }
+    const std::size_t logs = j.contains("logs") ? j["logs"].size() : 1;
+    e.description = std::to_string(identified) + " of " + std::to_string(free) + " free parameters identified from " +
+                    std::to_string(logs) + (logs == 1 ? " log" : " logs") + " (" + j.value("status", std::string("?")) + ")";
+    if (j.contains("validation")) {
+      // Held-out prediction: on how many rate signals the fitted set beats holding the rates.
+      int better = 0, total = 0;
+      for (const auto& v : j["validation"])
+        for (const char* sig : {"gyro_x", "gyro_y", "gyro_z"}) {
+          const auto& f = v["rms"]["fitted"][sig];
+          const auto& h = v["rms"]["hold"][sig];
+          if (!f.is_number() || !h.is_number()) continue;
+          ++total;
+          better += f.get<double>() < h.get<double>();
+        }
+      e.description += "; on held-out data the fit predicts " + std::to_string(better) + " of " + std::to_string(total) +
+                       " body-rate signals better than holding them";
+    }
+    if (j.contains("warnings") && !j["warnings"].empty())
+      e.description += "; " + std::to_string(j["warnings"].size()) + " warning" + (j["warnings"].size() == 1 ? "" : "s");
   } else {
     e.title = "Gain synthesis";
     e.description = "cost " + format_number(j.value("initial_cost", 0.0), 4) + " → " +
