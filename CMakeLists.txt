@@ -53,6 +53,7 @@ add_subdirectory(core)
 add_subdirectory(verify)
 add_subdirectory(design)
 add_subdirectory(loop)
+add_subdirectory(codegen)
 add_subdirectory(reports)
 add_subdirectory(app)
 

@@ -8,6 +8,7 @@ add_library(qcd_app
   closed_loop_case.cpp
   design_case.cpp
   design_command.cpp
+  export_command.cpp
   falsification_json.cpp
   falsify_case.cpp
   falsify_command.cpp
@@ -29,7 +30,7 @@ add_library(qcd_app
   yaml_reader.cpp
 )
 add_library(qcd::app ALIAS qcd_app)
-target_link_libraries(qcd_app PUBLIC qcd::core qcd::design qcd::verify qcd::loop qcd::reports yaml-cpp
+target_link_libraries(qcd_app PUBLIC qcd::core qcd::design qcd::verify qcd::loop qcd::codegen qcd::reports yaml-cpp
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(qcd_app PRIVATE QCD_VERSION="${PROJECT_VERSION}")
 set_source_files_properties(reproduce_command.cpp PROPERTIES COMPILE_DEFINITIONS QCD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

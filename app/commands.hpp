@@ -46,6 +46,9 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
 /// DIR/gains.yaml, DIR/certificate.json, DIR/falsification.json, DIR/design.json, DIR/report.md
 /// and DIR/index.html. Ctrl-C keeps the best certified gains so far, or none ("partial").
 int run_design(const std::string& case_path, const std::string& out_dir);
+/// `qcd export` (issue 22): the case's controller as C flight code, with test vectors.
+int run_export(const std::string& case_path, const std::string& target, bool single, double horizon,
+               const std::string& out_dir);
 
 /// `qcd synthesize CASE.yaml --out DIR [--fit DATA.csv]` (issue 5): gain synthesis over the
 /// case's scenarios, or (with DATA.csv) fitting gains and orders to a recorded response;

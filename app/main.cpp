@@ -176,6 +176,19 @@ int run(int argc, char** argv) {
   report->add_option("reports", report_dirs, "report folders (each with an index.html and its result file)")->required();
   report->add_option("--out", report_out, "output directory for index.html")->required();
 
+  std::string export_case, export_out, export_target = "c";
+  bool export_float = false, export_double = false;
+  double export_horizon = 600.0;
+  auto* exporter = case_command(app, "export",
+                                "the case's controller as allocation-free C99 flight code: DIR/qcd_controller.h/.c, "
+                                "DIR/qcd_vectors.txt (test vectors) and DIR/qcd_replay.c",
+                                "closed-loop case file (YAML) whose controller is exported", &export_case, &export_out);
+  exporter->add_option("--target", export_target, "c (the only target)")->check(CLI::IsMember({"c"}));
+  auto* as_float = exporter->add_flag("--float", export_float, "single precision (qcd_real = float)");
+  exporter->add_flag("--double", export_double, "double precision (the default)")->excludes(as_float);
+  exporter->add_option("--horizon", export_horizon, "flight time (s) the SOE operators keep their tolerance over (default 600)")
+      ->check(CLI::Range(1.0, 1e7));
+
   double frac_order = 0.0, frac_dt = 0.0, frac_tol = 1e-6;
   std::string frac_kind, frac_method;
   auto* fracop = app.add_subcommand(
@@ -220,7 +233,7 @@ int run(int argc, char** argv) {
     qcd::reports::set_figures_off(true);
     int k = 0;
     for (std::string* out : {&out_dir, &repro_out, &bound_out, &cert_out, &fals_out, &design_out, &synth_out,
-                             &ident_out, &mc_out, &report_out})
+                             &ident_out, &mc_out, &report_out, &export_out})
       *out = scratch_out() + "/out" + std::to_string(k++);
   }
 
@@ -237,6 +250,7 @@ int run(int argc, char** argv) {
     if (*design) return run_design(design_case, design_out);
     if (*identify) return run_identify(ident_case, ident_data, ident_validate, ident_out);
     if (*report) return run_report(report_dirs, report_out);
+    if (*exporter) return run_export(export_case, export_target, export_float, export_horizon, export_out);
   } catch (const InputError& e) {
     say(std::string("qcd: error: ") + e.what());
     return kExitBadInput;

@@ -204,19 +204,15 @@ class SoeOperator {
     ++count_;
     const T* f = ring_.data() + head_;  // f[0] = newest
     // The oldest sample of the window (lag n0 at the next step) enters the exponentials.
-    T acc;
-    if constexpr (std::is_same_v<T, double>) {
-      state_ = decay_ * state_ + f[local_ - 1];
-      acc = (weight_ * state_).sum();
-    } else {
-      // The decays are fixed nodes, without derivative even when T is a Jet:
-      // a scalar product per term instead of a Jet product.
-      const T& entering = f[local_ - 1];
-      acc = T(0.0);
-      for (int k = 0; k < int(decay_.size()); ++k) {
-        state_(k) = decay_(k) * state_(k) + entering;
-        acc += weight_(k) * state_(k);
-      }
+    // One term after the other, in index order, for every T: the decays are
+    // fixed nodes, without derivative even when T is a Jet (a scalar product
+    // per term instead of a Jet product), and the order is the one the
+    // exported flight code (codegen/) repeats, so that it matches to rounding.
+    const T& entering = f[local_ - 1];
+    T acc(0.0);
+    for (int k = 0; k < int(decay_.size()); ++k) {
+      state_(k) = decay_(k) * state_(k) + entering;
+      acc += weight_(k) * state_(k);
     }
     for (int j = 1; j < local_; ++j) acc += local_weights_[std::size_t(j)] * f[j - 1];
     pending_ = acc;
@@ -232,6 +228,12 @@ class SoeOperator {
   int terms() const { return int(state_.size()) + local_; }
   int exponentials() const { return int(state_.size()); }
   int local_window() const { return local_; }
+  /// The realisation's constants, for code generation (codegen/): the exact
+  /// weights of lags 0 … n0−1 (h^(−α) included), and per exponential its
+  /// decay e^(−s_k) and weight.
+  const std::vector<T>& local_weights() const { return local_weights_; }
+  const Eigen::ArrayXd& decays() const { return decay_; }
+  const Array& exponential_weights() const { return weight_; }
   /// The operator's weight of lag j (h^(−α) ŵ_j), for checking the promise.
   double weight(long j) const {
     if (j < local_) return value_of(local_weights_[std::size_t(j)]);

@@ -1,0 +1,6 @@
+# qcd::codegen: allocation-free C flight code from a controller
+# configuration (issue 22), above core/.
+add_library(qcd_codegen STATIC c_controller.cpp)
+add_library(qcd::codegen ALIAS qcd_codegen)
+target_link_libraries(qcd_codegen PUBLIC qcd::core)
+qcd_warnings(qcd_codegen)

@@ -1,0 +1,5 @@
+find_program(QCD_HOST_CC NAMES gcc cc REQUIRED)
+qcd_add_test(test_export LABEL codegen COST 60 SOURCES test_export.cpp LIBS qcd::app ${CMAKE_DL_LIBS})
+target_include_directories(test_export PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(test_export PRIVATE QCD_EXE="$<TARGET_FILE:qcd>" QCD_HOST_CC="${QCD_HOST_CC}")
+add_dependencies(test_export qcd)

@@ -1,0 +1,281 @@
+// `qcd export` (issue 22): the generated C compiles as strict C99 with every
+// warning an error, and replaying the inputs of library runs (15 s of
+// trajectory 1, 50 s of the helix) it reproduces the library controller's
+// commands — to 1e-9 relative in double at every step whose switching
+// argument is not within 1e-9 of zero; in float to a tolerance derived from
+// float's precision. Bad input exits 2.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <dlfcn.h>
+
+#include "app/case_file.hpp"
+#include "core/closed_loop.hpp"
+#include "core/metrics.hpp"
+#include "core/open_loop.hpp"
+#include "tests/support/files.hpp"
+#include "tests/support/run_qcd.hpp"
+
+namespace qcd {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CommandRun;
+using testing::run_qcd;
+using testing::run_shell;
+
+const std::string kCases = std::string(QCD_SOURCE_DIR) + "/cases/paper/";
+
+struct Replay {
+  long runs = -1, steps = -1, mismatches = -1, near_switch = -1, after_clip = -1;
+  double max_error = -1.0;
+  int status = -1;
+  std::string output;
+};
+
+/// Exports `case_file`, compiles the C with the host compiler as strict C99, replays the vectors.
+Replay export_and_replay(const std::string& case_file, const std::string& dir, const std::string& flags, double tol,
+                         double band, double floor_fraction) {
+  Replay r;
+  const CommandRun e = run_qcd("export " + case_file + " --target c --out " + dir + " " + flags);
+  r.output = e.output;
+  if (e.status != 0) return r;
+  const CommandRun cc = run_shell(std::string(QCD_HOST_CC) + " -std=c99 -Wall -Wextra -Werror -pedantic -O2 -o " + dir +
+                                  "/replay " + dir + "/qcd_controller.c " + dir + "/qcd_replay.c -lm");
+  r.output += cc.output;
+  if (cc.status != 0) return r;
+  char t[96];
+  std::snprintf(t, sizeof t, "%.3g %.3g %.3g", tol, band, floor_fraction);
+  const CommandRun run = run_shell(dir + "/replay " + dir + "/qcd_vectors.txt " + t);
+  r.output += run.output;
+  r.status = run.status;
+  const std::size_t at = run.output.find("runs ");
+  if (at != std::string::npos)
+    std::sscanf(run.output.c_str() + at, "runs %ld steps %ld max_relative_error %lf mismatches %ld near_switch %ld after_clip %ld",
+                &r.runs, &r.steps, &r.max_error, &r.mismatches, &r.near_switch, &r.after_clip);
+  return r;
+}
+
+/// Double: relative error against |u| (floor 1e-3 of the run's peak), switching band 1e-9, and the
+/// tilt decisions must never part. Float: see kFloatTolerance.
+void expect_replays(const std::string& case_name, bool single, double tol, double band, double floor_fraction) {
+  const std::string dir = testing::fresh_dir("export/" + case_name + (single ? "_float" : ""));
+  const Replay r = export_and_replay(kCases + case_name + ".yaml", dir, single ? "--float" : "", tol, band, floor_fraction);
+  std::printf("%s %s: %ld runs, %ld steps, max error %.3e, %ld steps apart near a switch, %ld after the tilt "
+              "decisions parted\n",
+              case_name.c_str(), single ? "float" : "double", r.runs, r.steps, r.max_error, r.near_switch, r.after_clip);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.runs, 2);
+  EXPECT_EQ(r.steps, 15001 + 50001) << "15 s of trajectory 1 and 50 s of the helix at 1 ms";
+  EXPECT_EQ(r.mismatches, 0);
+  EXPECT_LT(r.near_switch, r.steps / 1000) << "switch-adjacent steps must be rare";
+  EXPECT_LE(r.max_error, tol);
+  if (!single) {
+    EXPECT_EQ(r.after_clip, 0) << "in double the tilt limit must decide as the library's";
+  } else {
+    EXPECT_GT(r.steps - r.after_clip, 15000) << "too few steps compared";
+  }
+}
+
+TEST(Export, PfoidSmcBsInDoubleReplaysTheLibraryToOneBillionth) {
+  expect_replays("t1_pfoid_smc_bs_nominal_sen0p1", false, 1e-9, 1e-9, 1e-3);
+}
+TEST(Export, PidSmcInDoubleReplaysTheLibraryToOneBillionth) { expect_replays("t1_pid_smc_nominal_sen0p1", false, 1e-9, 1e-9, 1e-3); }
+TEST(Export, SmcBsInDoubleReplaysTheLibraryToOneBillionth) { expect_replays("t1_smc_bs_nominal_sen0p1", false, 1e-9, 1e-9, 1e-3); }
+
+// Float: unit roundoff u_f = 2^-24 = 6.0e-8. The fractional rates are
+// backward differences over h = 1 ms of operator values up to |v| ≈ 10, so a
+// rate carries an absolute error up to ≈ 2·u_f·|v|/h = 1.2e-3, and enters the
+// switching argument and the command through gains up to ≈ 10: arguments
+// within 1e-2 of zero may take the other sign (counted apart), and commands
+// may differ by ≈ 1e-2 of the channel's peak command — the tolerance, as a
+// fraction of that peak. A run is compared until the float controller's tilt
+// limit first decides differently from the library's (the x/y integrals are
+// then fed differently for good); the closed-loop tests below are the check
+// past that point.
+constexpr double kFloatTolerance = 1e-2, kFloatBand = 1e-2;
+TEST(Export, PfoidSmcBsInFloatReplaysTheLibraryToFloatsPrecision) {
+  expect_replays("t1_pfoid_smc_bs_nominal_sen0p1", true, kFloatTolerance, kFloatBand, 1.0);
+}
+TEST(Export, PidSmcInFloatReplaysTheLibraryToFloatsPrecision) {
+  expect_replays("t1_pid_smc_nominal_sen0p1", true, kFloatTolerance, kFloatBand, 1.0);
+}
+TEST(Export, SmcBsInFloatReplaysTheLibraryToFloatsPrecision) {
+  expect_replays("t1_smc_bs_nominal_sen0p1", true, kFloatTolerance, kFloatBand, 1.0);
+}
+
+TEST(Export, CrazyflieAdapterCompilesAgainstTheFirmwaresStructFields) {
+  const std::string dir = testing::fresh_dir("export/crazyflie");
+  const CommandRun e = run_qcd("export " + kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml --target c --float --out " + dir);
+  ASSERT_EQ(e.status, 0) << e.output;
+  // The firmware builds with gnu11 (its structs use anonymous unions).
+  const CommandRun cc = run_shell(std::string(QCD_HOST_CC) + " -std=gnu11 -Wall -Wextra -Werror -O2 -c -I" + dir + " -I" +
+                                  std::string(QCD_SOURCE_DIR) + "/tests/codegen/crazyflie -o " + dir + "/adapter.o " + dir +
+                                  "/qcd_crazyflie.c");
+  EXPECT_EQ(cc.status, 0) << cc.output;
+}
+
+/// The exported controller compiled into a shared object, called through its C ABI.
+class CController {
+ public:
+  CController(const std::string& dir, bool single) : single_(single) {
+    const std::string so = dir + "/libqcd_controller.so";
+    const CommandRun cc = run_shell(std::string(QCD_HOST_CC) + " -std=c99 -O2 -fPIC -shared -o " + so + " " + dir +
+                                    "/qcd_controller.c -lm");
+    EXPECT_EQ(cc.status, 0) << cc.output;
+    handle_ = dlopen(so.c_str(), RTLD_NOW | RTLD_LOCAL);
+    EXPECT_NE(handle_, nullptr) << dlerror();
+    if (!handle_) return;
+    void* reset = dlsym(handle_, "qcd_controller_reset");
+    std::memcpy(&reset_, &reset, sizeof reset);
+    void* step = dlsym(handle_, "qcd_controller_step");
+    std::memcpy(&step_d_, &step, sizeof step);
+    std::memcpy(&step_f_, &step, sizeof step);
+    state_.assign(1 << 16, 0);  // more than sizeof(qcd_controller)
+    if (reset_) reset_(state_.data());
+  }
+  ~CController() {
+    if (handle_) dlclose(handle_);
+  }
+  bool ok() const { return reset_ && step_d_; }
+  /// u = step(x, Ω̄, ref) in the export's precision (the qcd_reference layout: 12 reals).
+  Vec4<double> step(const Vec12<double>& x, double omega_bar, const FlightReference<double>& r) {
+    double ref[12] = {r.pos(0), r.pos(1), r.pos(2), r.vel(0), r.vel(1), r.vel(2), r.acc(0), r.acc(1), r.acc(2),
+                      r.psi,    r.psi_dot, r.psi_ddot};
+    Vec4<double> u;
+    if (single_) {
+      float xf[12], rf[12], uf[4];
+      for (int i = 0; i < 12; ++i) { xf[i] = float(x(i)); rf[i] = float(ref[i]); }
+      step_f_(state_.data(), xf, float(omega_bar), rf, uf);
+      for (int i = 0; i < 4; ++i) u(i) = uf[i];
+    } else {
+      double ud[4];
+      step_d_(state_.data(), x.data(), omega_bar, ref, ud);
+      for (int i = 0; i < 4; ++i) u(i) = ud[i];
+    }
+    return u;
+  }
+
+ private:
+  bool single_;
+  void* handle_ = nullptr;
+  void (*reset_)(void*) = nullptr;
+  void (*step_d_)(void*, const double*, double, const double*, double*) = nullptr;
+  void (*step_f_)(void*, const float*, float, const float*, float*) = nullptr;
+  std::vector<unsigned char> state_;
+};
+
+/// Per position channel (x, y, z): settling time and RMSE of a run of `c` flown by `command`.
+template <class Command>
+std::array<ChannelMetrics, 3> fly(const app::Case& c, Command&& command, SimStatus* status) {
+  const ReferenceTrajectory& traj = c.closed_loop->trajectory;
+  struct Adapter {
+    Command& law;
+    const ReferenceTrajectory& traj;
+    Vec3<double> last = Vec3<double>::Zero();
+    Vec4<double> command(double t, const Vec12<double>& x, const double& omega_bar) {
+      const FlightReference<double> r = to_flight_reference<double>(evaluate(traj, t));
+      last = r.pos;
+      return law(x, omega_bar, r);
+    }
+    Vec3<double> reference_position() const { return last; }
+  } adapter{command, traj};
+  NoDisturbance<double> none;
+  std::vector<double> t;
+  std::array<std::vector<double>, 3> ref, out;
+  const SimResult r = simulate(c.vehicle, c.sim, c.initial_state, adapter, none, [&](const StepView<double>& v) {
+    t.push_back(v.t);
+    const Reference rr = evaluate(traj, v.t);
+    const int idx[3] = {kX, kY, kZ};
+    for (int a = 0; a < 3; ++a) {
+      ref[a].push_back(rr.pos(a));
+      out[a].push_back(v.state(idx[a]));
+    }
+  });
+  *status = r.status;
+  std::array<ChannelMetrics, 3> m;
+  for (int a = 0; a < 3; ++a) m[a] = channel_metrics(t, ref[a], out[a], {});
+  return m;
+}
+
+void expect_closed_loop_matches(bool single, double rel) {
+  const std::string dir = testing::fresh_dir(std::string("export/closed_loop_") + (single ? "float" : "double"));
+  const std::string case_file = kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml";
+  const CommandRun e = run_qcd("export " + case_file + " --target c --out " + dir + (single ? " --float" : ""));
+  ASSERT_EQ(e.status, 0) << e.output;
+  CController cc(dir, single);
+  ASSERT_TRUE(cc.ok());
+  const app::Case c = app::load_case(case_file);
+  // The library controller with the export's operators (the same SOE horizon).
+  FractionalOptions f = c.closed_loop->controller.fractional;
+  f.horizon = long(std::ceil(600.0 / c.sim.dt_ctrl) + 1.0);
+  FlightController<double, FractionalOperatorWithRate<double>> lib(
+      c.closed_loop->controller, c.sim.dt_ctrl,
+      [&](const double& order) { return FractionalOperatorWithRate<double>(order, c.sim.dt_ctrl, f); });
+  SimStatus s_lib, s_c;
+  const auto m_lib = fly(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return lib.command(r, x, w); }, &s_lib);
+  const auto m_c = fly(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return cc.step(x, w, r); }, &s_c);
+  ASSERT_EQ(s_lib, SimStatus::ok);
+  ASSERT_EQ(s_c, SimStatus::ok);
+  const char* names[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    std::printf("%s %s: RMSE %.6g (library %.6g), settling %s (library %s)\n", single ? "float" : "double", names[a],
+                m_c[a].rmse.value_or(-1), m_lib[a].rmse.value_or(-1),
+                m_c[a].settling_time ? std::to_string(*m_c[a].settling_time).c_str() : "none",
+                m_lib[a].settling_time ? std::to_string(*m_lib[a].settling_time).c_str() : "none");
+    ASSERT_TRUE(m_lib[a].rmse && m_c[a].rmse);
+    EXPECT_NEAR(*m_c[a].rmse, *m_lib[a].rmse, rel * *m_lib[a].rmse) << names[a];
+    EXPECT_EQ(m_c[a].settling_time.has_value(), m_lib[a].settling_time.has_value()) << names[a];
+    if (m_c[a].settling_time && m_lib[a].settling_time) {
+      EXPECT_NEAR(*m_c[a].settling_time, *m_lib[a].settling_time, std::max(rel * *m_lib[a].settling_time, 2 * c.sim.dt_ctrl))
+          << names[a];
+    }
+  }
+}
+
+TEST(Export, DoubleClosedAroundTheLibraryPlantFliesAsTheLibraryWithinOnePercent) { expect_closed_loop_matches(false, 0.01); }
+TEST(Export, FloatClosedAroundTheLibraryPlantFliesAsTheLibraryWithinOnePercent) { expect_closed_loop_matches(true, 0.01); }
+
+TEST(Export, BadInputExitsTwoWithNothingWritten) {
+  const std::string dir = testing::fresh_dir("export/bad");
+  const auto expect_bad = [&](const std::string& yaml, const std::string& piece) {
+    std::ofstream(dir + "/case.yaml") << yaml;
+    const CommandRun r = run_qcd("export " + dir + "/case.yaml --target c --out " + dir + "/out");
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(piece), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir + "/out/qcd_controller.c"));
+  };
+  const std::string base = testing::slurp(kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml");
+  // No controller to export.
+  expect_bad("name: open\nvehicle: paper\nduration: 1\ncontroller: open_loop\ninputs:\n  constant: {u_z: 10.976}\n",
+             "to export");
+  // Gains that fail validation: the case loader names the key.
+  std::string kd0 = base;
+  kd0.replace(kd0.find("kd: 0.11"), 8, "kd: 0.0");
+  expect_bad(kd0, "controller.gains.z.kd");
+  std::string unknown = base;
+  unknown.replace(unknown.find("type: pfoid_smc_bs"), 18, "type: lqr");
+  expect_bad(unknown, "lqr");
+  // A period the SOE weights cannot keep their tolerance for: 1 us over 1e7 s of flight is 1e13 steps.
+  std::string fast = base;
+  fast.replace(fast.find("dt_ctrl: 0.001"), 14, "dt_ctrl: 0.000001");
+  fast.replace(fast.find("duration: 15.0"), 14, "duration: 0.01");
+  std::ofstream(dir + "/case.yaml") << fast;
+  CommandRun r = run_qcd("export " + dir + "/case.yaml --target c --horizon 1e7 --out " + dir + "/out");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("the SOE weights keep their tolerance over at most 1e9 steps"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/out/qcd_controller.c"));
+  r = run_qcd("export " + kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml --target rust --out " + dir + "/out");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("rust"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace qcd
