@@ -14,9 +14,8 @@
 #include <sstream>
 #include <string>
 
-#include <dlfcn.h>
-
 #include "app/case_file.hpp"
+#include "codegen/host_controller.hpp"
 #include "core/closed_loop.hpp"
 #include "core/metrics.hpp"
 #include "core/open_loop.hpp"
@@ -122,56 +121,6 @@ TEST(Export, CrazyflieAdapterCompilesAgainstTheFirmwaresStructFields) {
   EXPECT_EQ(cc.status, 0) << cc.output;
 }
 
-/// The exported controller compiled into a shared object, called through its C ABI.
-class CController {
- public:
-  CController(const std::string& dir, bool single) : single_(single) {
-    const std::string so = dir + "/libqcd_controller.so";
-    const CommandRun cc = run_shell(std::string(QCD_HOST_CC) + " -std=c99 -O2 -fPIC -shared -o " + so + " " + dir +
-                                    "/qcd_controller.c -lm");
-    EXPECT_EQ(cc.status, 0) << cc.output;
-    handle_ = dlopen(so.c_str(), RTLD_NOW | RTLD_LOCAL);
-    EXPECT_NE(handle_, nullptr) << dlerror();
-    if (!handle_) return;
-    void* reset = dlsym(handle_, "qcd_controller_reset");
-    std::memcpy(&reset_, &reset, sizeof reset);
-    void* step = dlsym(handle_, "qcd_controller_step");
-    std::memcpy(&step_d_, &step, sizeof step);
-    std::memcpy(&step_f_, &step, sizeof step);
-    state_.assign(1 << 16, 0);  // more than sizeof(qcd_controller)
-    if (reset_) reset_(state_.data());
-  }
-  ~CController() {
-    if (handle_) dlclose(handle_);
-  }
-  bool ok() const { return reset_ && step_d_; }
-  /// u = step(x, Ω̄, ref) in the export's precision (the qcd_reference layout: 12 reals).
-  Vec4<double> step(const Vec12<double>& x, double omega_bar, const FlightReference<double>& r) {
-    double ref[12] = {r.pos(0), r.pos(1), r.pos(2), r.vel(0), r.vel(1), r.vel(2), r.acc(0), r.acc(1), r.acc(2),
-                      r.psi,    r.psi_dot, r.psi_ddot};
-    Vec4<double> u;
-    if (single_) {
-      float xf[12], rf[12], uf[4];
-      for (int i = 0; i < 12; ++i) { xf[i] = float(x(i)); rf[i] = float(ref[i]); }
-      step_f_(state_.data(), xf, float(omega_bar), rf, uf);
-      for (int i = 0; i < 4; ++i) u(i) = uf[i];
-    } else {
-      double ud[4];
-      step_d_(state_.data(), x.data(), omega_bar, ref, ud);
-      for (int i = 0; i < 4; ++i) u(i) = ud[i];
-    }
-    return u;
-  }
-
- private:
-  bool single_;
-  void* handle_ = nullptr;
-  void (*reset_)(void*) = nullptr;
-  void (*step_d_)(void*, const double*, double, const double*, double*) = nullptr;
-  void (*step_f_)(void*, const float*, float, const float*, float*) = nullptr;
-  std::vector<unsigned char> state_;
-};
-
 /// Per position channel (x, y, z): settling time and RMSE of a run of `c` flown by `command`.
 template <class Command>
 std::array<ChannelMetrics, 3> fly(const app::Case& c, Command&& command, SimStatus* status) {
@@ -210,8 +159,8 @@ void expect_closed_loop_matches(bool single, double rel) {
   const std::string case_file = kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml";
   const CommandRun e = run_qcd("export " + case_file + " --target c --out " + dir + (single ? " --float" : ""));
   ASSERT_EQ(e.status, 0) << e.output;
-  CController cc(dir, single);
-  ASSERT_TRUE(cc.ok());
+  codegen::HostController cc(dir, single, QCD_HOST_CC);
+  ASSERT_TRUE(cc.ok()) << cc.error();
   const app::Case c = app::load_case(case_file);
   // The library controller with the export's operators (the same SOE horizon).
   FractionalOptions f = c.closed_loop->controller.fractional;
@@ -242,6 +191,37 @@ void expect_closed_loop_matches(bool single, double rel) {
 
 TEST(Export, DoubleClosedAroundTheLibraryPlantFliesAsTheLibraryWithinOnePercent) { expect_closed_loop_matches(false, 0.01); }
 TEST(Export, FloatClosedAroundTheLibraryPlantFliesAsTheLibraryWithinOnePercent) { expect_closed_loop_matches(true, 0.01); }
+
+// Cortex-M4F (the Crazyflie's STM32F405: 1 MB flash, 192 KB RAM of which the
+// stock firmware leaves tens of KB free): the float controller and the
+// adapter build without warnings; budget 16 KB of flash (code + tables) and
+// 8 KB of static RAM for the controller beside the firmware.
+TEST(Export, FloatControllerCrossCompilesForCortexM4WithinItsBudget) {
+  ASSERT_NE(std::string(QCD_ARM_CC), "QCD_ARM_CC-NOTFOUND") << "arm-none-eabi-gcc is missing: run scripts/setup";
+  const std::string dir = testing::fresh_dir("export/cortex_m4");
+  const CommandRun e = run_qcd("export " + kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml --target c --float --out " + dir);
+  ASSERT_EQ(e.status, 0) << e.output;
+  const std::string flags = " -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -Wall -Wextra -Werror ";
+  const CommandRun c1 = run_shell(std::string(QCD_ARM_CC) + flags + "-std=c99 -pedantic -c " + dir + "/qcd_controller.c -o " +
+                                  dir + "/ctrl.o");
+  ASSERT_EQ(c1.status, 0) << c1.output;
+  const CommandRun c2 = run_shell(std::string(QCD_ARM_CC) + flags + "-std=gnu11 -I" + dir + " -I" + std::string(QCD_SOURCE_DIR) +
+                                  "/tests/codegen/crazyflie -c " + dir + "/qcd_crazyflie.c -o " + dir + "/adapter.o");
+  ASSERT_EQ(c2.status, 0) << c2.output;
+  const CommandRun size = run_shell(std::string(QCD_ARM_SIZE) + " " + dir + "/ctrl.o " + dir + "/adapter.o");
+  ASSERT_EQ(size.status, 0) << size.output;
+  long text[2] = {0, 0}, data[2] = {0, 0}, bss[2] = {0, 0};
+  std::istringstream lines(size.output);
+  std::string line;
+  std::getline(lines, line);  // header
+  for (int i = 0; i < 2 && std::getline(lines, line); ++i) std::sscanf(line.c_str(), "%ld %ld %ld", &text[i], &data[i], &bss[i]);
+  std::printf("Cortex-M4F, -O2: controller .text+.rodata %ld B, .data %ld B; adapter .text %ld B, .bss %ld B (one "
+              "qcd_controller)\n",
+              text[0], data[0], text[1], bss[1]);
+  EXPECT_LT(text[0] + text[1], 16 * 1024);
+  EXPECT_LT(data[0] + data[1] + bss[0] + bss[1], 8 * 1024);
+  EXPECT_GT(bss[1], 0) << "the adapter's controller state is static";
+}
 
 TEST(Export, BadInputExitsTwoWithNothingWritten) {
   const std::string dir = testing::fresh_dir("export/bad");
