@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -221,6 +222,52 @@ TEST(Export, FloatControllerCrossCompilesForCortexM4WithinItsBudget) {
   EXPECT_LT(text[0] + text[1], 16 * 1024);
   EXPECT_LT(data[0] + data[1] + bss[0] + bss[1], 8 * 1024);
   EXPECT_GT(bss[1], 0) << "the adapter's controller state is static";
+}
+
+// The float export on an emulated Cortex-M4 (qemu-system-arm -M mps2-an386,
+// newlib's libm and semihosted stdio): the replay of all 65,002 steps passes
+// with the float tolerance, and the instructions per control step, counted
+// with -icount shift=0 (one instruction per virtual ns; SysTick counts the
+// board's 25 MHz clock, 40 instructions a tick), fit the budget: 12,000
+// instructions is 10 % of a 1 kHz loop at 168 MHz at 1.4 cycles per instruction.
+TEST(Export, FloatReplaysOnAnEmulatedCortexM4AndFitsTenPercentOfA1kHzLoop) {
+  ASSERT_NE(std::string(QCD_QEMU_ARM), "QCD_QEMU_ARM-NOTFOUND") << "qemu-system-arm is missing: run scripts/setup";
+  ASSERT_NE(std::string(QCD_ARM_CC), "QCD_ARM_CC-NOTFOUND") << "arm-none-eabi-gcc is missing: run scripts/setup";
+  const std::string dir = testing::fresh_dir("export/qemu_m4");
+  const CommandRun e = run_qcd("export " + kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml --target c --float --out " + dir);
+  ASSERT_EQ(e.status, 0) << e.output;
+  const std::string m4 = std::string(QCD_SOURCE_DIR) + "/tests/codegen/cortex_m4/";
+  const std::string flags = " -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 ";
+  const CommandRun crt0 = run_shell(std::string(QCD_ARM_CC) + flags + "-print-file-name=rdimon-crt0.o");
+  std::string crt0_path = crt0.output.substr(0, crt0.output.find('\n'));
+  ASSERT_TRUE(fs::exists(crt0_path)) << crt0.output;
+  const std::string link = " -std=gnu11 --specs=rdimon.specs -nostartfiles -T " + m4 + "mps2_an386.ld " + m4 + "startup.c " +
+                           dir + "/qcd_controller.c ";
+  const CommandRun b1 = run_shell(std::string(QCD_ARM_CC) + flags + link + dir + "/qcd_replay.c " + crt0_path + " -lm -o " + dir +
+                                  "/replay.elf");
+  ASSERT_EQ(b1.status, 0) << b1.output;
+  const CommandRun b2 = run_shell(std::string(QCD_ARM_CC) + flags + link + "-I" + dir + " " + m4 + "count_steps.c " + crt0_path +
+                                  " -lm -o " + dir + "/count.elf");
+  ASSERT_EQ(b2.status, 0) << b2.output;
+  const std::string qemu = std::string(QCD_QEMU_ARM) + " -M mps2-an386 -nographic -monitor none -serial none ";
+  char tol[64];
+  std::snprintf(tol, sizeof tol, ",arg=%.3g,arg=%.3g,arg=1", kFloatTolerance, kFloatBand);
+  const CommandRun replay = run_shell("cd " + dir + " && " + qemu + "-semihosting-config enable=on,target=native,arg=replay," +
+                                      "arg=qcd_vectors.txt" + tol + " -kernel replay.elf");
+  std::printf("Cortex-M4 (qemu): %s", replay.output.c_str());
+  EXPECT_EQ(replay.status, 0) << replay.output;
+  EXPECT_NE(replay.output.find("steps 65002"), std::string::npos) << replay.output;
+  EXPECT_NE(replay.output.find("mismatches 0 "), std::string::npos) << replay.output;
+  const CommandRun count = run_shell(qemu + "-icount shift=0 -semihosting-config enable=on,target=native -kernel " + dir +
+                                     "/count.elf");
+  ASSERT_EQ(count.status, 0) << count.output;
+  double per_step = 0.0;
+  const std::size_t at = count.output.find("instructions_per_step ");
+  ASSERT_NE(at, std::string::npos) << count.output;
+  per_step = std::atof(count.output.c_str() + at + 22);
+  std::printf("Cortex-M4 (qemu -icount): %.0f instructions per control step\n", per_step);
+  EXPECT_GT(per_step, 1000.0) << "the count must see the SOE loops";
+  EXPECT_LT(per_step, 12000.0);
 }
 
 TEST(Export, BadInputExitsTwoWithNothingWritten) {
