@@ -20,6 +20,7 @@
 #include "core/closed_loop.hpp"
 #include "core/metrics.hpp"
 #include "core/open_loop.hpp"
+#include "core/rotors.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
@@ -268,6 +269,60 @@ TEST(Export, FloatReplaysOnAnEmulatedCortexM4AndFitsTenPercentOfA1kHzLoop) {
   std::printf("Cortex-M4 (qemu -icount): %.0f instructions per control step\n", per_step);
   EXPECT_GT(per_step, 1000.0) << "the count must see the SOE loops";
   EXPECT_LT(per_step, 12000.0);
+}
+
+// The adapter's mapping, checked on the host: one firmware call with a fixed
+// state (deg, legacy inverted pitch, gyro in deg/s) against the same step
+// mapped here — φ = roll, θ = −pitch, ψ = yaw in rad, Euler rates from the
+// body rates — through the library controller, the nominal vehicle's inverse
+// mixing and thrust curve (core's actuator_command). A Crazyflie-like case.
+TEST(Export, CrazyflieAdapterMapsUnitsFramesAndThrustCurveAsTheLibraryDoes) {
+  const std::string dir = testing::fresh_dir("export/crazyflie_map");
+  // Gains sized for a 27 g vehicle (attitude inputs of order 0.01 N), so that no rotor saturates.
+  const std::string text =
+      "name: cf\nvehicle: crazyflie2\nduration: 1.0\ncontroller:\n  type: smc_bs\n  nominal_vehicle: crazyflie2\n"
+      "  switching: sat\n  boundary_layer: 0.5\n  gains:\n"
+      "    x: {lambda: 1, k: 0.2, eta: 1}\n    y: {lambda: 1, k: 0.2, eta: 1}\n    z: {lambda: 2, k: 0.5, eta: 1}\n"
+      "    phi: {lambda: 0.004, k: 0.002, eta: 4}\n    theta: {lambda: 0.004, k: 0.002, eta: 4}\n"
+      "    psi: {lambda: 0.0002, k: 0.0001, eta: 2}\n"
+      "trajectory: {type: step, from: [0, 0, 0], to: [0, 0, 1], smoothing_time: 0, psi: 0}\n";
+  std::ofstream(dir + "/cf.yaml") << text;
+  const CommandRun e = run_qcd("export " + dir + "/cf.yaml --target c --float --out " + dir);
+  ASSERT_EQ(e.status, 0) << e.output;
+  const CommandRun cc = run_shell(std::string(QCD_HOST_CC) + " -std=gnu11 -O2 -Wall -Wextra -Werror -I" + dir + " -I" +
+                                  std::string(QCD_SOURCE_DIR) + "/tests/codegen/crazyflie -o " + dir + "/drive " + dir +
+                                  "/qcd_crazyflie.c " + dir + "/qcd_controller.c " + std::string(QCD_SOURCE_DIR) +
+                                  "/tests/codegen/crazyflie/drive_adapter.c -lm");
+  ASSERT_EQ(cc.status, 0) << cc.output;
+  const CommandRun run = run_shell(dir + "/drive");
+  ASSERT_EQ(run.status, 0) << run.output;
+  int mode = -1;
+  double forces[4] = {-1, -1, -1, -1};
+  ASSERT_EQ(std::sscanf(run.output.c_str(), "mode %d forces %lf %lf %lf %lf", &mode, &forces[0], &forces[1], &forces[2],
+                        &forces[3]),
+            5)
+      << run.output;
+  EXPECT_EQ(mode, 2) << "controlModeForce";
+  // The same step here.
+  const app::Case c = app::load_case(dir + "/cf.yaml");
+  const double d2r = M_PI / 180.0, phi = 10.0 * d2r, theta = 5.0 * d2r, psi = 20.0 * d2r;
+  const double p = 5.0 * d2r, q = -3.0 * d2r, r = 2.0 * d2r;
+  Vec12<double> x;
+  x << phi, p + (q * std::sin(phi) + r * std::cos(phi)) * std::tan(theta), theta, q * std::cos(phi) - r * std::sin(phi), psi,
+      (q * std::sin(phi) + r * std::cos(phi)) / std::cos(theta), 0.5, -0.03, 0.1, 0.01, -0.2, 0.02;
+  FlightReference<double> ref;
+  ref.pos = Vec3<double>(0.0, 0.0, 1.0);
+  FlightController<double, FractionalOperatorWithRate<double>> lib(
+      c.closed_loop->controller, c.sim.dt_ctrl,
+      [&](const double& order) { return FractionalOperatorWithRate<double>(order, c.sim.dt_ctrl, c.closed_loop->controller.fractional); });
+  const Vec4<double> u = lib.command(ref, x, 0.0);
+  const QuadParams& nominal = c.closed_loop->controller.nominal;
+  const Vec4<double> expected = actuator_command(nominal.layout, nominal.actuator, wrench_from_inputs(u, nominal.l)).state;
+  for (int i = 0; i < 4; ++i) {
+    std::printf("motor %d: adapter %.7f, library %.7f\n", i + 1, forces[i], expected(i));
+    EXPECT_NEAR(forces[i], expected(i), 1e-5) << "motor " << i + 1;
+  }
+  EXPECT_GT(expected.maxCoeff() - expected.minCoeff(), 1e-3) << "a state that asks the rotors for different thrusts";
 }
 
 TEST(Export, BadInputExitsTwoWithNothingWritten) {
