@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include <yaml-cpp/yaml.h>
+
 #include "app/case_file.hpp"
 #include "app/closed_loop_case.hpp"
 #include "app/commands.hpp"
@@ -41,6 +43,33 @@ std::vector<ReplayInput> controller_inputs(const Case& c, SimStatus* status) {
   return out;
 }
 
+/// A gains file (`qcd synthesize` / `qcd design`: one top-level key, `gains`) rather than a case.
+bool is_gains_file(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception&) {
+    return false;  // load_case reports it
+  }
+  return root.IsMap() && root.size() == 1 && root["gains"];
+}
+
+/// A gains file names no controller type, vehicle or period: PFOID-SMC-BS
+/// (the law gains files are written for) with the seed's settings, on the
+/// paper vehicle, at 1 ms, flying the seed's trajectory 1; said on stderr.
+Case gains_case(const std::string& path) {
+  std::fprintf(stderr, "export: %s is a gains file: exporting PFOID-SMC-BS with the seed's settings for the paper vehicle "
+               "at dt 1 ms (a case file chooses the law, vehicle and period)\n", path.c_str());
+  const std::string text =
+      "name: " + std::filesystem::path(path).stem().string() +
+      "\nvehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}\nduration: 15.0\ndt_ctrl: 0.001\n"
+      "controller:\n  type: pfoid_smc_bs\n  nominal_vehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}\n"
+      "  switching: sign\n  gains: \"" + std::filesystem::absolute(path).string() + "\"\n"
+      "trajectory: {type: step, from: [0, 0, 0], to: [1, 1, 1], smoothing_time: 0, psi: 0}\n"
+      "disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}\n";
+  return parse_case(text, path, std::filesystem::path(path).parent_path().string());
+}
+
 std::string number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -52,7 +81,7 @@ std::string number(double v) {
 int run_export(const std::string& case_path, const std::string& target, bool single, double horizon,
                const std::string& out_dir) {
   if (target != "c") throw InputError("--target " + target + ": expected c (the only target)");
-  Case c = load_case(case_path);
+  Case c = is_gains_file(case_path) ? gains_case(case_path) : load_case(case_path);
   require_closed_loop(c, "to export");
   codegen::ExportOptions o;
   o.config = c.closed_loop->controller;

@@ -16,6 +16,8 @@
 #include <string>
 
 #include "app/case_file.hpp"
+#include "app/closed_loop_case.hpp"
+#include "app/requirements_case.hpp"
 #include "codegen/host_controller.hpp"
 #include "core/closed_loop.hpp"
 #include "core/metrics.hpp"
@@ -191,6 +193,80 @@ void expect_closed_loop_matches(bool single, double rel) {
   }
 }
 
+/// A run of the case's trajectory, disturbance-free, flown by `law`, as a record whose x, y, z channels carry
+/// the reference (the exported controller has no telemetry; the requirements below read positions only).
+template <class Law>
+ClosedLoopRecord record_run(const app::Case& c, Law&& law, SimStatus* status) {
+  const ReferenceTrajectory& traj = c.closed_loop->trajectory;
+  struct Adapter {
+    Law& law;
+    const ReferenceTrajectory& traj;
+    Vec3<double> last = Vec3<double>::Zero();
+    Vec12<double> measured = Vec12<double>::Zero();
+    Vec4<double> command(double t, const Vec12<double>& x, const double& omega_bar) {
+      const FlightReference<double> r = to_flight_reference<double>(evaluate(traj, t));
+      last = r.pos;
+      measured = x;
+      return law(x, omega_bar, r);
+    }
+    Vec3<double> reference_position() const { return last; }
+  } adapter{law, traj};
+  NoDisturbance<double> none;
+  ClosedLoopRecord rec;
+  std::array<ChannelTelemetry<double>, kChannelCount> tel{};
+  const SimResult r = simulate(c.vehicle, c.sim, c.initial_state, adapter, none, [&](const StepView<double>& v) {
+    const Reference rr = evaluate(traj, v.t);
+    tel[kChX].ref = rr.pos(0);
+    tel[kChY].ref = rr.pos(1);
+    tel[kChZ].ref = rr.pos(2);
+    rec.add(ClosedLoopView<double>{v, tel, adapter.measured});
+  });
+  *status = r.status;
+  return rec;
+}
+
+// SPEC 11's requirements of a case (SMC-BS, tests/app/cases/requirements_smc_bs.yaml),
+// the export closed around qcd's plant: in double every robustness equals the
+// library's (the code is the library's arithmetic); in float each requirement
+// the library's controller satisfies is satisfied and the one it fails is
+// failed — the robustness values differ by a few per cent (measured 2026-12-18:
+// settle_x 0.01626 vs 0.01689, tilt -0.211 vs -0.196), because a sliding mode
+// with sign switching lets runs part at rounding level.
+void expect_requirements_as_the_library(bool single) {
+  const std::string case_file = std::string(QCD_SOURCE_DIR) + "/tests/app/cases/requirements_smc_bs.yaml";
+  const std::string dir = testing::fresh_dir(std::string("export/requirements_") + (single ? "float" : "double"));
+  const CommandRun e = run_qcd("export " + case_file + " --target c --out " + dir + (single ? " --float" : ""));
+  ASSERT_EQ(e.status, 0) << e.output;
+  codegen::HostController cc(dir, single, QCD_HOST_CC);
+  ASSERT_TRUE(cc.ok()) << cc.error();
+  const app::Case c = app::load_case(case_file);
+  const app::CaseRequirements reqs = app::read_requirements(c);
+  ASSERT_FALSE(reqs.list.empty());
+  FlightController<double, FractionalOperatorWithRate<double>> lib(
+      c.closed_loop->controller, c.sim.dt_ctrl,
+      [&](const double& order) { return FractionalOperatorWithRate<double>(order, c.sim.dt_ctrl, c.closed_loop->controller.fractional); });
+  SimStatus s_lib, s_c;
+  const ClosedLoopRecord r_lib =
+      record_run(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return lib.command(r, x, w); }, &s_lib);
+  const ClosedLoopRecord r_c =
+      record_run(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return cc.step(x, w, r); }, &s_c);
+  ASSERT_EQ(s_lib, SimStatus::ok);
+  ASSERT_EQ(s_c, SimStatus::ok);
+  const SignalTable<double> t_lib = app::requirement_table(r_lib, app::closed_loop_rows(r_lib), reqs.envelope);
+  const SignalTable<double> t_c = app::requirement_table(r_c, app::closed_loop_rows(r_c), reqs.envelope);
+  for (const auto& q : reqs.list) {
+    const double a = q.formula.robustness(t_lib), b = q.formula.robustness(t_c);
+    std::printf("requirement %s: library %.6g, %s export %.6g\n", q.name.c_str(), a, single ? "float" : "double", b);
+    EXPECT_EQ(a > 0.0, b > 0.0) << q.name;
+    if (!single) {
+      EXPECT_NEAR(b, a, 1e-12 * std::max(1.0, std::abs(a))) << q.name;
+    }
+  }
+}
+
+TEST(Export, DoubleClosedLoopHasTheLibrarysRequirementRobustness) { expect_requirements_as_the_library(false); }
+TEST(Export, FloatClosedLoopMeetsTheCasesRequirementsAsTheLibraryDoes) { expect_requirements_as_the_library(true); }
+
 TEST(Export, DoubleClosedAroundTheLibraryPlantFliesAsTheLibraryWithinOnePercent) { expect_closed_loop_matches(false, 0.01); }
 TEST(Export, FloatClosedAroundTheLibraryPlantFliesAsTheLibraryWithinOnePercent) { expect_closed_loop_matches(true, 0.01); }
 
@@ -323,6 +399,28 @@ TEST(Export, CrazyflieAdapterMapsUnitsFramesAndThrustCurveAsTheLibraryDoes) {
     EXPECT_NEAR(forces[i], expected(i), 1e-5) << "motor " << i + 1;
   }
   EXPECT_GT(expected.maxCoeff() - expected.minCoeff(), 1e-3) << "a state that asks the rotors for different thrusts";
+}
+
+// A gains file (the output of `qcd synthesize` / `qcd design`) exports as
+// PFOID-SMC-BS for the paper vehicle; its gains are the ones in the code.
+TEST(Export, AGainsFileExportsItsGains) {
+  const std::string dir = testing::fresh_dir("export/gains_file");
+  std::ofstream(dir + "/gains.yaml")
+      << "# written by hand for the test\ngains:\n"
+         "  phi: {kp: 9, ki: 1.24, kd: 0.33, kf: 0.33, lambda: 1, k: 19, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
+         "  theta: {kp: 9, ki: 1.36, kd: 0.33, kf: 0.33, lambda: 1, k: 19, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
+         "  psi: {kp: 8, ki: 0.88, kd: 0.13, kf: 0.13, lambda: 3, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
+         "  z: {kp: 10, ki: 1.05, kd: 0.11, kf: 0.11, lambda: 2, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
+         "  x: {kp: 5.5, ki: 0.86, kd: 0.66, kf: 0.66, lambda: 2, k: 17.5, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
+         "  y: {kp: 6, ki: 0.86, kd: 0.66, kf: 0.66, lambda: 2, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n";
+  const CommandRun e = run_qcd("export " + dir + "/gains.yaml --target c --out " + dir + "/out");
+  ASSERT_EQ(e.status, 0) << e.output;
+  EXPECT_NE(e.output.find("is a gains file"), std::string::npos) << e.output;
+  const std::string code = testing::slurp(dir + "/out/qcd_controller.c");
+  EXPECT_NE(code.find("static const qcd_real K[6] = {QCD_R(19.0), QCD_R(19.0), QCD_R(20.0), QCD_R(20.0),\n    QCD_R(17.5), "
+                      "QCD_R(20.0)}"),
+            std::string::npos)
+      << code.substr(0, 1200);
 }
 
 TEST(Export, BadInputExitsTwoWithNothingWritten) {
