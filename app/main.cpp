@@ -181,8 +181,10 @@ int run(int argc, char** argv) {
   double export_horizon = 600.0;
   auto* exporter = case_command(app, "export",
                                 "the case's controller as allocation-free C99 flight code: DIR/qcd_controller.h/.c, "
-                                "DIR/qcd_vectors.txt (test vectors) and DIR/qcd_replay.c",
-                                "closed-loop case file (YAML) whose controller is exported", &export_case, &export_out);
+                                "DIR/qcd_vectors.txt (test vectors), DIR/qcd_replay.c and DIR/qcd_crazyflie.c (docs/export.md)",
+                                "closed-loop case file (YAML) whose controller is exported, or a gains.yaml (exported as "
+                                "PFOID-SMC-BS for the paper vehicle at 1 ms)",
+                                &export_case, &export_out);
   exporter->add_option("--target", export_target, "c (the only target)")->check(CLI::IsMember({"c"}));
   auto* as_float = exporter->add_flag("--float", export_float, "single precision (qcd_real = float)");
   exporter->add_flag("--double", export_double, "double precision (the default)")->excludes(as_float);
