@@ -3,6 +3,7 @@
 // which parameters take their information from weakly excited data.
 #include <cmath>
 
+#include "core/rotors.hpp"
 #include "design/identify/internal.hpp"
 #include "design/robust_stats.hpp"
 
@@ -10,13 +11,8 @@ namespace qcd::design::identify_detail {
 
 namespace {
 
-double spread_about_median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-  const double med = v[v.size() / 2];
-  for (double& x : v) x -= med;
-  return detail::normal_mad(&v);
-}
+/// 1.4826·MAD about the median of a copy of v (the caller keeps v for the correlation).
+double spread_about_median(std::vector<double> v) { return v.empty() ? 0.0 : detail::normal_mad(&v); }
 
 }  // namespace
 
@@ -26,20 +22,14 @@ ExcitationStats excitation_stats(const FlightLog& log, const std::vector<Segment
   const auto a = lagged_commands(log, p.actuator.motor_lag, gap, terms.delay);
   const std::vector<RateSample> rates = local_rate_derivatives(log, segments, 20);
   const Vec3<double> j(p.Jxx, p.Jyy, p.Jzz);
+  const Mat4<double> mixing = wrench_matrix(p.layout);
   std::vector<double> tau[3], un[3];
   Vec3<double> ms = Vec3<double>::Zero();
   for (const RateSample& r : rates) {
     const Vec4<double> ak = a[r.k].cwiseMax(0.0).cwiseMin(1.0);
     const Vec4<double> f = rotor_thrusts(p.actuator, ak) * terms.thrust_scale;
-    Vec3<double> t = terms.torque_bias;
-    double omega_bar = 0.0;
-    for (int i = 0; i < 4; ++i) {
-      const auto& rot = p.layout.rotors[std::size_t(i)];
-      t(0) += rot.position(1) * f(i);
-      t(1) -= rot.position(0) * f(i);
-      t(2) += p.layout.yaw_per_thrust * rot.spin * f(i);
-      omega_bar += p.actuator.omega_max * rot.spin * ak(i);
-    }
+    const Vec3<double> t = (mixing * f).tail<3>() + terms.torque_bias;  // rows τx, τy, τz of the body wrench
+    const double omega_bar = net_rotor_speed(p.layout, rotor_speeds(p.actuator, ak));
     const Vec3<double> w = log.gyro[r.k];
     const Vec3<double> gyroscopic = p.Jr * Vec3<double>(w(1) * omega_bar, -w(0) * omega_bar, 0.0);
     const Vec3<double> u = j.cwiseProduct(r.wd) + w.cross(j.cwiseProduct(w)) - gyroscopic - t;
