@@ -110,7 +110,7 @@ std::vector<Vec4<double>> lagged_commands(const FlightLog& log, const std::vecto
                                           double gap, std::size_t lo, std::size_t hi) {
   std::vector<Vec4<double>> a(log.size(), Vec4<double>::Zero());
   for (std::size_t k = lo; k < std::min(hi, log.size()); ++k) {
-    if (k == lo || log.t[k] - log.t[k - 1] > gap || log.command[k - 1].maxCoeff() <= 0.0) {
+    if (k == lo || lag_restarts_at(log, k, gap)) {
       a[k] = u[k];
       continue;
     }

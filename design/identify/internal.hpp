@@ -43,6 +43,11 @@ double clamp_to(const IdentificationOptions& opt, IdentParam id, double v);
 /// Only samples [lo, hi) are computed (the others hold the logged command).
 std::vector<Vec4<double>> delayed_commands(const FlightLog& log, double delay, std::size_t lo = 0,
                                            std::size_t hi = std::numeric_limits<std::size_t>::max());
+/// Whether the lagged commands restart (at the command) at sample k > 0: after
+/// a step longer than `gap` or after a sample with all motors off.
+inline bool lag_restarts_at(const FlightLog& log, std::size_t k, double gap) {
+  return log.t[k] - log.t[k - 1] > gap || log.command[k - 1].maxCoeff() <= 0.0;
+}
 /// Lagged commands over the whole log (exact zero-order-hold lag), restarted
 /// at the command after every gap and every all-motors-off sample; with the
 /// delayed commands `u` given, samples [lo, hi) only, the lag started at lo

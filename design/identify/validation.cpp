@@ -38,7 +38,7 @@ ValidationResult validate_prediction(const FlightLog& log, const std::vector<std
   std::vector<double> since(log.size(), 0.0);
   double restart = log.t.front();
   for (std::size_t k = 0; k < log.size(); ++k) {
-    if (k > 0 && (log.t[k] - log.t[k - 1] > gap || log.command[k - 1].maxCoeff() <= 0.0)) restart = log.t[k];
+    if (k > 0 && lag_restarts_at(log, k, gap)) restart = log.t[k];
     since[k] = log.t[k] - restart;
   }
   std::vector<Segment> horizons;
