@@ -378,14 +378,7 @@ design::FlightLog read_flight_log(const std::string& csv_path, const LogColumns&
 
 void check_windows(const IdentifyCase& c, const design::FlightLog& log, const std::string& csv_path) {
   const YamlReader root = YamlReader::open(c.path);
-  const YamlReader s = root.map("identification");
-  for (std::size_t i = 0; i < c.options.windows.size(); ++i) {
-    const auto [a, b] = c.options.windows[i];
-    if (b <= log.t.front() || a >= log.t.back())
-      throw InputError(s.where("windows") + ": window " + std::to_string(i + 1) + " [" + std::to_string(a) + ", " +
-                       std::to_string(b) + "] s lies outside the log " + csv_path + ", which spans [" +
-                       std::to_string(log.t.front()) + ", " + std::to_string(log.t.back()) + "] s");
-  }
+  check_windows(root.map("identification").where("windows"), c.options.windows, log, csv_path);
 }
 
 void check_windows(const std::string& where, const std::vector<std::pair<double, double>>& windows,
