@@ -90,7 +90,8 @@ struct Identification {
   void bootstrap(const std::vector<bool>& in);
   /// Excitation per log, information shares per window, warnings.
   void diagnose_excitation();
-  /// Each segment's reduced information and gradient at the current values (computed once).
+  /// Each segment's reduced information and gradient at the current values
+  /// (kept from the pass that gave the total information at the solution).
   const std::vector<SegmentInformation>& segment_information() {
     if (seg_info.empty()) reduced_information(cache.get(), evaluators, &states, &theta, &seg_info);
     return seg_info;
@@ -135,7 +136,7 @@ struct Identification {
   double first_stage_initial_cost = -1.0;
   int resolve_iterations = 0;
   std::optional<Eigen::MatrixXd> final_info;  // at the solution, when no second solve moved it
-  std::vector<SegmentInformation> seg_info;
+  std::vector<SegmentInformation> seg_info;   // its per-segment shares, from the same pass
 };
 
 void Identification::estimate_noise() {
@@ -341,10 +342,12 @@ void Identification::solve() {
     const std::vector<long> considered = not_held();
     const long unknowns = long(considered.size()) + 7L * long(sum.segments.size());
     const double variance = 2.0 * solved.final_cost / double(std::max(sum.residuals - unknowns, 1L));
-    final_info = reduced_information(cache.get(), evaluators, &states, &theta);
+    seg_info.clear();
+    final_info = reduced_information(cache.get(), evaluators, &states, &theta, &seg_info);
     auto found = analyse_identifiability(*final_info, considered, theta, free_names, variance, opt).groups;
     if (!found.empty()) {
       final_info.reset();
+      seg_info.clear();
       hold(found, "after the fit");
       resolve_iterations = int(solved.iterations.size()) - 1;
       ceres::Solver::Options resolve_options = solver_options;
@@ -438,7 +441,9 @@ void Identification::summarise_fit() {
 
 void Identification::standard_errors() {
   if (nfree > 0 && sum.ok) {
-    const Eigen::MatrixXd info = final_info ? *final_info : reduced_information(cache.get(), evaluators, &states, &theta);
+    if (!final_info) seg_info.clear();
+    const Eigen::MatrixXd info =
+        final_info ? *final_info : reduced_information(cache.get(), evaluators, &states, &theta, &seg_info);
     Identifiability post = analyse_identifiability(info, not_held(), theta, free_names, sum.residual_variance, opt);
     // The sets found at the start (their other members held there) come first.
     std::vector<bool> identifiable = post.identifiable;
@@ -652,13 +657,13 @@ void Identification::bootstrap(const std::vector<bool>& in) {
   std::uniform_int_distribution<std::size_t> pick(0, blocks.size() - 1);
   std::vector<std::vector<double>> draws(static_cast<std::size_t>(n));
   int failed = 0;
-  for (int b = 0; b < opt.bootstrap_replicates; ++b) {
+  for (int replicate = 0; replicate < opt.bootstrap_replicates; ++replicate) {
     Eigen::MatrixXd h = h_prior;
     Eigen::VectorXd g = g_prior;
     for (std::size_t k = 0; k < blocks.size(); ++k) {
-      const std::size_t b = pick(rng);
-      h += block_info[b];
-      g += block_grad[b];
+      const std::size_t drawn = pick(rng);
+      h += block_info[drawn];
+      g += block_grad[drawn];
     }
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) { ++failed; continue; }
