@@ -65,7 +65,9 @@ void BM_LibraryController(benchmark::State& state) {
   const Inputs& in = inputs();
   const app::Case& c = the_case();
   FractionalOptions f = c.closed_loop->controller.fractional;
-  f.horizon = 600001;  // the export's default horizon, 600 s at 1 ms
+  codegen::ExportOptions defaults;  // the export's default horizon at the case's period
+  defaults.dt = c.sim.dt_ctrl;
+  f.horizon = codegen::export_horizon_steps(defaults);
   auto make = [&] {
     return std::make_unique<FlightController<double, FractionalOperatorWithRate<double>>>(
         c.closed_loop->controller, c.sim.dt_ctrl,

@@ -18,6 +18,7 @@
 #include "app/case_file.hpp"
 #include "app/closed_loop_case.hpp"
 #include "app/requirements_case.hpp"
+#include "codegen/c_controller.hpp"
 #include "codegen/host_controller.hpp"
 #include "core/closed_loop.hpp"
 #include "core/metrics.hpp"
@@ -125,74 +126,6 @@ TEST(Export, CrazyflieAdapterCompilesAgainstTheFirmwaresStructFields) {
   EXPECT_EQ(cc.status, 0) << cc.output;
 }
 
-/// Per position channel (x, y, z): settling time and RMSE of a run of `c` flown by `command`.
-template <class Command>
-std::array<ChannelMetrics, 3> fly(const app::Case& c, Command&& command, SimStatus* status) {
-  const ReferenceTrajectory& traj = c.closed_loop->trajectory;
-  struct Adapter {
-    Command& law;
-    const ReferenceTrajectory& traj;
-    Vec3<double> last = Vec3<double>::Zero();
-    Vec4<double> command(double t, const Vec12<double>& x, const double& omega_bar) {
-      const FlightReference<double> r = to_flight_reference<double>(evaluate(traj, t));
-      last = r.pos;
-      return law(x, omega_bar, r);
-    }
-    Vec3<double> reference_position() const { return last; }
-  } adapter{command, traj};
-  NoDisturbance<double> none;
-  std::vector<double> t;
-  std::array<std::vector<double>, 3> ref, out;
-  const SimResult r = simulate(c.vehicle, c.sim, c.initial_state, adapter, none, [&](const StepView<double>& v) {
-    t.push_back(v.t);
-    const Reference rr = evaluate(traj, v.t);
-    const int idx[3] = {kX, kY, kZ};
-    for (int a = 0; a < 3; ++a) {
-      ref[a].push_back(rr.pos(a));
-      out[a].push_back(v.state(idx[a]));
-    }
-  });
-  *status = r.status;
-  std::array<ChannelMetrics, 3> m;
-  for (int a = 0; a < 3; ++a) m[a] = channel_metrics(t, ref[a], out[a], {});
-  return m;
-}
-
-void expect_closed_loop_matches(bool single, double rel) {
-  const std::string dir = testing::fresh_dir(std::string("export/closed_loop_") + (single ? "float" : "double"));
-  const std::string case_file = kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml";
-  const CommandRun e = run_qcd("export " + case_file + " --target c --out " + dir + (single ? " --float" : ""));
-  ASSERT_EQ(e.status, 0) << e.output;
-  codegen::HostController cc(dir, single, QCD_HOST_CC);
-  ASSERT_TRUE(cc.ok()) << cc.error();
-  const app::Case c = app::load_case(case_file);
-  // The library controller with the export's operators (the same SOE horizon).
-  FractionalOptions f = c.closed_loop->controller.fractional;
-  f.horizon = long(std::ceil(600.0 / c.sim.dt_ctrl) + 1.0);
-  FlightController<double, FractionalOperatorWithRate<double>> lib(
-      c.closed_loop->controller, c.sim.dt_ctrl,
-      [&](const double& order) { return FractionalOperatorWithRate<double>(order, c.sim.dt_ctrl, f); });
-  SimStatus s_lib, s_c;
-  const auto m_lib = fly(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return lib.command(r, x, w); }, &s_lib);
-  const auto m_c = fly(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return cc.step(x, w, r); }, &s_c);
-  ASSERT_EQ(s_lib, SimStatus::ok);
-  ASSERT_EQ(s_c, SimStatus::ok);
-  const char* names[3] = {"x", "y", "z"};
-  for (int a = 0; a < 3; ++a) {
-    std::printf("%s %s: RMSE %.6g (library %.6g), settling %s (library %s)\n", single ? "float" : "double", names[a],
-                m_c[a].rmse.value_or(-1), m_lib[a].rmse.value_or(-1),
-                m_c[a].settling_time ? std::to_string(*m_c[a].settling_time).c_str() : "none",
-                m_lib[a].settling_time ? std::to_string(*m_lib[a].settling_time).c_str() : "none");
-    ASSERT_TRUE(m_lib[a].rmse && m_c[a].rmse);
-    EXPECT_NEAR(*m_c[a].rmse, *m_lib[a].rmse, rel * *m_lib[a].rmse) << names[a];
-    EXPECT_EQ(m_c[a].settling_time.has_value(), m_lib[a].settling_time.has_value()) << names[a];
-    if (m_c[a].settling_time && m_lib[a].settling_time) {
-      EXPECT_NEAR(*m_c[a].settling_time, *m_lib[a].settling_time, std::max(rel * *m_lib[a].settling_time, 2 * c.sim.dt_ctrl))
-          << names[a];
-    }
-  }
-}
-
 /// A run of the case's trajectory, disturbance-free, flown by `law`, as a record whose x, y, z channels carry
 /// the reference (the exported controller has no telemetry; the requirements below read positions only).
 template <class Law>
@@ -223,6 +156,58 @@ ClosedLoopRecord record_run(const app::Case& c, Law&& law, SimStatus* status) {
   });
   *status = r.status;
   return rec;
+}
+
+/// Per position channel (x, y, z): settling time and RMSE of a run of `c` flown by `law`.
+template <class Law>
+std::array<ChannelMetrics, 3> fly(const app::Case& c, Law&& law, SimStatus* status) {
+  const ClosedLoopRecord rec = record_run(c, law, status);
+  const Channel channel[3] = {kChX, kChY, kChZ};
+  const int state[3] = {kX, kY, kZ};
+  std::array<ChannelMetrics, 3> m;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> out;
+    for (const Vec12<double>& x : rec.state) out.push_back(x(state[a]));
+    m[a] = channel_metrics(rec.t, rec.ref[channel[a]], out, {});
+  }
+  return m;
+}
+
+void expect_closed_loop_matches(bool single, double rel) {
+  const std::string dir = testing::fresh_dir(std::string("export/closed_loop_") + (single ? "float" : "double"));
+  const std::string case_file = kCases + "t1_pfoid_smc_bs_nominal_sen0p1.yaml";
+  const CommandRun e = run_qcd("export " + case_file + " --target c --out " + dir + (single ? " --float" : ""));
+  ASSERT_EQ(e.status, 0) << e.output;
+  codegen::HostController cc(dir, single, QCD_HOST_CC);
+  ASSERT_TRUE(cc.ok()) << cc.error();
+  const app::Case c = app::load_case(case_file);
+  // The library controller with the export's operators (the same SOE horizon).
+  FractionalOptions f = c.closed_loop->controller.fractional;
+  codegen::ExportOptions defaults;
+  defaults.dt = c.sim.dt_ctrl;
+  f.horizon = codegen::export_horizon_steps(defaults);
+  FlightController<double, FractionalOperatorWithRate<double>> lib(
+      c.closed_loop->controller, c.sim.dt_ctrl,
+      [&](const double& order) { return FractionalOperatorWithRate<double>(order, c.sim.dt_ctrl, f); });
+  SimStatus s_lib, s_c;
+  const auto m_lib = fly(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return lib.command(r, x, w); }, &s_lib);
+  const auto m_c = fly(c, [&](const Vec12<double>& x, double w, const FlightReference<double>& r) { return cc.step(x, w, r); }, &s_c);
+  ASSERT_EQ(s_lib, SimStatus::ok);
+  ASSERT_EQ(s_c, SimStatus::ok);
+  const char* names[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    std::printf("%s %s: RMSE %.6g (library %.6g), settling %s (library %s)\n", single ? "float" : "double", names[a],
+                m_c[a].rmse.value_or(-1), m_lib[a].rmse.value_or(-1),
+                m_c[a].settling_time ? std::to_string(*m_c[a].settling_time).c_str() : "none",
+                m_lib[a].settling_time ? std::to_string(*m_lib[a].settling_time).c_str() : "none");
+    ASSERT_TRUE(m_lib[a].rmse && m_c[a].rmse);
+    EXPECT_NEAR(*m_c[a].rmse, *m_lib[a].rmse, rel * *m_lib[a].rmse) << names[a];
+    EXPECT_EQ(m_c[a].settling_time.has_value(), m_lib[a].settling_time.has_value()) << names[a];
+    if (m_c[a].settling_time && m_lib[a].settling_time) {
+      EXPECT_NEAR(*m_c[a].settling_time, *m_lib[a].settling_time, std::max(rel * *m_lib[a].settling_time, 2 * c.sim.dt_ctrl))
+          << names[a];
+    }
+  }
 }
 
 // SPEC 11's requirements of a case (SMC-BS, tests/app/cases/requirements_smc_bs.yaml),
