@@ -14,6 +14,7 @@
 #include "app/commands.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
+#include "app/yaml_reader.hpp"
 #include "codegen/c_controller.hpp"
 #include "core/closed_loop.hpp"
 #include "core/rotors.hpp"
@@ -70,12 +71,6 @@ Case gains_case(const std::string& path) {
   return parse_case(text, path, std::filesystem::path(path).parent_path().string());
 }
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 }  // namespace
 
 int run_export(const std::string& case_path, const std::string& target, bool single, double horizon,
@@ -97,7 +92,6 @@ int run_export(const std::string& case_path, const std::string& target, bool sin
   // Test vectors: the case's run and a 50 s helix (SPEC 4), replayed through
   // the library controller with the export's operators.
   std::ostringstream vectors;
-  vectors.precision(17);
   vectors << "# qcd export test vectors: per step 12 measured states, omega_bar, reference (pos 3, vel 3, acc 3, psi, "
              "psi_dot, psi_ddot), the library's u (4), whether its tilt limit clipped (0/1); 'reset' starts a run\n";
   Case helix = c;
@@ -117,13 +111,13 @@ int run_export(const std::string& case_path, const std::string& target, bool sin
     for (const ReplayInput& in : inputs) {
       const Vec4<double> u = library.command(in.ref, in.x, in.omega_bar);
       vectors << "step";
-      for (int i = 0; i < 12; ++i) vectors << ' ' << number(in.x(i));
-      vectors << ' ' << number(in.omega_bar);
-      for (int i = 0; i < 3; ++i) vectors << ' ' << number(in.ref.pos(i));
-      for (int i = 0; i < 3; ++i) vectors << ' ' << number(in.ref.vel(i));
-      for (int i = 0; i < 3; ++i) vectors << ' ' << number(in.ref.acc(i));
-      vectors << ' ' << number(in.ref.psi) << ' ' << number(in.ref.psi_dot) << ' ' << number(in.ref.psi_ddot);
-      for (int i = 0; i < 4; ++i) vectors << ' ' << number(u(i));
+      for (int i = 0; i < 12; ++i) vectors << ' ' << exact_text(in.x(i));
+      vectors << ' ' << exact_text(in.omega_bar);
+      for (int i = 0; i < 3; ++i) vectors << ' ' << exact_text(in.ref.pos(i));
+      for (int i = 0; i < 3; ++i) vectors << ' ' << exact_text(in.ref.vel(i));
+      for (int i = 0; i < 3; ++i) vectors << ' ' << exact_text(in.ref.acc(i));
+      vectors << ' ' << exact_text(in.ref.psi) << ' ' << exact_text(in.ref.psi_dot) << ' ' << exact_text(in.ref.psi_ddot);
+      for (int i = 0; i < 4; ++i) vectors << ' ' << exact_text(u(i));
       vectors << ' ' << (library.tilt_limited() ? 1 : 0) << '\n';
       ++steps;
     }
