@@ -21,6 +21,18 @@ const qcd::design::FlightLog& the_log() {
   return log;
 }
 
+/// What every identification benchmark reports of its last run.
+void report(benchmark::State& state, const qcd::design::IdentificationSummary& s, const qcd::design::IdentificationOptions& o) {
+  state.counters["segments"] = double(s.segments.size());
+  state.counters["iterations"] = s.iterations;
+  state.counters["solver_s"] = s.solver_seconds;
+  state.counters["jacobian_s"] = s.jacobian_seconds;
+  state.counters["covariance_s"] = s.covariance_seconds;
+  state.counters["converged"] = s.converged;
+  state.counters["free"] = double(o.free.size());
+  state.SetLabel(s.linear_solver);
+}
+
 void BM_Identify(benchmark::State& state, double t0, double t1) {
   qcd::design::IdentificationOptions o = the_case().options;
   o.windows = {{t0, t1}};
@@ -29,17 +41,10 @@ void BM_Identify(benchmark::State& state, double t0, double t1) {
     s = qcd::design::identify(the_log(), o);
     benchmark::DoNotOptimize(s.final_cost);
   }
+  report(state, s, o);
   state.counters["log_s"] = t1 - t0;
-  state.counters["segments"] = double(s.segments.size());
   state.counters["samples"] = double(s.t.size());
-  state.counters["iterations"] = s.iterations;
-  state.counters["solver_s"] = s.solver_seconds;
-  state.counters["jacobian_s"] = s.jacobian_seconds;
-  state.counters["covariance_s"] = s.covariance_seconds;
-  state.counters["converged"] = s.converged;
   state.counters["first_stage_it"] = s.first_stage_iterations;
-  state.counters["free"] = double(o.free.size());
-  state.SetLabel(s.linear_solver);
 }
 
 /// The joint Crazyflie case (issue 18): log10 35-60 s and log15 55-85 s
@@ -55,15 +60,8 @@ void BM_IdentifyJoint(benchmark::State& state, bool bootstrap) {
     s = qcd::design::identify(logs, o);
     benchmark::DoNotOptimize(s.final_cost);
   }
-  state.counters["segments"] = double(s.segments.size());
-  state.counters["iterations"] = s.iterations;
-  state.counters["solver_s"] = s.solver_seconds;
-  state.counters["jacobian_s"] = s.jacobian_seconds;
-  state.counters["covariance_s"] = s.covariance_seconds;
+  report(state, s, o);
   state.counters["bootstrap_s"] = s.bootstrap_seconds;
-  state.counters["converged"] = s.converged;
-  state.counters["free"] = double(o.free.size());
-  state.SetLabel(s.linear_solver);
 }
 
 }  // namespace
