@@ -25,6 +25,8 @@
 /// file, line and key.
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "app/case_file.hpp"
 #include "verify/bound.hpp"
 
@@ -36,6 +38,9 @@ struct BoundCase {
   verify::BoundProblem problem;
   verify::BoundOptions options;
 };
+
+/// bounds.json (SPEC §10) of a bound.
+nlohmann::json bounds_json(const verify::BoundSummary& s, bool physical_only);
 
 /// Loads a case file with a `bound` section.
 BoundCase load_bound_case(const std::string& path);

@@ -24,20 +24,6 @@ namespace {
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-nlohmann::json bounds_json(const verify::BoundSummary& s, bool physical_only) {
-  nlohmann::json channels = nlohmann::json::object();
-  for (const auto& c : s.channels) {
-    nlohmann::json w = nlohmann::json::object();
-    for (int i = 0; i < verify::kVarCount; ++i) w[std::string(verify::kVarNames[i])] = c.witness[i];
-    channels[std::string(kChannelNames[c.channel])] = {{"lower", number_or_null(c.lower)},
-                                                       {"upper", number_or_null(c.upper)},
-                                                       {"gap", number_or_null(c.gap)},
-                                                       {"witness", w},
-                                                       {"boxes", c.boxes},
-                                                       {"seconds", c.seconds}};
-  }
-  return {{"channels", channels}, {"partial", s.interrupted}, {"physical_only", physical_only}};
-}
 
 const char* status_name(Ipopt::ApplicationReturnStatus st) {
   switch (st) {
@@ -124,6 +110,21 @@ reports::Document bounds_report(const BoundCase& c, const verify::BoundSummary& 
 }
 
 }  // namespace
+
+nlohmann::json bounds_json(const verify::BoundSummary& s, bool physical_only) {
+  nlohmann::json channels = nlohmann::json::object();
+  for (const auto& c : s.channels) {
+    nlohmann::json w = nlohmann::json::object();
+    for (int i = 0; i < verify::kVarCount; ++i) w[std::string(verify::kVarNames[i])] = c.witness[i];
+    channels[std::string(kChannelNames[c.channel])] = {{"lower", number_or_null(c.lower)},
+                                                       {"upper", number_or_null(c.upper)},
+                                                       {"gap", number_or_null(c.gap)},
+                                                       {"witness", w},
+                                                       {"boxes", c.boxes},
+                                                       {"seconds", c.seconds}};
+  }
+  return {{"channels", channels}, {"partial", s.interrupted}, {"physical_only", physical_only}};
+}
 
 int run_bound(const std::string& case_path, const std::string& out_dir) {
   BoundCase c = load_bound_case(case_path);

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/closed_loop.hpp"
 #include "core/controllers/controller.hpp"
 #include "core/disturbance_model.hpp"
@@ -76,6 +78,15 @@ reports::RunSignals run_signals(const ClosedLoopRecord& record, const std::strin
 /// speed-lag plant of ideal rotors (thrust as commanded) or a motor lag.
 std::string plant_description(const QuadParams& p);
 
+/// summary.json's per-channel metrics (SPEC §7, §10): null where a metric does not exist.
+nlohmann::json metrics_json(const std::array<ChannelMetrics, kChannelCount>& metrics);
+/// summary.json's status fields (SPEC §10) of a run with `metrics`.
+nlohmann::json summary_json(const SimResult& r, const nlohmann::json& metrics);
+/// The terminal's metrics table of `qcd simulate`, every cell with its unit.
+std::string metrics_table(const std::array<ChannelMetrics, kChannelCount>& metrics);
+
+/// SPEC §10 trajectory.csv columns of an open-loop run: t, the 12 states, u, Ω.
+std::vector<std::string> open_loop_columns();
 /// SPEC §10 trajectory.csv columns of a closed-loop run.
 std::vector<std::string> closed_loop_columns();
 /// The row of one control instant in closed_loop_columns() order (what

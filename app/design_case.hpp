@@ -16,6 +16,8 @@
 /// Errors are InputError naming file, line and key.
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "app/certify_case.hpp"
 #include "loop/design_loop.hpp"
 
@@ -28,5 +30,10 @@ struct DesignCase {
 };
 
 DesignCase load_design_case(const std::string& path);
+
+/// design.json (SPEC §12) of a loop run on the case at `case_path`; it names
+/// gains.yaml, certificate.json and falsification.json where `qcd design` writes them.
+nlohmann::json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptions& o,
+                           const std::string& case_path);
 
 }  // namespace qcd::app

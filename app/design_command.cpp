@@ -61,6 +61,50 @@ json falsification_json(const verify::CertificationSummary& cs, const std::strin
 
 }  // namespace
 
+json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptions& o, const std::string& case_path) {
+  const bool write_gains = !sum.partial() || sum.final_certified;
+  const bool certified_round = sum.final_round > 0 && !sum.certification.certificate.boxes.empty();
+  json rounds = json::array();
+  for (const loop::DesignRound& r : sum.rounds) {
+    json tilt = nullptr;
+    if (r.tilt && r.tilt->is_valid())
+      tilt = {{"a_max", r.tilt->a_max}, {"feasible", r.tilt->feasible()}, {"s_en_limit", num(r.tilt->s_en_limit)},
+              {"binding", r.tilt->binding.empty() ? json(nullptr) : json(r.tilt->binding)}};
+    rounds.push_back({{"d_plus", per_channel(r.d_plus_upper)},
+                      {"d_plus_lower", per_channel(r.d_plus_lower)},
+                      {"k_required", per_channel(r.k_required)},
+                      {"tilt", tilt},
+                      {"cost", r.synthesized ? json(r.cost_after) : json(nullptr)},
+                      {"cost_before", r.synthesized ? json(r.cost_before) : json(nullptr)},
+                      {"synthesis", r.synthesis_termination},
+                      {"synthesis_stall", r.synthesis_stall.empty() ? json(nullptr) : json(r.synthesis_stall)},
+                      {"certificate", r.verdict.empty() ? json(nullptr) : json(r.verdict)},
+                      {"certified_fraction", r.verdict.empty() ? json(nullptr) : json(r.certified_fraction)},
+                      {"counterexamples", r.counterexamples},
+                      {"envelope_grown", r.grown},
+                      {"diverged_runs", r.diverged}});
+  }
+  return {{"status", sum.status_text()},
+                    {"binding", sum.achieved || sum.binding.empty() ? json(nullptr) : json(sum.binding)},
+                    {"rounds", rounds},
+                    {"gains", write_gains ? json("gains.yaml") : json(nullptr)},
+                    {"gains_round", sum.final_round},
+                    {"gains_certified", sum.final_certified},
+                    {"certificate", certified_round ? json("certificate.json") : json(nullptr)},
+                    {"falsification", certified_round ? json("falsification.json") : json(nullptr)},
+                    {"form", o.form == loop::LoopForm::energy ? "energy" : "seed"},
+                    {"margin", o.margin},
+                    {"inputs_checked",
+                     "U is the case's input box (bound.inputs), not derived from the gains: the falsification checks "
+                     "it with X (the envelope requirement measures the applied inputs too), and a run that leaves U "
+                     "grows it"},
+                    {"partial", sum.partial()},
+                    {"inputs", {{"case", case_path}, {"max_rounds", o.max_rounds},
+                                {"envelope_growth", o.envelope_growth}}},
+                    // The only field that differs between two runs of the same case.
+                    {"wall_seconds", sum.seconds}};
+}
+
 int run_design(const std::string& case_path, const std::string& out_dir) {
   const DesignCase dc = load_design_case(case_path);
   loop::DesignLoopOptions o = dc.options;
@@ -95,45 +139,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   }
 
   // design.json (SPEC §12).
-  json rounds = json::array();
-  for (const loop::DesignRound& r : sum.rounds) {
-    json tilt = nullptr;
-    if (r.tilt && r.tilt->is_valid())
-      tilt = {{"a_max", r.tilt->a_max}, {"feasible", r.tilt->feasible()}, {"s_en_limit", num(r.tilt->s_en_limit)},
-              {"binding", r.tilt->binding.empty() ? json(nullptr) : json(r.tilt->binding)}};
-    rounds.push_back({{"d_plus", per_channel(r.d_plus_upper)},
-                      {"d_plus_lower", per_channel(r.d_plus_lower)},
-                      {"k_required", per_channel(r.k_required)},
-                      {"tilt", tilt},
-                      {"cost", r.synthesized ? json(r.cost_after) : json(nullptr)},
-                      {"cost_before", r.synthesized ? json(r.cost_before) : json(nullptr)},
-                      {"synthesis", r.synthesis_termination},
-                      {"synthesis_stall", r.synthesis_stall.empty() ? json(nullptr) : json(r.synthesis_stall)},
-                      {"certificate", r.verdict.empty() ? json(nullptr) : json(r.verdict)},
-                      {"certified_fraction", r.verdict.empty() ? json(nullptr) : json(r.certified_fraction)},
-                      {"counterexamples", r.counterexamples},
-                      {"envelope_grown", r.grown},
-                      {"diverged_runs", r.diverged}});
-  }
-  const json doc = {{"status", sum.status_text()},
-                    {"binding", sum.achieved || sum.binding.empty() ? json(nullptr) : json(sum.binding)},
-                    {"rounds", rounds},
-                    {"gains", write_gains ? json("gains.yaml") : json(nullptr)},
-                    {"gains_round", sum.final_round},
-                    {"gains_certified", sum.final_certified},
-                    {"certificate", certified_round ? json("certificate.json") : json(nullptr)},
-                    {"falsification", certified_round ? json("falsification.json") : json(nullptr)},
-                    {"form", o.form == loop::LoopForm::energy ? "energy" : "seed"},
-                    {"margin", o.margin},
-                    {"inputs_checked",
-                     "U is the case's input box (bound.inputs), not derived from the gains: the falsification checks "
-                     "it with X (the envelope requirement measures the applied inputs too), and a run that leaves U "
-                     "grows it"},
-                    {"partial", sum.partial()},
-                    {"inputs", {{"case", case_path}, {"max_rounds", o.max_rounds},
-                                {"envelope_growth", o.envelope_growth}}},
-                    // The only field that differs between two runs of the same case.
-                    {"wall_seconds", sum.seconds}};
+  const json doc = design_json(sum, o, case_path);
   write_file_atomic(out_dir + "/design.json", doc.dump(1) + "\n");
 
   // Report: the verdict in one sentence first.

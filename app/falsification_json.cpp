@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "app/closed_loop_case.hpp"
 #include "app/csv.hpp"
@@ -45,7 +46,7 @@ json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyO
   j["simulation"] = p.simulation;
   j["run_status"] = p.status == SimStatus::ok ? "ok" : "diverged";
   j["diverged_at"] = p.status == SimStatus::ok ? json(nullptr) : json(p.diverged_at);
-  if (!q.counterexample) return j;
+  if (!q.counterexample || out_dir.empty()) return j;
   CounterexampleRun flown;
   verify::record_at(o, p.x, &flown.record);
   flown.rows = closed_loop_rows(flown.record);
@@ -56,6 +57,40 @@ json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyO
   j["trajectory"] = rel;
   if (run) *run = std::move(flown);
   return j;
+}
+
+json falsification_document(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o,
+                            const std::string& case_path, const json& requirements) {
+  json space = json::array();
+  for (const auto& d : o.space)
+    space.push_back({{"name", d.name()}, {"lower", d.lower}, {"upper", d.upper}, {"unit", d.unit()},
+                     {"differentiable", d.differentiable()}});
+  // How the lowest robustness fell: after each simulation that improved it.
+  json history = json::array();
+  std::vector<double> best(sum.requirements.size(), std::numeric_limits<double>::infinity());
+  for (const verify::FalsifyPoint& p : sum.points)
+    for (std::size_t r = 0; r < best.size(); ++r)
+      if (p.robustness[r] < best[r]) {
+        best[r] = p.robustness[r];
+        json h = {{"simulation", p.simulation}, {"requirement", sum.requirements[r].name}, {"source", p.source}};
+        put_robustness(&h, "worst", best[r]);
+        history.push_back(h);
+      }
+  return {{"requirements", requirements},
+          {"space", space},
+          {"history", history},
+          {"simulations", sum.simulations},
+          {"jet_simulations", sum.jet_simulations},
+          {"skipped_unphysical", sum.skipped_unphysical},
+          {"termination", std::string(termination_name(sum.termination))},
+          {"message", sum.message},
+          {"partial", sum.partial()},
+          {"plant", plant_description(o.scenario.plant)},
+          {"inputs", {{"case", case_path}, {"screen", o.screen}, {"starts", o.starts},
+                      {"iterations", o.iterations}, {"max_simulations", o.max_simulations},
+                      {"time_limit", o.time_limit}, {"temperature", o.temperature}, {"seed", o.seed}}},
+          // The only field that differs between two runs of the same case.
+          {"seconds", sum.seconds}};
 }
 
 }  // namespace qcd::app

@@ -28,8 +28,15 @@ std::string slug(const std::string& name);
 
 /// Requirement r's entry; a counterexample is flown again and its
 /// trajectory written to out_dir/counterexamples/<slug>/trajectory.csv (in
-/// *run when given, for plots).
+/// *run when given, for plots); with `out_dir` empty nothing is flown or
+/// written ("trajectory" null: the point flies it again).
 nlohmann::json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o, std::size_t r,
                                  const std::string& out_dir, CounterexampleRun* run = nullptr);
+
+/// falsification.json (SPEC §11) around the requirement entries (keyed by
+/// name): the space, the history of the lowest robustness, the counts,
+/// termination and the inputs.
+nlohmann::json falsification_document(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o,
+                                      const std::string& case_path, const nlohmann::json& requirements);
 
 }  // namespace qcd::app

@@ -112,39 +112,17 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
                     q.first_counterexample_simulation > 0 ? std::to_string(q.first_counterexample_simulation) : "—",
                     sum.points.empty() ? "—" : point_text(o, sum.points[q.point].x)});
   }
-  json space = json::array();
-  for (const auto& d : o.space)
-    space.push_back({{"name", d.name()}, {"lower", d.lower}, {"upper", d.upper}, {"unit", d.unit()},
-                     {"differentiable", d.differentiable()}});
-  // How the lowest robustness fell: after each simulation that improved it.
-  json history = json::array();
+  // How the lowest robustness fell, for the figure (falsification.json's "history").
   std::vector<double> best(sum.requirements.size(), std::numeric_limits<double>::infinity());
   std::vector<reports::Series> fall(sum.requirements.size());
   for (const verify::FalsifyPoint& p : sum.points)
     for (std::size_t r = 0; r < best.size(); ++r)
       if (p.robustness[r] < best[r]) {
         best[r] = p.robustness[r];
-        json h = {{"simulation", p.simulation}, {"requirement", sum.requirements[r].name}, {"source", p.source}};
-        put_robustness(&h, "worst", best[r]);
-        history.push_back(h);
         fall[r].x.push_back(double(p.simulation));
         fall[r].y.push_back(best[r]);
       }
-  const json doc = {{"requirements", reqs},
-                    {"space", space},
-                    {"history", history},
-                    {"simulations", sum.simulations},
-                    {"jet_simulations", sum.jet_simulations},
-                    {"skipped_unphysical", sum.skipped_unphysical},
-                    {"termination", std::string(termination_name(sum.termination))},
-                    {"message", sum.message},
-                    {"partial", sum.partial()},
-                    {"plant", plant_description(o.scenario.plant)},
-                    {"inputs", {{"case", case_path}, {"screen", o.screen}, {"starts", o.starts},
-                                {"iterations", o.iterations}, {"max_simulations", o.max_simulations},
-                                {"time_limit", o.time_limit}, {"temperature", o.temperature}, {"seed", o.seed}}},
-                    // The only field that differs between two runs of the same case.
-                    {"seconds", sum.seconds}};
+  const json doc = falsification_document(sum, o, case_path, reqs);
 
   // Report: the verdict first.
   std::string verdict = counterexamples > 0

@@ -341,11 +341,19 @@ IdentifyCase load_identify_case(const std::string& path) {
   return c;
 }
 
-design::FlightLog read_flight_log(const std::string& csv_path, const LogColumns& columns) {
+std::vector<std::string> log_column_names(const LogColumns& columns) {
   std::vector<std::string> required{columns.time, columns.accel_z};
   required.insert(required.end(), columns.gyro.begin(), columns.gyro.end());
   required.insert(required.end(), columns.motors.begin(), columns.motors.end());
-  const CsvTable table = read_csv(csv_path, required);
+  return required;
+}
+
+design::FlightLog read_flight_log(const std::string& csv_path, const LogColumns& columns) {
+  return flight_log_of(read_csv(csv_path, log_column_names(columns)), columns);
+}
+
+design::FlightLog flight_log_of(const CsvTable& table, const LogColumns& columns) {
+  const std::string& csv_path = table.path;
   const std::size_t jt = table.column_index(columns.time), ja = table.column_index(columns.accel_z);
   std::size_t jg[3], jm[4];
   for (int i = 0; i < 3; ++i) jg[i] = table.column_index(columns.gyro[i]);

@@ -7,6 +7,9 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "app/csv.hpp"
 #include "design/identify.hpp"
 
 namespace qcd::app {
@@ -65,6 +68,16 @@ IdentifyCase load_identify_case(const std::string& path);
 /// columns, non-finite values and non-increasing time (InputError naming
 /// the file and the data row).
 design::FlightLog read_flight_log(const std::string& csv_path, const LogColumns& columns);
+/// The same from a table already read (table.path names it in errors): the
+/// Python module's logs given as arrays. The table must hold every column of
+/// log_column_names(); its values finite (read_csv's checks).
+design::FlightLog flight_log_of(const CsvTable& table, const LogColumns& columns);
+/// The columns a flight log needs under the mapping: time, acc_z, gyro ×3, motors ×4.
+std::vector<std::string> log_column_names(const LogColumns& columns);
+
+/// identification.json (SPEC §10) of a fit on `files` (the logs' names, in order).
+nlohmann::json identification_json(const IdentifyCase& c, const design::IdentificationSummary& s,
+                                   const std::vector<std::string>& files);
 
 /// Checks the case's windows against the log: each must overlap the logged
 /// time span (InputError naming the window otherwise).

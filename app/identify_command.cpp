@@ -34,6 +34,8 @@ std::string fmt(double v, const char* f = "%.6g") {
   return buf;
 }
 
+}  // namespace
+
 nlohmann::json identification_json(const IdentifyCase& c, const design::IdentificationSummary& s,
                                    const std::vector<std::string>& data_paths) {
   nlohmann::json j;
@@ -140,6 +142,8 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   j["information_share_by_window"] = share;
   return j;
 }
+
+namespace {
 
 std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, const std::string& source,
                          bool partial) {

@@ -18,6 +18,7 @@
 
 #include "app/case_file.hpp"
 #include "app/closed_loop_case.hpp"
+#include "app/reproduce_scenario.hpp"
 #include "app/commands.hpp"
 #include "app/interrupt.hpp"
 #include "app/motor_lag_sweep.hpp"
@@ -106,6 +107,19 @@ struct Scenario {
   reports::RunSignals signals;
   double seconds = 0.0;
 };
+
+// A seed scenario's case file, checked for its `reproduction` tag.
+Scenario load_scenario(const std::string& path) {
+  Scenario s;
+  s.path = path;
+  s.c = load_case(path);
+  if (!s.c.closed_loop || !s.c.closed_loop->reproduction)
+    throw InputError(path + ": a seed scenario needs a closed-loop controller and a 'reproduction' section");
+  s.tag = *s.c.closed_loop->reproduction;
+  s.controller = std::string(seed_name(s.c.closed_loop->controller.type));
+  s.s_en = s.c.closed_loop->disturbances.external_scale;
+  return s;
+}
 
 std::optional<double> metric_of(const ChannelMetrics& m, const std::string& name) {
   if (name == "rise_time") return m.rise_time;
@@ -248,6 +262,40 @@ std::vector<std::string> deviations() {
 
 }  // namespace
 
+nlohmann::json reproduce_scenario(const std::string& case_path, ClosedLoopOutcome* run,
+                                  const std::atomic<bool>* interrupt) {
+  const fs::path dir = fs::path(case_path).parent_path();
+  Scenario s = load_scenario(case_path);
+  const auto table = read_seed_table(
+      (dir / (s.tag.table == 3 ? "table3_trajectory1.csv" : "table4_rmse_helix.csv")).string(), s.tag.table);
+  s.c.sim.interrupt = interrupt;
+  *run = run_closed_loop_case(s.c);
+  s.done = !run->result.interrupted;
+  s.result = run->result;
+  s.metrics = run->metrics;
+  nlohmann::json cells = nlohmann::json::array();
+  for (const SeedRow& r : table) {
+    if (r.controller != s.controller || r.condition != s.tag.condition || r.uncertainty != s.tag.uncertainty) continue;
+    for (int k = 0; k < 6; ++k) {
+      const auto v = ours(&s, kTableChannels[k], r.metric);
+      cells.push_back({{"channel", std::string(kChannelNames[kTableChannels[k]])},
+                       {"metric", r.metric},
+                       {"seed", r.values[k]},
+                       {"ours", v ? nlohmann::json(*v) : nlohmann::json(nullptr)},
+                       {"difference", v ? nlohmann::json(*v - r.values[k]) : nlohmann::json(nullptr)}});
+    }
+  }
+  return {{"case", case_path},
+          {"table", s.tag.table},
+          {"scenario", s.tag.table == 3 ? "trajectory1" : "trajectory2"},
+          {"controller", s.controller},
+          {"condition", s.tag.condition},
+          {"uncertainty", s.tag.uncertainty},
+          {"s_en", s.s_en},
+          {"status", status_text(s)},
+          {"cells", cells}};
+}
+
 int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, int threads, bool plots) {
   // Locate the seed's case files: --cases, else cases/paper under the working
   // directory, else the source tree the binary was built from.
@@ -271,14 +319,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
   std::sort(files.begin(), files.end());
   std::vector<Scenario> scenarios;
   for (const auto& f : files) {
-    Scenario s;
-    s.path = f;
-    s.c = load_case(f);
-    if (!s.c.closed_loop || !s.c.closed_loop->reproduction)
-      throw InputError(f + ": a seed scenario needs a closed-loop controller and a 'reproduction' section");
-    s.tag = *s.c.closed_loop->reproduction;
-    s.controller = std::string(seed_name(s.c.closed_loop->controller.type));
-    s.s_en = s.c.closed_loop->disturbances.external_scale;
+    Scenario s = load_scenario(f);
     if (find(scenarios, s.tag.table, s.controller, s.tag.condition, s.tag.uncertainty, s.s_en))
       throw InputError(f + ": key 'reproduction': a second case for the same table cell set and s_en");
     scenarios.push_back(std::move(s));

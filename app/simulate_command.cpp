@@ -19,25 +19,6 @@ namespace qcd::app {
 
 namespace {
 
-std::vector<std::string> open_loop_columns() {
-  std::vector<std::string> cols{"t"};
-  for (auto n : kStateNames) cols.emplace_back(n);
-  for (auto n : kInputNames) cols.emplace_back(n);
-  for (int i = 1; i <= 4; ++i) cols.push_back("omega_" + std::to_string(i));
-  return cols;
-}
-
-nlohmann::json summary_json(const SimResult& r, const nlohmann::json& metrics) {
-  nlohmann::json j;
-  j["status"] = r.status == SimStatus::ok ? "ok" : "diverged";
-  j["diverged_at"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.diverged_at);
-  j["diverged_reason"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.reason);
-  j["saturated"] = r.saturated;
-  j["negative_thrust_steps"] = r.negative_thrust_steps;
-  j["steps"] = r.steps;
-  j["metrics"] = metrics;
-  return j;
-}
 
 // One line of the negative-thrust count of `ideal` rotors, or nothing.
 std::string negative_thrust_note(const SimResult& r, double dt) {
@@ -148,6 +129,26 @@ std::string cell(const std::optional<double>& v) {
 }
 
 }  // namespace
+
+std::vector<std::string> open_loop_columns() {
+  std::vector<std::string> cols{"t"};
+  for (auto n : kStateNames) cols.emplace_back(n);
+  for (auto n : kInputNames) cols.emplace_back(n);
+  for (int i = 1; i <= 4; ++i) cols.push_back("omega_" + std::to_string(i));
+  return cols;
+}
+
+nlohmann::json summary_json(const SimResult& r, const nlohmann::json& metrics) {
+  nlohmann::json j;
+  j["status"] = r.status == SimStatus::ok ? "ok" : "diverged";
+  j["diverged_at"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.diverged_at);
+  j["diverged_reason"] = r.status == SimStatus::ok ? nlohmann::json(nullptr) : nlohmann::json(r.reason);
+  j["saturated"] = r.saturated;
+  j["negative_thrust_steps"] = r.negative_thrust_steps;
+  j["steps"] = r.steps;
+  j["metrics"] = metrics;
+  return j;
+}
 
 nlohmann::json metrics_json(const std::array<ChannelMetrics, kChannelCount>& metrics) {
   nlohmann::json j = nlohmann::json::object();

@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -17,7 +20,29 @@ std::string mark_of(const std::string& file, const YAML::Node& n) {
   if (m.line < 0) return file;
   return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
 }
+std::mutex g_texts_mutex;
+std::map<std::string, std::string>& case_texts() {
+  static std::map<std::string, std::string> texts;
+  return texts;
+}
+
+std::optional<std::string> case_text(const std::string& name) {
+  const std::lock_guard<std::mutex> lock(g_texts_mutex);
+  const auto it = case_texts().find(name);
+  if (it == case_texts().end()) return std::nullopt;
+  return it->second;
+}
 }  // namespace
+
+void register_case_text(const std::string& name, const std::string& text) {
+  const std::lock_guard<std::mutex> lock(g_texts_mutex);
+  case_texts()[name] = text;
+}
+
+void unregister_case_text(const std::string& name) {
+  const std::lock_guard<std::mutex> lock(g_texts_mutex);
+  case_texts().erase(name);
+}
 
 YamlReader::YamlReader(YAML::Node node, std::string file, std::string path)
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
@@ -38,6 +63,7 @@ YamlReader YamlReader::parse(const std::string& text, const std::string& origin)
 }
 
 YamlReader YamlReader::open(const std::string& file) {
+  if (const std::optional<std::string> text = case_text(file)) return parse(*text, file);
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file + ": cannot open case file for reading");
   std::ostringstream buffer;

@@ -13,6 +13,13 @@
 
 namespace qcd::app {
 
+/// Case text held in memory under a name (the Python module's dictionary
+/// cases, python/): while registered, YamlReader::open(name) and so every
+/// load_*_case(name) read this text instead of a file, with the same checks
+/// and messages. Thread-safe; the name should not be a file's.
+void register_case_text(const std::string& name, const std::string& text);
+void unregister_case_text(const std::string& name);
+
 class YamlReader {
  public:
   /// `node` must be a map; `path` is its key path ("" for the document root).

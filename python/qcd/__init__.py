@@ -1,0 +1,263 @@
+"""qcd for notebooks: the library of the `qcd` command, not its CLI.
+
+    import qcd
+    case = qcd.load_case("cases/t1_pfoid.yaml")     # or a dict, validated like a file
+    run = qcd.simulate(case)                         # numpy columns + summary.json's document
+    run["x"], run.t, run.summary["metrics"]["x"]["rmse"]
+    cert = qcd.certify(qcd.load_case("cases/certify/paper_mass20.yaml"))
+    cert.verdict, cert["paving"]
+
+Every analysis returns a qcd.Result: its document is the JSON the CLI's
+command writes (SPEC §10: bounds.json, certificate.json, design.json, …)
+as a dict, `result["key"]` or `result.key`, with a readable repr.
+
+Errors: bad input raises qcd.InputError (a ValueError) with the CLI's
+message, naming the file (a dictionary case is "<dict N>" under its
+base_dir), line and key; an output that cannot be written qcd.OutputError.
+
+Long calls release the GIL. Ctrl-C (KeyboardInterrupt) stops them as the
+CLI's Ctrl-C does, keeping what they have: the call raises qcd.Interrupted
+(a KeyboardInterrupt) whose `.result` is the partial result ("partial": True).
+
+Arrays: Run.array and the columns run["x"] are views of the run's own
+buffer (writable; writing changes what the Run returns next, never the
+library's state). Arrays given to the library (qcd.metrics, identify's
+data) are copied at the call.
+"""
+import json as _json
+import math as _math
+import os as _os
+
+from . import _qcd
+from ._qcd import InputError, OutputError
+
+__all__ = ["Case", "Run", "Result", "Interrupted", "InputError", "OutputError", "load_case", "simulate",
+           "metrics", "reproduce", "bound", "certify", "falsify", "synthesize", "design", "identify", "export"]
+
+Case = _qcd.Case
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised when Ctrl-C stopped a call; `.result` is what it had (partial)."""
+
+    def __init__(self, result):
+        super().__init__("interrupted; the partial result is in .result")
+        self.result = result
+
+
+class Result:
+    """The document of one analysis (a dict, as the CLI writes it) and its text."""
+
+    def __init__(self, kind, document, text):
+        self.kind = kind
+        self.document = document
+        self.text = text
+
+    def __getitem__(self, key):
+        return self.document[key]
+
+    def __contains__(self, key):
+        return key in self.document
+
+    def __getattr__(self, key):
+        if key.startswith("_") or key in ("kind", "document", "text"):
+            raise AttributeError(key)
+        try:
+            return self.document[key]
+        except KeyError:
+            raise AttributeError(f"{self.kind} result has no field '{key}'; fields: {', '.join(self.document)}")
+
+    def keys(self):
+        return self.document.keys()
+
+    @property
+    def partial(self):
+        return bool(self.document.get("partial", False))
+
+    def __repr__(self):
+        head = self.text.strip().splitlines()
+        shown = "\n  ".join(head[:8]) + ("\n  …" if len(head) > 8 else "")
+        return f"<qcd.Result {self.kind}{' PARTIAL' if self.partial else ''}:\n  {shown}>"
+
+
+class Run:
+    """A simulated run: trajectory.csv's columns as numpy views, summary.json's document."""
+
+    def __init__(self, data):
+        self._data = data
+        self.columns = list(data.columns)
+        self.summary = data.summary
+        self._index = {name: i for i, name in enumerate(self.columns)}
+
+    @property
+    def array(self):
+        """rows × columns float64, a view of the run's buffer (writable)."""
+        return self._data.array
+
+    def __getitem__(self, name):
+        """One column, a strided view of `array`."""
+        if name not in self._index:
+            raise KeyError(f"no column '{name}'; columns: {', '.join(self.columns)}")
+        return self._data.array[:, self._index[name]]
+
+    def __contains__(self, name):
+        return name in self._index
+
+    def to_dict(self):
+        """{column: 1-D view}."""
+        a = self._data.array
+        return {name: a[:, i] for i, name in enumerate(self.columns)}
+
+    @property
+    def t(self):
+        return self["t"]
+
+    @property
+    def status(self):
+        return self.summary["status"]
+
+    @property
+    def metrics(self):
+        return self.summary["metrics"]
+
+    @property
+    def partial(self):
+        return bool(self.summary.get("partial", False))
+
+    def __len__(self):
+        return self._data.array.shape[0]
+
+    def __repr__(self):
+        return (f"<qcd.Run {self.summary.get('controller', 'open_loop')}: {self.status}"
+                f"{' PARTIAL' if self.partial else ''}, {len(self)} rows × {len(self.columns)} columns\n"
+                f"  {self._data.text.strip()}>")
+
+
+def _yaml_text(value):
+    """A dictionary case as YAML text (JSON is YAML): floats in their shortest
+    round-trip form, so that the case reads back the same numbers."""
+
+    def plain(v):
+        if isinstance(v, dict):
+            return {str(k): plain(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if hasattr(v, "tolist"):  # numpy scalars and arrays
+            return plain(v.tolist())
+        if isinstance(v, float) and not _math.isfinite(v):
+            return repr(v)  # the loader names the key: expected a finite number
+        return v
+
+    return _json.dumps(plain(value), indent=2, ensure_ascii=False, allow_nan=False)
+
+
+def load_case(source, base_dir=None):
+    """A case from a YAML file's path or from a dict with the same keys.
+
+    A dict is validated exactly as the file would be (same checks, same
+    messages; they name "<dict N>" and a line of `case.text`). Relative paths
+    inside it (gains files, input CSVs, logs) resolve against `base_dir`
+    (default: the working directory)."""
+    if isinstance(source, dict):
+        return _qcd.case_from_text(_yaml_text(source), _os.fspath(base_dir) if base_dir is not None else ".")
+    if isinstance(source, (str, _os.PathLike)):
+        if base_dir is not None:
+            raise InputError("qcd.load_case: base_dir applies to a dict case; a file's paths resolve against its folder")
+        return _qcd.case_from_path(_os.fspath(source))
+    raise InputError(f"qcd.load_case: expected a path or a dict, found {type(source).__name__}")
+
+
+def _case(case):
+    return case if isinstance(case, Case) else load_case(case)
+
+
+def _finish(kind, answer):
+    document, text, interrupted = answer
+    result = Result(kind, document, text)
+    if interrupted:
+        raise Interrupted(result)
+    return result
+
+
+def simulate(case):
+    """Runs the case (closed- or open-loop) as `qcd simulate` does: every row of
+    its trajectory.csv, bit for bit, and summary.json's document."""
+    data, interrupted = _qcd.simulate(_case(case))
+    run = Run(data)
+    if interrupted:
+        raise Interrupted(run)
+    return run
+
+
+def metrics(t, reference, output, input=None, *, kind="automatic", settle_band=0.02, steady_window=1.0,
+            residual_window=3.0, regulation_scale=0.0):
+    """SPEC §7 metrics of one channel from arrays (copied): rise, overshoot,
+    settling, steady-state error, RMSE, effort, chattering, residual oscillation."""
+    return _qcd.metrics(t, reference, output, input, kind, settle_band, steady_window, residual_window,
+                        regulation_scale)
+
+
+def _seed_case_path(scenario, cases_dir):
+    if _os.path.sep in str(scenario) or str(scenario).endswith(".yaml"):
+        return _os.fspath(scenario)
+    folders = [cases_dir] if cases_dir else [_os.path.join("cases", "paper"),
+                                            _os.path.join(_os.path.dirname(__file__), "paper"),
+                                            _os.path.join(_qcd_source_dir(), "cases", "paper")]
+    for folder in folders:
+        if folder and _os.path.isfile(_os.path.join(folder, scenario + ".yaml")):
+            return _os.path.join(folder, scenario + ".yaml")
+    raise InputError(f"qcd.reproduce: no seed scenario '{scenario}.yaml' in {', '.join(f for f in folders if f)}")
+
+
+def _qcd_source_dir():
+    try:
+        from ._build import SOURCE_DIR
+        return SOURCE_DIR
+    except ImportError:
+        return ""
+
+
+def reproduce(scenario, cases_dir=None):
+    """One seed scenario (a cases/paper file, by stem or path): its cells of the
+    seed's tables with the seed's number, ours and the difference."""
+    return _finish("reproduce", _qcd.reproduce(_seed_case_path(scenario, cases_dir)))
+
+
+def bound(case):
+    """d⁺ per channel (bounds.json): Ipopt's local maxima and the interval upper bound."""
+    return _finish("bound", _qcd.bound(_case(case)))
+
+
+def certify(case):
+    """The certificate over the case's box (certificate.json)."""
+    return _finish("certify", _qcd.certify(_case(case)))
+
+
+def falsify(case):
+    """The search for counterexamples of the case's requirements (falsification.json's fields)."""
+    return _finish("falsify", _qcd.falsify(_case(case)))
+
+
+def synthesize(case, progress=False):
+    """Gain synthesis over the case's scenarios: costs, parameters, the gains (and gains.yaml's text)."""
+    return _finish("synthesize", _qcd.synthesize(_case(case), bool(progress)))
+
+
+def design(case):
+    """SPEC §12's certified design loop (design.json, with the gains and the final certificate)."""
+    return _finish("design", _qcd.design(_case(case)))
+
+
+def identify(case, data=None):
+    """Vehicle parameters from flight logs (identification.json). `data`: a CSV
+    path, or a dict of 1-D arrays under the case's column names (copied);
+    none when the case lists its logs (identification.logs)."""
+    if data is not None and not isinstance(data, dict):
+        data = _os.fspath(data)
+    return _finish("identify", _qcd.identify(_case(case), data))
+
+
+def export(case, out, *, target="c", precision="double", horizon=600.0):
+    """The case's controller as C flight code with test vectors in `out`
+    (as `qcd export`); returns the files written."""
+    return _qcd.export(_case(case), _os.fspath(out), target, precision, float(horizon))

@@ -1,0 +1,623 @@
+// The `qcd` Python module's compiled part (issue 23): the library — case
+// loading and validation, closed-loop runs, metrics, one seed scenario,
+// bound, certify, falsify, synthesize, design, identify, export — for
+// notebooks. python/qcd/__init__.py wraps it (dictionary cases, result
+// objects, KeyboardInterrupt). Every long call runs with the GIL released
+// on a worker thread while the calling thread checks Python's signals; a
+// KeyboardInterrupt sets the library's interrupt flag, the call ends as the
+// CLI's Ctrl-C does (keeping what it has, marked partial) and the wrapper
+// raises qcd.Interrupted carrying that partial result.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "app/bound_case.hpp"
+#include "app/case_file.hpp"
+#include "app/certificate_json.hpp"
+#include "app/certify_case.hpp"
+#include "app/closed_loop_case.hpp"
+#include "app/commands.hpp"
+#include "app/design_case.hpp"
+#include "app/errors.hpp"
+#include "app/falsification_json.hpp"
+#include "app/falsify_case.hpp"
+#include "app/gains_file.hpp"
+#include "app/identify_case.hpp"
+#include "app/reproduce_scenario.hpp"
+#include "app/requirements_case.hpp"
+#include "app/synthesize_case.hpp"
+#include "app/yaml_reader.hpp"
+#include "core/metrics.hpp"
+#include "core/open_loop.hpp"
+#include "core/simulate.hpp"
+#include "design/synthesize.hpp"
+#include "loop/design_loop.hpp"
+#include "verify/bound.hpp"
+#include "verify/certification.hpp"
+#include "verify/falsify.hpp"
+
+namespace py = pybind11;
+using nlohmann::json;
+
+namespace {
+
+using namespace qcd;
+
+py::object to_python(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return py::none();
+    case json::value_t::boolean: return py::bool_(j.get<bool>());
+    case json::value_t::number_integer: return py::int_(j.get<long long>());
+    case json::value_t::number_unsigned: return py::int_(j.get<unsigned long long>());
+    case json::value_t::number_float: return py::float_(j.get<double>());
+    case json::value_t::string: return py::str(j.get<std::string>());
+    case json::value_t::array: {
+      py::list l;
+      for (const auto& e : j) l.append(to_python(e));
+      return l;
+    }
+    case json::value_t::object: {
+      py::dict d;
+      for (auto it = j.begin(); it != j.end(); ++it) d[py::str(it.key())] = to_python(it.value());
+      return d;
+    }
+    default: return py::none();
+  }
+}
+
+json gains_json(const std::array<ChannelGains<double>, kChannelCount>& gains) {
+  json j = json::object();
+  for (int c = 0; c < kChannelCount; ++c) {
+    const ChannelGains<double>& g = gains[std::size_t(c)];
+    j[std::string(kChannelNames[std::size_t(c)])] = {{"kp", g.kp},         {"ki", g.ki},   {"kd", g.kd}, {"kf", g.kf},
+                                                     {"lambda", g.lambda}, {"k", g.k},     {"gamma", g.gamma},
+                                                     {"eta", g.eta},       {"a", g.a},     {"b", g.b}};
+  }
+  return j;
+}
+
+// ---------------------------------------------------------------------------
+// Running library work interruptibly.
+
+/// Never two Ipopt solves at once in one process (Ipopt 3.11's MUMPS is not
+/// thread-safe): bound, certify, design and falsify take this lock.
+std::mutex g_solver_mutex;
+
+/// Runs work(&stop) on a worker thread with the GIL released; the calling
+/// thread checks Python's signals every 20 ms and sets `stop` on a
+/// KeyboardInterrupt. Returns whether it was interrupted; rethrows the
+/// work's exception, and any other exception a signal handler raised.
+template <class Work>
+bool interruptible(Work&& work) {
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  bool interrupted = false;
+  bool python_error = false;
+  {
+    std::mutex m;
+    std::condition_variable cv;
+    bool done = false;
+    py::gil_scoped_release release;
+    std::thread worker([&] {
+      try {
+        work(&stop);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      const std::lock_guard<std::mutex> lock(m);
+      done = true;
+      cv.notify_one();
+    });
+    std::unique_lock<std::mutex> lock(m);
+    while (!done) {
+      cv.wait_for(lock, std::chrono::milliseconds(20));
+      if (done) break;
+      lock.unlock();
+      {
+        py::gil_scoped_acquire acquire;
+        if (!python_error && PyErr_CheckSignals() != 0) {
+          if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
+            PyErr_Clear();
+            interrupted = true;
+          } else {
+            python_error = true;  // left set: raised after the work has stopped
+          }
+          stop = true;
+        }
+      }
+      lock.lock();
+    }
+    lock.unlock();
+    worker.join();
+  }
+  if (python_error) throw py::error_already_set();
+  if (error) std::rethrow_exception(error);
+  return interrupted;
+}
+
+/// What the wrapper gets back from every long call: the result document (a
+/// Python dict), a one-paragraph text for the repr, and whether a
+/// KeyboardInterrupt stopped it.
+py::tuple outcome(const json& doc, const std::string& text, bool interrupted) {
+  return py::make_tuple(to_python(doc), text, interrupted);
+}
+
+// ---------------------------------------------------------------------------
+// Cases
+
+/// A loaded case. A case given as text (a dictionary) is registered in
+/// memory under `path` for as long as the object lives, so that every
+/// command's loader reads it as it reads a file.
+class PyCase {
+ public:
+  PyCase(std::string path, bool in_memory, std::string text)
+      : path_(std::move(path)), in_memory_(in_memory), text_(std::move(text)) {
+    if (in_memory_) app::register_case_text(path_, text_);
+    try {
+      // Each kind of case file validated by its own loader, as the CLI's
+      // commands do: an identification case has no run to simulate.
+      if (app::YamlReader::open(path_).has("identification")) {
+        const app::IdentifyCase ic = app::load_identify_case(path_);
+        name_ = ic.name;
+        description_ = ic.description;
+      } else {
+        case_ = app::load_case(path_);
+        name_ = case_->name;
+        description_ = case_->description;
+      }
+    } catch (...) {
+      if (in_memory_) app::unregister_case_text(path_);
+      throw;
+    }
+  }
+  ~PyCase() {
+    if (in_memory_) app::unregister_case_text(path_);
+  }
+  PyCase(const PyCase&) = delete;
+  PyCase& operator=(const PyCase&) = delete;
+
+  /// The simulation case; an identification case has none.
+  const app::Case& c() const {
+    if (!case_)
+      throw app::InputError(path_ + ": an identification case (it has no run to simulate): use qcd.identify");
+    return *case_;
+  }
+  bool is_identification() const { return !case_; }
+  const std::string& name() const { return name_; }
+  const std::string& description() const { return description_; }
+  const std::string& path() const { return path_; }
+  const std::string& text() const { return text_; }
+  bool in_memory() const { return in_memory_; }
+
+ private:
+  std::string path_;
+  bool in_memory_;
+  std::string text_;
+  std::optional<app::Case> case_;
+  std::string name_, description_;
+};
+
+std::atomic<long> g_dict_cases{0};
+
+std::shared_ptr<PyCase> case_from_path(const std::string& path) {
+  return std::make_shared<PyCase>(path, false, std::string());
+}
+
+std::shared_ptr<PyCase> case_from_text(const std::string& text, const std::string& base_dir) {
+  const long n = ++g_dict_cases;
+  const std::string name = (std::filesystem::path(base_dir) / ("<dict " + std::to_string(n) + ">")).string();
+  return std::make_shared<PyCase>(name, true, text);
+}
+
+std::string case_repr(const PyCase& pc) {
+  const std::string from = pc.in_memory() ? "a dictionary" : "'" + pc.path() + "'";
+  if (pc.is_identification()) return "qcd.Case('" + pc.name() + "', identification, from " + from + ")";
+  const app::Case& c = pc.c();
+  std::string sections;
+  for (const auto& k : app::kSectionKeys)
+    if (c.has_section(k)) sections += (sections.empty() ? "" : ", ") + k;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%g s at dt_ctrl %g s", c.sim.duration, c.sim.dt_ctrl);
+  return "qcd.Case('" + c.name + "', controller " + c.controller + ", " + buf + ", sections [" + sections + "], from " +
+         from + ")";
+}
+
+// ---------------------------------------------------------------------------
+// Runs
+
+/// A closed-loop or open-loop run: its trajectory.csv columns as one
+/// row-major float64 array the numpy views share, and summary.json's document.
+struct PyRun {
+  std::vector<std::string> columns;
+  std::vector<double> data;  ///< rows × columns, row-major
+  std::size_t rows = 0;
+  json summary;
+  std::string text;
+};
+
+py::tuple simulate_case(const std::shared_ptr<PyCase>& pc) {
+  auto run = std::make_shared<PyRun>();
+  app::Case c = pc->c();
+  const app::CaseRequirements requirements = app::read_requirements(c);
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    c.sim.interrupt = stop;
+    if (!c.closed_loop) {
+      run->columns = app::open_loop_columns();
+      OpenLoopInputs<double> inputs(c.inputs.times, c.inputs.inputs);
+      NoDisturbance<double> none;
+      const SimResult r = qcd::simulate(c.vehicle, c.sim, c.initial_state, inputs, none, [&](const StepView<double>& s) {
+        run->data.push_back(s.t);
+        for (int i = 0; i < 12; ++i) run->data.push_back(s.state(i));
+        for (int i = 0; i < 4; ++i) run->data.push_back(s.rotors.inputs(i));
+        for (int i = 0; i < 4; ++i) run->data.push_back(s.rotors.speeds(i));
+      });
+      run->summary = app::summary_json(r, json::object());
+      if (r.interrupted) run->summary["partial"] = true;
+      run->text = r.status == SimStatus::ok ? "ok, " + std::to_string(r.steps) + " steps" : "diverged: " + r.reason;
+    } else {
+      run->columns = app::closed_loop_columns();
+      const app::ClosedLoopOutcome o = app::run_closed_loop_case(c);
+      for (const auto& row : app::closed_loop_rows(o.record)) run->data.insert(run->data.end(), row.begin(), row.end());
+      const bool ok = o.result.status == SimStatus::ok && !o.result.interrupted;
+      run->summary = app::summary_json(
+          o.result, app::metrics_json(ok ? o.metrics : std::array<ChannelMetrics, kChannelCount>{}));
+      run->summary["controller"] = std::string(to_string(c.closed_loop->controller.type));
+      if (!requirements.list.empty() && !o.result.interrupted)
+        run->summary["requirements"] = app::requirements_json(
+            requirements.list, app::requirement_table(o.record, app::closed_loop_rows(o.record), requirements.envelope),
+            o.result);
+      run->summary["warnings"] = c.closed_loop->warnings;
+      if (o.result.interrupted) run->summary["partial"] = true;
+      run->text = o.result.interrupted ? "PARTIAL (interrupted), no metrics"
+                  : ok                  ? "ok, " + std::to_string(o.result.steps) + " steps\n" + app::metrics_table(o.metrics)
+                                        : "diverged at t = " + std::to_string(o.result.diverged_at) + " s (" +
+                                              o.result.reason + "), no metrics";
+    }
+    run->summary["plant"] = app::plant_description(c.vehicle);
+  });
+  run->rows = run->columns.empty() ? 0 : run->data.size() / run->columns.size();
+  run->summary["trajectory_rows"] = run->rows;
+  return py::make_tuple(run, interrupted);
+}
+
+py::array run_array(const std::shared_ptr<PyRun>& run) {
+  // A view of the run's own buffer: writable, kept alive by the array.
+  const py::ssize_t n = py::ssize_t(run->rows), m = py::ssize_t(run->columns.size());
+  return py::array_t<double>({n, m}, {m * py::ssize_t(sizeof(double)), py::ssize_t(sizeof(double))},
+                             run->data.data(), py::cast(run));
+}
+
+// ---------------------------------------------------------------------------
+// Metrics of arrays
+
+std::vector<double> vector_of(const py::object& o, const char* name, bool allow_none = false) {
+  if (o.is_none()) {
+    if (allow_none) return {};
+    throw app::InputError(std::string("qcd.metrics: argument '") + name + "': expected a 1-D array of numbers, found None");
+  }
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(o);
+  if (!a || a.ndim() != 1)
+    throw app::InputError(std::string("qcd.metrics: argument '") + name + "': expected a 1-D array of numbers");
+  return std::vector<double>(a.data(), a.data() + a.size());
+}
+
+py::dict metrics(const py::object& t, const py::object& reference, const py::object& output, const py::object& input,
+                 const std::string& kind, double settle_band, double steady_window, double residual_window,
+                 double regulation_scale) {
+  MetricOptions o;
+  o.settle_band = settle_band;
+  o.steady_window = steady_window;
+  o.residual_window = residual_window;
+  o.regulation_scale = regulation_scale;
+  if (kind == "automatic") o.kind = ReferenceKind::automatic;
+  else if (kind == "step") o.kind = ReferenceKind::step;
+  else if (kind == "regulation") o.kind = ReferenceKind::regulation;
+  else if (kind == "tracking") o.kind = ReferenceKind::tracking;
+  else throw app::InputError("qcd.metrics: argument 'kind': expected automatic, step, regulation or tracking, found '" + kind + "'");
+  ChannelMetrics m;
+  try {
+    m = channel_metrics(vector_of(t, "t"), vector_of(reference, "reference"), vector_of(output, "output"),
+                        vector_of(input, "input", true), o);
+  } catch (const std::invalid_argument& e) {
+    throw app::InputError(std::string("qcd.metrics: ") + e.what());
+  }
+  const auto opt = [](const std::optional<double>& v) { return v ? py::object(py::float_(*v)) : py::object(py::none()); };
+  py::dict d;
+  d["kind"] = m.kind == ReferenceKind::step ? "step" : m.kind == ReferenceKind::regulation ? "regulation" : "tracking";
+  d["rise_time"] = opt(m.rise_time);
+  d["overshoot"] = opt(m.overshoot);
+  d["settling_time"] = opt(m.settling_time);
+  d["steady_state_error"] = opt(m.steady_state_error);
+  d["rmse"] = opt(m.rmse);
+  d["control_effort"] = opt(m.control_effort);
+  d["chattering"] = opt(m.chattering);
+  d["residual_oscillation"] = opt(m.residual_oscillation);
+  return d;
+}
+
+// ---------------------------------------------------------------------------
+// Analyses
+
+py::tuple reproduce(const std::string& case_path) {
+  json doc;
+  app::ClosedLoopOutcome run;
+  const bool interrupted =
+      interruptible([&](std::atomic<bool>* stop) { doc = app::reproduce_scenario(case_path, &run, stop); });
+  std::string text = doc["controller"].get<std::string>() + " " + doc["scenario"].get<std::string>() + " " +
+                     doc["condition"].get<std::string>() + ": " + doc["status"].get<std::string>() + ", " +
+                     std::to_string(doc["cells"].size()) + " cells of the seed's tables";
+  return outcome(doc, text, interrupted);
+}
+
+py::tuple bound(const std::shared_ptr<PyCase>& pc) {
+  app::BoundCase c = app::bound_case_of(pc->c());
+  verify::BoundSummary s;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    const std::lock_guard<std::mutex> solver(g_solver_mutex);
+    c.options.interrupt = stop;
+    s = verify::worst_case_bound(c.problem, c.options);
+  });
+  if (s.channels.empty() && !s.interrupted) throw app::InputError(pc->path() + ": bound: " + s.message);
+  return outcome(app::bounds_json(s, c.options.physical_only), s.brief_report(), interrupted);
+}
+
+py::tuple certify(const std::shared_ptr<PyCase>& pc) {
+  const app::CertifyCase cc = app::load_certify_case(pc->path());
+  verify::CertificationOptions co = app::certification_options(cc);
+  verify::CertificationSummary sum;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    const std::lock_guard<std::mutex> solver(g_solver_mutex);
+    co.interrupt = stop;
+    co.paving.interrupt = stop;
+    sum = verify::run_certification(co);
+  });
+  if (sum.certificate.boxes.empty()) throw app::InputError(pc->path() + ": certify: " + sum.message);
+  return outcome(app::certificate_json(sum, co, pc->path()), sum.brief_report(), interrupted);
+}
+
+py::tuple falsify(const std::shared_ptr<PyCase>& pc) {
+  const app::FalsifyCase fc = app::load_falsify_case(pc->path());
+  verify::FalsifyOptions o = fc.options;
+  verify::FalsifySummary sum;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    const std::lock_guard<std::mutex> solver(g_solver_mutex);
+    o.interrupt = stop;
+    sum = verify::falsify(o);
+  });
+  if (!sum.is_valid()) throw app::InputError(pc->path() + ": falsification: " + sum.message);
+  // falsification.json's fields without the counterexample files the CLI
+  // writes ("trajectory" null): each counterexample's point flies it again.
+  json reqs = json::object();
+  for (std::size_t r = 0; r < sum.requirements.size(); ++r)
+    reqs[sum.requirements[r].name] = app::requirement_entry(sum, o, r, "");
+  const json doc = app::falsification_document(sum, o, pc->path(), reqs);
+  return outcome(doc, sum.brief_report(), interrupted);
+}
+
+py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
+  design::SynthesisOptions o = app::read_synthesis(pc->c());
+  design::SynthesisSummary s;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    o.interrupt = stop;
+    o.progress = progress;
+    s = design::synthesize(o);
+  });
+  if (s.status() == Termination::invalid_options) throw app::InputError(pc->path() + ": synthesis: " + s.termination);
+  json values = json::object();
+  for (std::size_t i = 0; i < s.names.size(); ++i)
+    values[s.names[i]] = {{"initial", s.initial_values[i]}, {"final", s.final_values[i]}};
+  // Costs Ceres never evaluated (interrupted before the first iteration) are null, not numbers.
+  const json doc = {{"initial_cost", s.usable ? json(s.initial_cost) : json(nullptr)},
+                    {"final_cost", s.usable ? json(s.final_cost) : json(nullptr)},
+                    {"iterations", s.iterations.size()},
+                    {"parameters", values},
+                    {"gains", gains_json(s.final.gains)},
+                    {"gains_yaml", app::gains_yaml(s.final.gains, "qcd.synthesize " + pc->c().name +
+                                                                      (s.partial ? " PARTIAL (interrupted)" : ""))},
+                    {"usable", s.usable},
+                    {"termination", s.termination},
+                    {"partial", s.partial},
+                    {"jet_size", s.jet_size},
+                    {"seconds", s.seconds}};
+  char text[300];
+  if (s.usable)
+    std::snprintf(text, sizeof text, "%zu free parameters, cost %.6g -> %.6g in %zu iterations (%s)", s.names.size(),
+                  s.initial_cost, s.final_cost, s.iterations.size(), s.partial ? "PARTIAL: interrupted" : "completed");
+  else
+    std::snprintf(text, sizeof text, "%zu free parameters, no usable iterate (%s): the gains are the starting ones",
+                  s.names.size(), s.termination.c_str());
+  return outcome(doc, text, interrupted);
+}
+
+py::tuple design_loop(const std::shared_ptr<PyCase>& pc) {
+  const app::DesignCase dc = app::load_design_case(pc->path());
+  loop::DesignLoopOptions o = dc.options;
+  loop::DesignLoopSummary sum;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    const std::lock_guard<std::mutex> solver(g_solver_mutex);
+    o.interrupt = stop;
+    sum = loop::design_loop(o);
+  });
+  if (!sum.is_valid()) throw app::InputError(pc->path() + ": design: " + sum.message);
+  json doc = app::design_json(sum, o, pc->path());
+  // The files `qcd design` writes are here as values: the gains, and the
+  // final round's certificate.
+  const bool write_gains = !sum.partial() || sum.final_certified;
+  doc["gains"] = write_gains ? gains_json(sum.final.gains) : json(nullptr);
+  doc["certificate"] = doc["certificate"].is_null() ? json(nullptr)
+                                                    : app::certificate_json(sum.certification, sum.certification_options,
+                                                                            pc->path());
+  doc.erase("falsification");
+  return outcome(doc, sum.brief_report(), interrupted);
+}
+
+/// A flight log from numpy columns under the case's column names: the same
+/// checks as a CSV's (a missing column names the columns given).
+design::FlightLog log_of_arrays(const py::dict& arrays, const app::LogColumns& columns) {
+  app::CsvTable table;
+  table.path = "data (arrays)";
+  std::vector<std::vector<double>> cols;
+  std::size_t n = 0;
+  for (const auto& item : arrays) {
+    const std::string name = py::str(item.first);
+    const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(item.second);
+    if (!a || a.ndim() != 1)
+      throw app::InputError("data (arrays): column '" + name + "': expected a 1-D array of numbers");
+    if (!cols.empty() && std::size_t(a.size()) != n)
+      throw app::InputError("data (arrays): column '" + name + "': expected " + std::to_string(n) + " values like the "
+                            "first column, found " + std::to_string(a.size()));
+    n = std::size_t(a.size());
+    for (py::ssize_t i = 0; i < a.size(); ++i)
+      if (!std::isfinite(a.data()[i]))
+        throw app::InputError("data (arrays): column '" + name + "', row " + std::to_string(i + 1) +
+                              ": expected a finite number, found " + std::to_string(a.data()[i]));
+    table.columns.push_back(name);
+    cols.emplace_back(a.data(), a.data() + a.size());
+  }
+  for (const auto& need : app::log_column_names(columns)) (void)table.column_index(need);
+  table.rows.assign(n, std::vector<double>(cols.size()));
+  for (std::size_t j = 0; j < cols.size(); ++j)
+    for (std::size_t i = 0; i < n; ++i) table.rows[i][j] = cols[j][i];
+  return app::flight_log_of(table, columns);
+}
+
+py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data) {
+  const app::IdentifyCase c = app::load_identify_case(pc->path());
+  std::vector<design::LogInput> inputs;
+  std::vector<std::string> files;
+  const auto checked = [&](design::FlightLog log, const std::string& file) {
+    std::string why;
+    if (!log.is_valid(&why)) throw app::InputError(file + ": " + why);
+    return log;
+  };
+  if (!c.logs.empty() && !data.is_none())
+    throw app::InputError("qcd.identify: data: the case " + pc->path() +
+                          " lists its logs under identification.logs; give the logs there or data, not both");
+  if (c.logs.empty()) {
+    if (data.is_none())
+      throw app::InputError("qcd.identify: data is required (a CSV path or a dict of arrays): the case " + pc->path() +
+                            " lists no logs (identification.logs)");
+    std::string file;
+    design::FlightLog log;
+    if (py::isinstance<py::dict>(data)) {
+      file = "data (arrays)";
+      log = checked(log_of_arrays(data.cast<py::dict>(), c.columns), file);
+    } else {
+      file = py::str(data);
+      if (!std::filesystem::is_regular_file(file)) throw app::InputError("qcd.identify: data: no such file " + file);
+      log = checked(app::read_flight_log(file, c.columns), file);
+    }
+    app::check_windows(c, log, file);
+    inputs.push_back({"", std::move(log), c.options.windows});
+    files.push_back(file);
+  } else {
+    for (std::size_t i = 0; i < c.logs.size(); ++i) {
+      const std::string where = pc->path() + ": identification.logs[" + std::to_string(i) + "].file";
+      if (!std::filesystem::is_regular_file(c.logs[i].file)) throw app::InputError(where + ": no such file " + c.logs[i].file);
+      design::FlightLog log = checked(app::read_flight_log(c.logs[i].file, c.columns), c.logs[i].file);
+      app::check_windows(pc->path() + ": identification.logs[" + std::to_string(i) + "].windows", c.logs[i].windows,
+                         log, c.logs[i].file);
+      inputs.push_back({c.logs[i].name, std::move(log), c.logs[i].windows});
+      files.push_back(c.logs[i].file);
+    }
+  }
+  design::IdentificationSummary s;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    design::IdentificationOptions opt = c.options;
+    opt.interrupt = stop;
+    s = inputs.size() == 1 && c.logs.empty() ? design::identify(inputs[0].log, opt) : design::identify(inputs, opt);
+  });
+  if (!s.ok) throw app::InputError(pc->path() + ": identification did not run: " + s.message);
+  return outcome(app::identification_json(c, s, files), s.brief_report(), interrupted);
+}
+
+py::list export_c(const std::shared_ptr<PyCase>& pc, const std::string& out, const std::string& target,
+                  const std::string& precision, double horizon) {
+  if (precision != "double" && precision != "float")
+    throw app::InputError("qcd.export: precision: expected 'double' or 'float', found '" + precision + "'");
+  {
+    // Not interruptible (two runs, seconds): the GIL is released all the same.
+    py::gil_scoped_release release;
+    app::run_export(pc->path(), target, precision == "float", horizon, out);
+  }
+  py::list files;
+  for (const char* f : {"qcd_controller.h", "qcd_controller.c", "qcd_vectors.txt", "qcd_replay.c", "qcd_crazyflie.c"})
+    if (std::filesystem::exists(std::filesystem::path(out) / f)) files.append((std::filesystem::path(out) / f).string());
+  return files;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_qcd, m) {
+  m.doc() = "qcd's library for Python: see python/qcd/__init__.py";
+  static py::exception<app::InputError> input_error(m, "InputError", PyExc_ValueError);
+  static py::exception<app::OutputError> output_error(m, "OutputError", PyExc_OSError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const app::InputError& e) {
+      PyErr_SetString(input_error.ptr(), e.what());
+    } catch (const app::OutputError& e) {
+      PyErr_SetString(output_error.ptr(), e.what());
+    }
+  });
+
+  py::class_<PyCase, std::shared_ptr<PyCase>>(m, "Case")
+      .def_property_readonly("name", &PyCase::name)
+      .def_property_readonly("description", &PyCase::description)
+      .def_property_readonly("is_identification", &PyCase::is_identification)
+      .def_property_readonly("path", &PyCase::path)
+      .def_property_readonly("text", &PyCase::text)
+      .def_property_readonly("from_dict", &PyCase::in_memory)
+      .def_property_readonly("controller", [](const PyCase& c) { return c.c().controller; })
+      .def_property_readonly("duration", [](const PyCase& c) { return c.c().sim.duration; })
+      .def_property_readonly("dt_ctrl", [](const PyCase& c) { return c.c().sim.dt_ctrl; })
+      .def_property_readonly("sections",
+                             [](const PyCase& pc) {
+                               std::vector<std::string> s;
+                               if (pc.is_identification()) return std::vector<std::string>{"identification"};
+                               for (const auto& k : app::kSectionKeys)
+                                 if (pc.c().has_section(k)) s.push_back(k);
+                               return s;
+                             })
+      .def_property_readonly("warnings",
+                             [](const PyCase& c) {
+                               return !c.is_identification() && c.c().closed_loop ? c.c().closed_loop->warnings
+                                                                                  : std::vector<std::string>{};
+                             })
+      .def("__repr__", &case_repr);
+
+  py::class_<PyRun, std::shared_ptr<PyRun>>(m, "RunData")
+      .def_property_readonly("columns", [](const PyRun& r) { return r.columns; })
+      .def_property_readonly("array", &run_array)
+      .def_property_readonly("summary", [](const PyRun& r) { return to_python(r.summary); })
+      .def_property_readonly("text", [](const PyRun& r) { return r.text; });
+
+  m.def("case_from_path", &case_from_path, py::arg("path"));
+  m.def("case_from_text", &case_from_text, py::arg("text"), py::arg("base_dir"));
+  m.def("simulate", &simulate_case, py::arg("case"));
+  m.def("metrics", &metrics, py::arg("t"), py::arg("reference"), py::arg("output"), py::arg("input"),
+        py::arg("kind"), py::arg("settle_band"), py::arg("steady_window"), py::arg("residual_window"),
+        py::arg("regulation_scale"));
+  m.def("reproduce", &reproduce, py::arg("case_path"));
+  m.def("bound", &bound, py::arg("case"));
+  m.def("certify", &certify, py::arg("case"));
+  m.def("falsify", &falsify, py::arg("case"));
+  m.def("synthesize", &synthesize, py::arg("case"), py::arg("progress"));
+  m.def("design", &design_loop, py::arg("case"));
+  m.def("identify", &identify, py::arg("case"), py::arg("data"));
+  m.def("export", &export_c, py::arg("case"), py::arg("out"), py::arg("target"), py::arg("precision"),
+        py::arg("horizon"));
+}

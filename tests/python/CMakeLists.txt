@@ -1,0 +1,19 @@
+# pytest through ctest (issue 23): the module from the build tree, the CLI
+# beside it for the comparisons, the source tree as working directory (cases/).
+execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy, pytest" RESULT_VARIABLE qcd_python_test_deps
+                OUTPUT_QUIET ERROR_QUIET)
+if(NOT qcd_python_test_deps EQUAL 0)
+  message(STATUS "qcd: the Python tests are not registered (${Python3_EXECUTABLE} lacks numpy or pytest; "
+                 "scripts/setup installs python3-numpy and python3-pytest)")
+  return()
+endif()
+add_test(NAME python.qcd
+         COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_qcd.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(python.qcd PROPERTIES LABELS python COST 1000
+                     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;QCD_BIN=$<TARGET_FILE:qcd>;QCD_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+# The notebook-style example of docs/ (docs/python.md), so that it stays in step.
+add_test(NAME python.example COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/python_example.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(python.example PROPERTIES LABELS python COST 500
+                     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")

@@ -1,0 +1,301 @@
+"""Tests of the qcd Python module (issue 23), run by ctest from the source
+tree with PYTHONPATH at the build's python/ and QCD_BIN the qcd executable.
+Each compares the module with something independent of it: the CLI's files
+of the same case, a YAML twin, a closed form, the seed's table."""
+import csv
+import json
+import math
+import os
+import re
+import subprocess
+import threading
+import time
+import _thread
+
+import numpy as np
+import pytest
+
+import qcd
+
+SOURCE = os.environ.get("QCD_SOURCE_DIR", os.getcwd())
+QCD_BIN = os.environ.get("QCD_BIN", "qcd")
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def src(*parts):
+    return os.path.join(SOURCE, *parts)
+
+
+def cli(*args):
+    done = subprocess.run([QCD_BIN, *args], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return done
+
+
+def read_csv(path):
+    """trajectory.csv as (columns, float64 rows): float() reads %.17g back exactly."""
+    with open(path) as f:
+        rows = [r for r in csv.reader(line for line in f if not line.startswith("#"))]
+    return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+
+
+def without(doc, *keys):
+    """A JSON document without the fields that name files or time the run."""
+    if isinstance(doc, dict):
+        return {k: without(v, *keys) for k, v in doc.items() if k not in keys}
+    if isinstance(doc, list):
+        return [without(v, *keys) for v in doc]
+    return doc
+
+
+# --- simulate ---------------------------------------------------------------
+
+@pytest.mark.parametrize("case", ["tests/python/cases/twin.yaml", "cases/open_loop/roll_step.yaml"])
+def test_simulate_equals_the_cli_trajectory_bit_for_bit(case, tmp_path):
+    cli("simulate", src(case), "--out", str(tmp_path), "--no-plots")
+    columns, rows = read_csv(tmp_path / "trajectory.csv")
+    run = qcd.simulate(qcd.load_case(src(case)))
+    assert run.columns == columns
+    assert run.array.shape == rows.shape
+    assert np.array_equal(run.array, rows)  # every bit: %.17g round-trips
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert run.summary["status"] == summary["status"]
+    assert run.summary["metrics"] == summary["metrics"]
+    assert run.summary["trajectory_rows"] == summary["trajectory_rows"] == len(run)
+
+
+TWIN = {
+    "name": "twin",
+    "description": "a short PFOID-SMC-BS climb, the dictionary twin of tests/python/cases/twin.yaml",
+    "vehicle": "paper",
+    "duration": 2.0,
+    "dt_ctrl": 0.001,
+    "substeps": 1,
+    "controller": {"type": "pfoid_smc_bs", "nominal_vehicle": "paper", "switching": "tanh",
+                   "boundary_layer": 1.0, "gains": "seed"},
+    "trajectory": {"type": "step", "from": [0, 0, 0], "to": [0.5, 0.5, 1.0], "smoothing_time": 0, "psi": 0},
+    "disturbances": {"aero_amplitude": 1.0, "sensor_amplitude": 1.0, "external_scale": 0.1, "seed": 7},
+}
+
+
+def test_a_dict_case_and_its_yaml_twin_give_identical_runs():
+    from_dict = qcd.load_case(TWIN)
+    from_file = qcd.load_case(src("tests/python/cases/twin.yaml"))
+    assert from_dict.from_dict and not from_file.from_dict
+    a, b = qcd.simulate(from_dict), qcd.simulate(from_file)
+    assert np.array_equal(a.array, b.array)
+    assert a.summary == b.summary
+    assert a.status == "ok" and a.metrics["z"]["rmse"] > 0
+
+
+def test_a_bad_key_raises_the_files_message():
+    bad = dict(TWIN, controller=dict(TWIN["controller"], gainz="seed"))
+    with pytest.raises(qcd.InputError) as from_dict:
+        qcd.load_case(bad)
+    text = src("tests/python/cases/twin.yaml")
+    with open(text) as f:
+        yaml = f.read().replace("gains: seed", "gains: seed\n  gainz: seed")
+    path = os.path.join(HERE, "cases", "bad_twin.yaml.tmp")
+    with open(path, "w") as f:
+        f.write(yaml)
+    try:
+        with pytest.raises(qcd.InputError) as from_file:
+            qcd.load_case(path)
+    finally:
+        os.remove(path)
+    assert "controller.gainz" in str(from_dict.value)
+    assert isinstance(from_dict.value, ValueError)
+    # The same message after the place (file:line:column) each names.
+    tail = lambda e: re.sub(r"^.*?:\d+:\d+: ", "", str(e.value))
+    assert tail(from_dict).startswith("unknown key 'controller.gainz'")
+    assert tail(from_dict) == tail(from_file)
+    assert str(from_dict.value).startswith(os.path.join(".", "<dict "))
+
+
+def test_a_value_out_of_range_names_its_key():
+    with pytest.raises(qcd.InputError, match="dt_ctrl"):
+        qcd.load_case(dict(TWIN, dt_ctrl=-1.0))
+    with pytest.raises(qcd.InputError, match="duration"):
+        qcd.load_case(dict(TWIN, duration=float("nan")))
+
+
+def test_run_columns_are_views_of_the_run():
+    run = qcd.simulate(qcd.load_case(TWIN))
+    x = run["x"]
+    assert x.base is not None and not x.flags.owndata
+    x[3] = 42.0  # documented: a view, writing changes the Run's data
+    assert run["x"][3] == 42.0 and run.array[3, run.columns.index("x")] == 42.0
+    assert qcd.simulate(qcd.load_case(TWIN))["x"][3] != 42.0  # never the library's state
+    del run
+    assert x[3] == 42.0  # the view keeps the buffer alive
+
+
+# --- metrics ----------------------------------------------------------------
+
+def test_metrics_of_a_first_order_step_response():
+    tau, dt = 0.5, 1e-4
+    t = np.arange(0.0, 10.0 + dt / 2, dt)
+    r = np.ones_like(t)
+    y = 1.0 - np.exp(-t / tau)
+    m = qcd.metrics(t, r, y, kind="step")
+    # 10–90 % rise τ ln 9, 2 % settling τ ln 50 (to the sampling step).
+    assert m["rise_time"] == pytest.approx(tau * math.log(9.0), abs=2 * dt)
+    assert m["settling_time"] == pytest.approx(tau * math.log(50.0), abs=2 * dt)
+    assert m["overshoot"] == pytest.approx(0.0, abs=1e-12)
+    # RMSE of e = exp(−t/τ): sqrt(τ (1 − e^(−2T/τ)) / (2T)).
+    assert m["rmse"] == pytest.approx(math.sqrt(tau * (1 - math.exp(-40.0)) / 20.0), rel=1e-3)
+    with pytest.raises(qcd.InputError, match="kind"):
+        qcd.metrics(t, r, y, kind="ramp")
+
+
+# --- reproduce --------------------------------------------------------------
+
+def test_reproduce_one_seed_scenario_against_its_table():
+    res = qcd.reproduce("t1_pfoid_smc_bs_nominal_sen0p1", cases_dir=src("cases", "paper"))
+    assert res["table"] == 3 and res["controller"] == "PFOIDSMCBS" and res["status"].startswith("ok")
+    # The seed's numbers are those of its table ...
+    with open(src("cases", "paper", "table3_trajectory1.csv")) as f:
+        rows = [r for r in csv.reader(line for line in f if not line.startswith("#"))][1:]
+    seed = {(r[0].strip(), c): float(r[4 + k]) for r in rows
+            if r[1].strip() == "PFOIDSMCBS" and r[2].strip() == "nominal" and int(r[3]) == 0
+            for k, c in enumerate(["x", "y", "z", "phi", "theta", "psi"])}
+    assert len(res["cells"]) == len(seed)
+    run = qcd.simulate(qcd.load_case(src("cases", "paper", "t1_pfoid_smc_bs_nominal_sen0p1.yaml")))
+    for cell in res["cells"]:
+        assert cell["seed"] == seed[(cell["metric"], cell["channel"])]
+        # ... ours are the run's own metrics, and the difference is ours − seed
+        assert cell["ours"] == run.metrics[cell["channel"]][cell["metric"]]
+        if cell["ours"] is not None:
+            assert cell["difference"] == cell["ours"] - cell["seed"]
+
+
+# --- bound, certify, falsify, design: the CLI's documents ---------------------
+
+SMALL = "tests/loop/cases/design_small.yaml"
+
+
+def test_bound_equals_the_cli(tmp_path):
+    cli("bound", src(SMALL), "--out", str(tmp_path))
+    mine = qcd.bound(src(SMALL))
+    theirs = json.loads((tmp_path / "bounds.json").read_text())
+    assert without(mine.document, "seconds") == without(theirs, "seconds")
+    assert mine["channels"]["z"]["upper"] >= mine["channels"]["z"]["lower"] > 0
+    assert "bound" in repr(mine)
+
+
+def test_certify_equals_the_cli(tmp_path):
+    cli("certify", src(SMALL), "--out", str(tmp_path))
+    mine = qcd.certify(qcd.load_case(src(SMALL)))
+    theirs = json.loads((tmp_path / "certificate.json").read_text())
+    assert without(mine.document, "seconds", "wall_seconds") == without(theirs, "seconds", "wall_seconds")
+    assert mine.verdict == theirs["verdict"]
+
+
+GENTLE = {  # tests/verify/cases/falsify_gentle.yaml with the 'near' band tightened to 5 mm
+    "name": "falsify_tight",
+    "vehicle": {"preset": "paper", "actuator": {"kind": "ideal", "speed_lag": 0.02}},
+    "duration": 12.0,
+    "controller": {"type": "smc_bs", "nominal_vehicle": "paper", "switching": "sign",
+                   "gains": {c: {"lambda": l, "k": k, "eta": 1} for c, l, k in
+                             [("x", 2, 20), ("y", 2, 20), ("z", 2, 20), ("phi", 1, 19), ("theta", 1, 19),
+                              ("psi", 3, 20)]}},
+    "trajectory": {"type": "step", "from": [0, 0, 0], "to": [1, 1, 1], "smoothing_time": 0, "psi": 0},
+    "disturbances": {"aero_amplitude": 0, "sensor_amplitude": 0, "external_scale": 0, "seed": 1},
+    "requirements": [{"name": "settle_z", "formula": "settle(z, 2 %, 8 s)"},
+                     {"name": "near", "formula": "always[10, 12] pos_err <= 0.005"}],
+    "falsification": {"space": {"m": {"relative": 0.02}, "initial": {"x": [-0.02, 0.02]}}, "screen": 6,
+                      "starts": 1, "iterations": 2, "budget": {"simulations": 20, "seconds": 120}, "seed": 3,
+                      "threads": 2},
+}
+
+
+def test_falsify_finds_what_the_cli_finds(tmp_path):
+    # The CLI reads the dictionary's own YAML text (JSON is YAML) from a file.
+    case = qcd.load_case(GENTLE)
+    (tmp_path / "case.yaml").write_text(case.text)
+    cli("falsify", str(tmp_path / "case.yaml"), "--out", str(tmp_path / "out"), "--no-plots")
+    mine = qcd.falsify(case)
+    theirs = json.loads((tmp_path / "out" / "falsification.json").read_text())
+    # The CLI's document, apart from the counterexample file it writes.
+    assert without(mine.document, "trajectory", "seconds", "case") == without(theirs, "trajectory", "seconds", "case")
+    assert mine["requirements"]["near"]["counterexample"] is True
+    assert mine["requirements"]["near"]["worst_robustness"] < 0
+    assert mine["requirements"]["settle_z"]["counterexample"] is False
+    assert theirs["requirements"]["near"]["trajectory"] and mine["requirements"]["near"]["trajectory"] is None
+
+
+def test_design_equals_the_cli(tmp_path):
+    cli("design", src(SMALL), "--out", str(tmp_path))
+    mine = qcd.design(src(SMALL))
+    theirs = json.loads((tmp_path / "design.json").read_text())
+    assert mine["status"] == theirs["status"] == "achieved"
+    assert mine["rounds"] == theirs["rounds"]
+    # The gains are gains.yaml's: a case naming the file and one with the
+    # module's mapping inline fly the same run, bit for bit.
+    controller = {"type": "smc_bs", "nominal_vehicle": "paper", "switching": "tanh", "boundary_layer": 0.5}
+    by_file = dict(TWIN, controller=dict(controller, gains=str(tmp_path / "gains.yaml")))
+    inline = dict(TWIN, controller=dict(controller, gains=mine["gains"]))
+    assert np.array_equal(qcd.simulate(by_file).array, qcd.simulate(inline).array)
+    assert mine["certificate"]["verdict"] == json.loads((tmp_path / "certificate.json").read_text())["verdict"]
+
+
+# --- identify: arrays and the CSV -------------------------------------------
+
+def test_identify_from_arrays_equals_identify_from_the_csv():
+    case = qcd.load_case(src("cases/identify/crazyflie_log10_test.yaml"))
+    path = src("data/crazyflie/log10_30_66.csv")
+    with open(path) as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        columns = np.array([[float(v) for v in row] for row in reader]).T
+    arrays = {name: columns[i] for i, name in enumerate(header)}
+    a = qcd.identify(case, data=arrays)
+    b = qcd.identify(case, data=path)
+    assert without(a.document, "seconds", "data") == without(b.document, "seconds", "data")
+    # A column missing: the message names it and the columns given.
+    del arrays["acc_z_mps2"]
+    with pytest.raises(qcd.InputError, match="acc_z_mps2"):
+        qcd.identify(case, data=arrays)
+    arrays["acc_z_mps2"] = columns[header.index("acc_z_mps2")].copy()
+    arrays["acc_z_mps2"][100] = float("nan")
+    with pytest.raises(qcd.InputError, match="row 101"):
+        qcd.identify(case, data=arrays)
+
+
+# --- export -----------------------------------------------------------------
+
+def test_export_writes_what_the_cli_writes(tmp_path):
+    case = src("tests/python/cases/twin.yaml")
+    cli("export", case, "--target", "c", "--out", str(tmp_path / "cli"))
+    files = qcd.export(case, tmp_path / "py", precision="float")
+    names = sorted(os.path.basename(f) for f in files)
+    assert names == sorted(os.listdir(tmp_path / "cli"))
+    assert (tmp_path / "py" / "qcd_vectors.txt").read_text() == (tmp_path / "cli" / "qcd_vectors.txt").read_text()
+    assert "float" in (tmp_path / "py" / "qcd_controller.h").read_text()
+    with pytest.raises(qcd.InputError, match="precision"):
+        qcd.export(case, tmp_path / "x", precision="half")
+
+
+# --- KeyboardInterrupt ------------------------------------------------------
+
+def test_keyboard_interrupt_during_a_synthesis_returns_a_partial_result():
+    case = qcd.load_case(src("cases/synthesis/pfoid_default.yaml"))  # about 100 s in full
+    fired = []
+
+    def interrupt():
+        fired.append(time.monotonic())
+        _thread.interrupt_main()
+
+    timer = threading.Timer(3.0, interrupt)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt) as e:
+        qcd.synthesize(case)
+    back = time.monotonic()
+    timer.cancel()
+    assert fired, "the synthesis ended before the interrupt"
+    assert back - fired[0] < 2.0
+    assert isinstance(e.value, qcd.Interrupted)
+    result = e.value.result
+    assert result.partial and result["partial"] is True
+    assert "PARTIAL" in repr(result)
+    assert set(result["gains"]) == {"phi", "theta", "psi", "z", "x", "y"}
