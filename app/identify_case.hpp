@@ -3,6 +3,7 @@
 /// `identification` section (free parameters with bounds and priors, the
 /// CSV column mapping and units, time windows, solver settings), and the
 /// reading of a flight log with that mapping.
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -75,9 +76,25 @@ design::FlightLog flight_log_of(const CsvTable& table, const LogColumns& columns
 /// The columns a flight log needs under the mapping: time, acc_z, gyro ×3, motors ×4.
 std::vector<std::string> log_column_names(const LogColumns& columns);
 
-/// identification.json (SPEC §10) of a fit on `files` (the logs' names, in order).
+/// The identify command's warnings about the case itself (a motor lag held
+/// at a preset's guess), first in s->warnings.
+void add_case_warnings(const IdentifyCase& c, design::IdentificationSummary* s);
+
+/// Prediction of each held-out log (`identification.validation`, --validate)
+/// by the fitted set (a fitted log's own model terms on its held-out
+/// windows), the case's reference vehicle and hold; `logs` by file name.
+std::vector<design::ValidationResult> validate_fit(const IdentifyCase& c, const design::IdentificationSummary& s,
+                                                   const std::vector<ValidationSpec>& validation,
+                                                   const std::map<std::string, design::FlightLog>& logs);
+/// One validation's entry of identification.json.
+nlohmann::json validation_json(const design::ValidationResult& v);
+
+/// identification.json (SPEC §10) of a fit on `files` (the logs' names, in
+/// order), with "vehicle_problem" when the fitted vehicle is not physical and
+/// the validations' entries.
 nlohmann::json identification_json(const IdentifyCase& c, const design::IdentificationSummary& s,
-                                   const std::vector<std::string>& files);
+                                   const std::vector<std::string>& files,
+                                   const std::vector<design::ValidationResult>& validation);
 
 /// Checks the case's windows against the log: each must overlap the logged
 /// time span (InputError naming the window otherwise).

@@ -37,7 +37,8 @@ std::string fmt(double v, const char* f = "%.6g") {
 }  // namespace
 
 nlohmann::json identification_json(const IdentifyCase& c, const design::IdentificationSummary& s,
-                                   const std::vector<std::string>& data_paths) {
+                                   const std::vector<std::string>& data_paths,
+                                   const std::vector<design::ValidationResult>& validation) {
   nlohmann::json j;
   // SPEC §10 fields.
   nlohmann::json params = nlohmann::json::object();
@@ -140,6 +141,14 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
   for (std::size_t i = 0; i < s.information_share.size() && i < s.parameters.size(); ++i)
     share[s.parameters[i].name] = s.information_share[i];
   j["information_share_by_window"] = share;
+  // A fitted vehicle the other commands would reject is said as such.
+  std::string vehicle_problem;
+  if (!is_valid(s.fitted, &vehicle_problem)) j["vehicle_problem"] = vehicle_problem;
+  if (!validation.empty()) {
+    nlohmann::json v = nlohmann::json::array();
+    for (const auto& r : validation) v.push_back(validation_json(r));
+    j["validation"] = v;
+  }
   return j;
 }
 
@@ -462,6 +471,48 @@ std::vector<PlotFile> validation_plots(const std::vector<design::ValidationResul
   return out;
 }
 
+
+}  // namespace
+
+void add_case_warnings(const IdentifyCase& c, design::IdentificationSummary* s) {
+  bool lag_free = false;
+  for (const auto& f : c.options.free) lag_free = lag_free || f.id == design::IdentParam::T_m;
+  if (!lag_free && !c.motor_lag_given)
+    s->warnings.insert(s->warnings.begin(),
+                       "T_m is held at " + exact_text(c.options.vehicle.actuator.motor_lag) +
+                           " s, the vehicle preset's guess (the case sets no vehicle.actuator.motor_lag): the motor lag "
+                           "dominates the rate response to the commands, so every other estimate absorbs its error; "
+                           "free it (identification.free: T_m) or give the measured value");
+}
+
+std::vector<design::ValidationResult> validate_fit(const IdentifyCase& c, const design::IdentificationSummary& s,
+                                                   const std::vector<ValidationSpec>& validation,
+                                                   const std::map<std::string, design::FlightLog>& logs) {
+  // Prediction on held-out data: the fitted set (its shared terms; a fitted
+  // log's own terms on that log's held-out windows), the reference, hold.
+  std::vector<design::ValidationResult> results;
+  for (const auto& v : validation) {
+    std::vector<design::PredictionSet> sets;
+    design::ModelTerms terms = c.options.terms;
+    if (v.fitted_log >= 0) {
+      terms = s.fitted_terms_of_log[std::size_t(v.fitted_log)];
+    } else {
+      for (const auto& e : s.parameters)
+        if (design::is_model_term(e.id) && e.name == param_name(e.id)) {
+          QuadParams unused = s.fitted;
+          design::set_param(&unused, &terms, e.id, e.value);
+        }
+    }
+    sets.push_back({"fitted", s.fitted, terms});
+    if (!c.reference_name.empty()) sets.push_back({c.reference_name, c.reference_vehicle, design::ModelTerms()});
+    design::ValidationResult r =
+        design::validate_prediction(logs.at(v.file), v.windows, c.validation_horizon, sets, c.options.gap_factor);
+    r.name = v.name + (v.windows.empty() ? std::string() : " (held-out windows)");
+    results.push_back(std::move(r));
+  }
+  return results;
+}
+
 nlohmann::json validation_json(const design::ValidationResult& v) {
   nlohmann::json sets = nlohmann::json::object();
   for (const auto& e : v.errors)
@@ -469,8 +520,6 @@ nlohmann::json validation_json(const design::ValidationResult& v) {
                     {"gyro_z", number_or_null(e.rms(2))}, {"specific_force_z", number_or_null(e.rms(3))}};
   return {{"name", v.name}, {"horizon", v.horizon}, {"horizons", v.horizons}, {"samples", v.samples}, {"rms", sets}};
 }
-
-}  // namespace
 
 int run_identify(const std::string& case_path, const std::string& data_path, const std::vector<std::string>& validate,
                  const std::string& out_dir) {
@@ -548,14 +597,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
     return kExitOk;
   }
 
-  bool lag_free = false;
-  for (const auto& f : c.options.free) lag_free = lag_free || f.id == design::IdentParam::T_m;
-  if (!lag_free && !c.motor_lag_given)
-    s.warnings.insert(s.warnings.begin(),
-                      "T_m is held at " + exact_text(c.options.vehicle.actuator.motor_lag) +
-                          " s, the vehicle preset's guess (the case sets no vehicle.actuator.motor_lag): the motor lag "
-                          "dominates the rate response to the commands, so every other estimate absorbs its error; free "
-                          "it (identification.free: T_m) or give the measured value");
+  add_case_warnings(c, &s);
 
   namespace fs = std::filesystem;
   fs::create_directories(out_dir);
@@ -571,27 +613,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
 
   // Prediction on held-out data: the fitted set (its shared terms; a fitted
   // log's own terms on that log's held-out windows), the reference, hold.
-  std::vector<design::ValidationResult> results;
-  for (const auto& v : validation) {
-    std::vector<design::PredictionSet> sets;
-    design::ModelTerms terms = c.options.terms;
-    if (v.fitted_log >= 0) {
-      terms = s.fitted_terms_of_log[std::size_t(v.fitted_log)];
-    } else {
-      for (const auto& e : s.parameters)
-        if (design::is_model_term(e.id) && e.name == param_name(e.id)) {
-          QuadParams unused = s.fitted;
-          design::set_param(&unused, &terms, e.id, e.value);
-        }
-    }
-    sets.push_back({"fitted", s.fitted, terms});
-    if (!c.reference_name.empty()) sets.push_back({c.reference_name, c.reference_vehicle, design::ModelTerms()});
-    design::ValidationResult r =
-        design::validate_prediction(read.at(v.file), v.windows, c.validation_horizon, sets, c.options.gap_factor);
-    r.name = v.name + (v.windows.empty() ? std::string() : " (held-out windows)");
-    std::fprintf(stdout, "validation %s\n", r.brief().c_str());
-    results.push_back(std::move(r));
-  }
+  const std::vector<design::ValidationResult> results = validate_fit(c, s, validation, read);
+  for (const auto& r : results) std::fprintf(stdout, "validation %s\n", r.brief().c_str());
 
   const auto plots = make_plots(s, out_dir, &notes);
   const auto vplots = validation_plots(results, out_dir, &notes);
@@ -618,14 +641,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   }
   write_file_atomic(out_dir + "/report.md", report.markdown());
   write_file_atomic(out_dir + "/index.html", report.html());
-  nlohmann::json j = identification_json(c, s, files);
-  j["vehicle_file"] = vehicle_ok ? nlohmann::json("vehicle.yaml") : nlohmann::json(nullptr);
-  if (!vehicle_ok) j["vehicle_problem"] = vehicle_problem;
-  if (!results.empty()) {
-    nlohmann::json v = nlohmann::json::array();
-    for (const auto& r : results) v.push_back(validation_json(r));
-    j["validation"] = v;
-  }
+  nlohmann::json j = identification_json(c, s, files, results);
+  j["vehicle_file"] = vehicle_ok ? nlohmann::json("vehicle.yaml") : nlohmann::json(nullptr);  // problem: in j
   write_file_atomic(out_dir + "/identification.json", j.dump(2) + "\n");
 
   std::printf("%s", s.brief_report().c_str());

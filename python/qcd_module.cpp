@@ -22,6 +22,7 @@
 #include <thread>
 
 #include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "app/bound_case.hpp"
 #include "app/case_file.hpp"
@@ -208,6 +209,41 @@ class PyCase {
   std::optional<app::Case> case_;
   std::string name_, description_;
 };
+
+/// A YAML node as Python values: mappings → dict, sequences → list, plain
+/// scalars typed as YAML 1.2's core schema reads them (null, bool, int,
+/// float), quoted ones str.
+py::object yaml_to_python(const YAML::Node& n) {
+  if (!n || n.IsNull()) return py::none();
+  if (n.IsMap()) {
+    py::dict d;
+    for (const auto& kv : n) d[py::str(kv.first.Scalar())] = yaml_to_python(kv.second);
+    return d;
+  }
+  if (n.IsSequence()) {
+    py::list l;
+    for (const auto& e : n) l.append(yaml_to_python(e));
+    return l;
+  }
+  const std::string& v = n.Scalar();
+  if (n.Tag() == "!") return py::str(v);  // quoted
+  if (v == "~" || v == "null" || v == "Null" || v == "NULL") return py::none();
+  if (v == "true" || v == "True" || v == "TRUE") return py::bool_(true);
+  if (v == "false" || v == "False" || v == "FALSE") return py::bool_(false);
+  try {
+    std::size_t used = 0;
+    const long long i = std::stoll(v, &used, 10);
+    if (used == v.size()) return py::int_(i);
+  } catch (const std::exception&) {
+  }
+  try {
+    std::size_t used = 0;
+    const double x = std::stod(v, &used);
+    if (used == v.size()) return py::float_(x);
+  } catch (const std::exception&) {
+  }
+  return py::str(v);
+}
 
 std::atomic<long> g_dict_cases{0};
 
@@ -493,14 +529,20 @@ design::FlightLog log_of_arrays(const py::dict& arrays, const app::LogColumns& c
   return app::flight_log_of(table, columns);
 }
 
-py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data) {
+py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, const std::vector<std::string>& validate) {
   const app::IdentifyCase c = app::load_identify_case(pc->path());
   std::vector<design::LogInput> inputs;
   std::vector<std::string> files;
-  const auto checked = [&](design::FlightLog log, const std::string& file) {
+  // Every log read once, by file name (validation may name a fitted one).
+  std::map<std::string, design::FlightLog> read;
+  const auto load = [&](const std::string& file, const std::string& where) -> const design::FlightLog& {
+    auto it = read.find(file);
+    if (it != read.end()) return it->second;
+    if (!std::filesystem::is_regular_file(file)) throw app::InputError(where + ": no such file " + file);
+    design::FlightLog log = app::read_flight_log(file, c.columns);
     std::string why;
     if (!log.is_valid(&why)) throw app::InputError(file + ": " + why);
-    return log;
+    return read.emplace(file, std::move(log)).first->second;
   };
   if (!c.logs.empty() && !data.is_none())
     throw app::InputError("qcd.identify: data: the case " + pc->path() +
@@ -510,37 +552,50 @@ py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data) {
       throw app::InputError("qcd.identify: data is required (a CSV path or a dict of arrays): the case " + pc->path() +
                             " lists no logs (identification.logs)");
     std::string file;
-    design::FlightLog log;
     if (py::isinstance<py::dict>(data)) {
       file = "data (arrays)";
-      log = checked(log_of_arrays(data.cast<py::dict>(), c.columns), file);
+      design::FlightLog log = log_of_arrays(data.cast<py::dict>(), c.columns);
+      std::string why;
+      if (!log.is_valid(&why)) throw app::InputError(file + ": " + why);
+      read.emplace(file, std::move(log));
     } else {
       file = py::str(data);
-      if (!std::filesystem::is_regular_file(file)) throw app::InputError("qcd.identify: data: no such file " + file);
-      log = checked(app::read_flight_log(file, c.columns), file);
+      load(file, "qcd.identify: data");
     }
-    app::check_windows(c, log, file);
-    inputs.push_back({"", std::move(log), c.options.windows});
+    app::check_windows(c, read.at(file), file);
+    inputs.push_back({"", read.at(file), c.options.windows});
     files.push_back(file);
   } else {
     for (std::size_t i = 0; i < c.logs.size(); ++i) {
-      const std::string where = pc->path() + ": identification.logs[" + std::to_string(i) + "].file";
-      if (!std::filesystem::is_regular_file(c.logs[i].file)) throw app::InputError(where + ": no such file " + c.logs[i].file);
-      design::FlightLog log = checked(app::read_flight_log(c.logs[i].file, c.columns), c.logs[i].file);
-      app::check_windows(pc->path() + ": identification.logs[" + std::to_string(i) + "].windows", c.logs[i].windows,
-                         log, c.logs[i].file);
-      inputs.push_back({c.logs[i].name, std::move(log), c.logs[i].windows});
+      const std::string where = pc->path() + ": identification.logs[" + std::to_string(i) + "]";
+      const design::FlightLog& log = load(c.logs[i].file, where + ".file");
+      app::check_windows(where + ".windows", c.logs[i].windows, log, c.logs[i].file);
+      inputs.push_back({c.logs[i].name, log, c.logs[i].windows});
       files.push_back(c.logs[i].file);
     }
   }
+  std::vector<app::ValidationSpec> validation = c.validation;
+  for (const auto& v : validate) validation.push_back({std::filesystem::path(v).stem().string(), v, {}, -1});
+  for (std::size_t i = 0; i < validation.size(); ++i) {
+    const std::string where = i < c.validation.size()
+                                  ? pc->path() + ": identification.validation.logs[" + std::to_string(i) + "]"
+                                  : "qcd.identify: validate " + validation[i].file;
+    app::check_windows(where + ".windows", validation[i].windows, load(validation[i].file, where), validation[i].file);
+  }
   design::IdentificationSummary s;
+  std::vector<design::ValidationResult> results;
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     design::IdentificationOptions opt = c.options;
     opt.interrupt = stop;
     s = inputs.size() == 1 && c.logs.empty() ? design::identify(inputs[0].log, opt) : design::identify(inputs, opt);
+    if (s.ok) results = app::validate_fit(c, s, validation, read);
   });
   if (!s.ok) throw app::InputError(pc->path() + ": identification did not run: " + s.message);
-  return outcome(app::identification_json(c, s, files), s.brief_report(), interrupted);
+  app::add_case_warnings(c, &s);
+  std::string text = s.brief_report();
+  for (const auto& w : s.warnings) text += "WARNING: " + w + "\n";
+  for (const auto& r : results) text += "validation " + r.brief() + "\n";
+  return outcome(app::identification_json(c, s, files, results), text, interrupted);
 }
 
 py::list export_c(const std::shared_ptr<PyCase>& pc, const std::string& out, const std::string& target,
@@ -597,6 +652,9 @@ PYBIND11_MODULE(_qcd, m) {
                                return !c.is_identification() && c.c().closed_loop ? c.c().closed_loop->warnings
                                                                                   : std::vector<std::string>{};
                              })
+      .def(
+          "to_dict", [](const PyCase& pc) { return yaml_to_python(app::YamlReader::open(pc.path()).yaml()); },
+          "the case's keys as Python values (edit and give back to qcd.load_case)")
       .def("__repr__", &case_repr);
 
   py::class_<PyRun, std::shared_ptr<PyRun>>(m, "RunData")
@@ -617,7 +675,7 @@ PYBIND11_MODULE(_qcd, m) {
   m.def("falsify", &falsify, py::arg("case"));
   m.def("synthesize", &synthesize, py::arg("case"), py::arg("progress"));
   m.def("design", &design_loop, py::arg("case"));
-  m.def("identify", &identify, py::arg("case"), py::arg("data"));
+  m.def("identify", &identify, py::arg("case"), py::arg("data"), py::arg("validate"));
   m.def("export", &export_c, py::arg("case"), py::arg("out"), py::arg("target"), py::arg("precision"),
         py::arg("horizon"));
 }

@@ -248,13 +248,15 @@ def design(case):
     return _finish("design", _qcd.design(_case(case)))
 
 
-def identify(case, data=None):
-    """Vehicle parameters from flight logs (identification.json). `data`: a CSV
-    path, or a dict of 1-D arrays under the case's column names (copied);
-    none when the case lists its logs (identification.logs)."""
+def identify(case, data=None, validate=()):
+    """Vehicle parameters from flight logs (identification.json, with the
+    held-out predictions of the case's identification.validation and of each
+    CSV in `validate`, as `qcd identify --validate`). `data`: a CSV path, or a
+    dict of 1-D arrays under the case's column names (copied); none when the
+    case lists its logs (identification.logs)."""
     if data is not None and not isinstance(data, dict):
         data = _os.fspath(data)
-    return _finish("identify", _qcd.identify(_case(case), data))
+    return _finish("identify", _qcd.identify(_case(case), data, [_os.fspath(v) for v in validate]))
 
 
 def export(case, out, *, target="c", precision="double", horizon=600.0):

@@ -88,6 +88,17 @@ def test_a_dict_case_and_its_yaml_twin_give_identical_runs():
     assert a.status == "ok" and a.metrics["z"]["rmse"] > 0
 
 
+def test_a_case_as_a_dict_flies_as_its_file():
+    path = src("cases/paper/t2_pfoid_smc_bs_wind_sen0p1.yaml")  # helix, wind, seed gains
+    d = qcd.load_case(path).to_dict()
+    assert d["controller"]["gains"]["x"]["k"] == 20 and d["disturbances"]["external_scale"] == 0.1
+    a = qcd.simulate(qcd.load_case(d, base_dir=os.path.dirname(path)))
+    b = qcd.simulate(path)
+    assert np.array_equal(a.array, b.array) and a.summary == b.summary
+    d["disturbances"]["seed"] += 1  # edited, it is another run
+    assert not np.array_equal(qcd.simulate(qcd.load_case(d)).array, b.array)
+
+
 def test_a_bad_key_raises_the_files_message():
     bad = dict(TWIN, controller=dict(TWIN["controller"], gainz="seed"))
     with pytest.raises(qcd.InputError) as from_dict:
@@ -252,6 +263,7 @@ def test_identify_from_arrays_equals_identify_from_the_csv():
     a = qcd.identify(case, data=arrays)
     b = qcd.identify(case, data=path)
     assert without(a.document, "seconds", "data") == without(b.document, "seconds", "data")
+    assert a["data"] == ["data (arrays)"] or a["data"] == "data (arrays)"
     # A column missing: the message names it and the columns given.
     del arrays["acc_z_mps2"]
     with pytest.raises(qcd.InputError, match="acc_z_mps2"):
@@ -260,6 +272,17 @@ def test_identify_from_arrays_equals_identify_from_the_csv():
     arrays["acc_z_mps2"][100] = float("nan")
     with pytest.raises(qcd.InputError, match="row 101"):
         qcd.identify(case, data=arrays)
+
+
+def test_identify_with_validation_equals_the_cli(tmp_path):
+    case = src("cases/identify/crazyflie_log10_test.yaml")
+    data, held_out = src("data/crazyflie/log10_30_66.csv"), src("data/crazyflie/log15_52_92.csv")
+    cli("identify", case, "--data", data, "--validate", held_out, "--out", str(tmp_path))
+    theirs = json.loads((tmp_path / "identification.json").read_text())
+    mine = qcd.identify(case, data=data, validate=[held_out])
+    assert without(mine.document, "seconds") == without(theirs, "seconds", "vehicle_file")
+    assert mine["validation"][0]["samples"] > 0 and mine["warnings"] == theirs["warnings"]
+    assert "validation log15_52_92" in mine.text and repr(mine).startswith("<qcd.Result identify:")
 
 
 # --- export -----------------------------------------------------------------
