@@ -397,9 +397,14 @@ py::tuple reproduce(const std::string& case_path) {
   return outcome(doc, text, interrupted);
 }
 
-py::tuple bound(const std::shared_ptr<PyCase>& pc) {
+py::tuple bound(const std::shared_ptr<PyCase>& pc, bool progress) {
   app::BoundCase c = app::bound_case_of(pc->c());
   verify::BoundSummary s;
+  if (progress)
+    c.options.progress = [](const verify::BoundProgress& p) {
+      std::fprintf(stderr, "qcd.bound: %s [%.9g, %.9g], %ld boxes, %.1f s\n",
+                   std::string(kChannelNames[std::size_t(p.channel)]).c_str(), p.lower, p.upper, p.boxes, p.seconds);
+    };
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     const std::lock_guard<std::mutex> solver(g_solver_mutex);
     c.options.interrupt = stop;
@@ -409,9 +414,21 @@ py::tuple bound(const std::shared_ptr<PyCase>& pc) {
   return outcome(app::bounds_json(s, c.options.physical_only), s.brief_report(), interrupted);
 }
 
-py::tuple certify(const std::shared_ptr<PyCase>& pc) {
+/// Progress lines of the library's loops (certification, design) on stderr.
+void log_line(const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); }
+
+void certify_progress(const verify::CertifyProgress& p) {
+  std::fprintf(stderr, "qcd.certify: %ld boxes; holds %.1f %%, violated %.1f %%, undecided %.1f %% of P, %.1f s\n",
+               p.boxes, 100.0 * p.holds, 100.0 * p.violated, 100.0 * p.undecided, p.seconds);
+}
+
+py::tuple certify(const std::shared_ptr<PyCase>& pc, bool progress) {
   const app::CertifyCase cc = app::load_certify_case(pc->path());
   verify::CertificationOptions co = app::certification_options(cc);
+  if (progress) {
+    co.paving.progress = certify_progress;
+    co.log = log_line;
+  }
   verify::CertificationSummary sum;
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     const std::lock_guard<std::mutex> solver(g_solver_mutex);
@@ -423,9 +440,14 @@ py::tuple certify(const std::shared_ptr<PyCase>& pc) {
   return outcome(app::certificate_json(sum, co, pc->path()), sum.brief_report(), interrupted);
 }
 
-py::tuple falsify(const std::shared_ptr<PyCase>& pc) {
+py::tuple falsify(const std::shared_ptr<PyCase>& pc, bool progress) {
   const app::FalsifyCase fc = app::load_falsify_case(pc->path());
   verify::FalsifyOptions o = fc.options;
+  if (progress)
+    o.progress = [](const verify::FalsifyProgress& p) {
+      std::fprintf(stderr, "qcd.falsify: %s, %ld simulations, lowest robustness %.6g, %.1f s\n", p.stage.c_str(),
+                   p.simulations, p.best, p.seconds);
+    };
   verify::FalsifySummary sum;
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     const std::lock_guard<std::mutex> solver(g_solver_mutex);
@@ -477,9 +499,13 @@ py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
   return outcome(doc, text, interrupted);
 }
 
-py::tuple design_loop(const std::shared_ptr<PyCase>& pc) {
+py::tuple design_loop(const std::shared_ptr<PyCase>& pc, bool progress) {
   const app::DesignCase dc = app::load_design_case(pc->path());
   loop::DesignLoopOptions o = dc.options;
+  if (progress) {
+    o.log = log_line;
+    o.synthesis.progress = true;
+  }
   loop::DesignLoopSummary sum;
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     const std::lock_guard<std::mutex> solver(g_solver_mutex);
@@ -529,7 +555,8 @@ design::FlightLog log_of_arrays(const py::dict& arrays, const app::LogColumns& c
   return app::flight_log_of(table, columns);
 }
 
-py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, const std::vector<std::string>& validate) {
+py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, const std::vector<std::string>& validate,
+                   bool progress) {
   const app::IdentifyCase c = app::load_identify_case(pc->path());
   std::vector<design::LogInput> inputs;
   std::vector<std::string> files;
@@ -587,6 +614,7 @@ py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, co
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     design::IdentificationOptions opt = c.options;
     opt.interrupt = stop;
+    opt.progress = progress;
     s = inputs.size() == 1 && c.logs.empty() ? design::identify(inputs[0].log, opt) : design::identify(inputs, opt);
     if (s.ok) results = app::validate_fit(c, s, validation, read);
   });
@@ -598,14 +626,15 @@ py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, co
   return outcome(app::identification_json(c, s, files, results), text, interrupted);
 }
 
-py::list export_c(const std::shared_ptr<PyCase>& pc, const std::string& out, const std::string& target,
+/// `source`: a case's path (a registered dictionary case's name too) or a gains file's.
+py::list export_c(const std::string& source, const std::string& out, const std::string& target,
                   const std::string& precision, double horizon) {
   if (precision != "double" && precision != "float")
     throw app::InputError("qcd.export: precision: expected 'double' or 'float', found '" + precision + "'");
   {
     // Not interruptible (two runs, seconds): the GIL is released all the same.
     py::gil_scoped_release release;
-    app::run_export(pc->path(), target, precision == "float", horizon, out);
+    app::run_export(source, target, precision == "float", horizon, out);
   }
   py::list files;
   for (const char* f : {"qcd_controller.h", "qcd_controller.c", "qcd_vectors.txt", "qcd_replay.c", "qcd_crazyflie.c"})
@@ -670,12 +699,12 @@ PYBIND11_MODULE(_qcd, m) {
         py::arg("kind"), py::arg("settle_band"), py::arg("steady_window"), py::arg("residual_window"),
         py::arg("regulation_scale"));
   m.def("reproduce", &reproduce, py::arg("case_path"));
-  m.def("bound", &bound, py::arg("case"));
-  m.def("certify", &certify, py::arg("case"));
-  m.def("falsify", &falsify, py::arg("case"));
+  m.def("bound", &bound, py::arg("case"), py::arg("progress"));
+  m.def("certify", &certify, py::arg("case"), py::arg("progress"));
+  m.def("falsify", &falsify, py::arg("case"), py::arg("progress"));
   m.def("synthesize", &synthesize, py::arg("case"), py::arg("progress"));
-  m.def("design", &design_loop, py::arg("case"));
-  m.def("identify", &identify, py::arg("case"), py::arg("data"), py::arg("validate"));
-  m.def("export", &export_c, py::arg("case"), py::arg("out"), py::arg("target"), py::arg("precision"),
+  m.def("design", &design_loop, py::arg("case"), py::arg("progress"));
+  m.def("identify", &identify, py::arg("case"), py::arg("data"), py::arg("validate"), py::arg("progress"));
+  m.def("export", &export_c, py::arg("source"), py::arg("out"), py::arg("target"), py::arg("precision"),
         py::arg("horizon"));
 }

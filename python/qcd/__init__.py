@@ -15,9 +15,11 @@ Errors: bad input raises qcd.InputError (a ValueError) with the CLI's
 message, naming the file (a dictionary case is "<dict N>" under its
 base_dir), line and key; an output that cannot be written qcd.OutputError.
 
-Long calls release the GIL. Ctrl-C (KeyboardInterrupt) stops them as the
-CLI's Ctrl-C does, keeping what they have: the call raises qcd.Interrupted
-(a KeyboardInterrupt) whose `.result` is the partial result ("partial": True).
+Long calls release the GIL and, like the CLI, print their progress on
+stderr (progress=False silences them). Ctrl-C (KeyboardInterrupt) stops
+them as the CLI's Ctrl-C does, keeping what they have: the call raises
+qcd.Interrupted (a KeyboardInterrupt) whose `.result` is the partial
+result ("partial": True).
 
 Arrays: Run.array and the columns run["x"] are views of the run's own
 buffer (writable; writing changes what the Run returns next, never the
@@ -223,32 +225,32 @@ def reproduce(scenario, cases_dir=None):
     return _finish("reproduce", _qcd.reproduce(_seed_case_path(scenario, cases_dir)))
 
 
-def bound(case):
+def bound(case, progress=True):
     """d⁺ per channel (bounds.json): Ipopt's local maxima and the interval upper bound."""
-    return _finish("bound", _qcd.bound(_case(case)))
+    return _finish("bound", _qcd.bound(_case(case), bool(progress)))
 
 
-def certify(case):
+def certify(case, progress=True):
     """The certificate over the case's box (certificate.json)."""
-    return _finish("certify", _qcd.certify(_case(case)))
+    return _finish("certify", _qcd.certify(_case(case), bool(progress)))
 
 
-def falsify(case):
+def falsify(case, progress=True):
     """The search for counterexamples of the case's requirements (falsification.json's fields)."""
-    return _finish("falsify", _qcd.falsify(_case(case)))
+    return _finish("falsify", _qcd.falsify(_case(case), bool(progress)))
 
 
-def synthesize(case, progress=False):
+def synthesize(case, progress=True):
     """Gain synthesis over the case's scenarios: costs, parameters, the gains (and gains.yaml's text)."""
     return _finish("synthesize", _qcd.synthesize(_case(case), bool(progress)))
 
 
-def design(case):
+def design(case, progress=True):
     """SPEC §12's certified design loop (design.json, with the gains and the final certificate)."""
-    return _finish("design", _qcd.design(_case(case)))
+    return _finish("design", _qcd.design(_case(case), bool(progress)))
 
 
-def identify(case, data=None, validate=()):
+def identify(case, data=None, validate=(), progress=True):
     """Vehicle parameters from flight logs (identification.json, with the
     held-out predictions of the case's identification.validation and of each
     CSV in `validate`, as `qcd identify --validate`). `data`: a CSV path, or a
@@ -256,10 +258,16 @@ def identify(case, data=None, validate=()):
     case lists its logs (identification.logs)."""
     if data is not None and not isinstance(data, dict):
         data = _os.fspath(data)
-    return _finish("identify", _qcd.identify(_case(case), data, [_os.fspath(v) for v in validate]))
+    return _finish("identify", _qcd.identify(_case(case), data, [_os.fspath(v) for v in validate], bool(progress)))
 
 
 def export(case, out, *, target="c", precision="double", horizon=600.0):
     """The case's controller as C flight code with test vectors in `out`
-    (as `qcd export`); returns the files written."""
-    return _qcd.export(_case(case), _os.fspath(out), target, precision, float(horizon))
+    (as `qcd export`; `case` may also be a gains file's path, exported as
+    PFOID-SMC-BS on the paper vehicle); returns the files written."""
+    if isinstance(case, Case):
+        return _qcd.export(case.path, _os.fspath(out), target, precision, float(horizon))
+    if isinstance(case, dict):
+        case = load_case(case)  # registered while this call holds it
+        return _qcd.export(case.path, _os.fspath(out), target, precision, float(horizon))
+    return _qcd.export(_os.fspath(case), _os.fspath(out), target, precision, float(horizon))

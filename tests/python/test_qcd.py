@@ -297,6 +297,13 @@ def test_export_writes_what_the_cli_writes(tmp_path):
     assert "float" in (tmp_path / "py" / "qcd_controller.h").read_text()
     with pytest.raises(qcd.InputError, match="precision"):
         qcd.export(case, tmp_path / "x", precision="half")
+    # A gains file exports as the CLI exports it (PFOID-SMC-BS, paper vehicle).
+    gains = tmp_path / "gains.yaml"
+    gains.write_text("gains:\n" + "".join(f"  {c}: {{kp: 9, ki: 1.2, kd: 0.33, kf: 0.33, lambda: 1, k: 19, gamma: 1, "
+                                           f"eta: 1, a: 0.8, b: 0.65}}\n" for c in ("phi", "theta", "psi", "z", "x", "y")))
+    cli("export", str(gains), "--target", "c", "--out", str(tmp_path / "gcli"))
+    qcd.export(str(gains), tmp_path / "gpy")
+    assert (tmp_path / "gpy" / "qcd_vectors.txt").read_text() == (tmp_path / "gcli" / "qcd_vectors.txt").read_text()
 
 
 # --- KeyboardInterrupt ------------------------------------------------------
