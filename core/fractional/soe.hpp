@@ -146,6 +146,37 @@ inline SoeDesign soe_design(double order, double tol, long horizon, int local = 
 
 /// The SOE operator of order −1 < α < 2 (value of α fixes the class; α
 /// itself may be a Jet). O(#exponentials + n0) per step, no allocation per step.
+namespace detail {
+// The SOE recursion's two updates. For a Jet (members a and v) each is one
+// pass over the value and the derivative lanes, in place: the arithmetic of
+// `x = d * x + e` and `acc += w * s` with Ceres' operators, lane by lane in
+// the same order (so the same bits), without their Jet temporaries.
+template <class T>
+void decay_add(T* x, double d, const T& e) {
+  if constexpr (requires(T& j) {
+                  j.a;
+                  j.v;
+                }) {
+    x->a = x->a * d + e.a;
+    x->v = x->v * d + e.v;
+  } else {
+    *x = d * *x + e;
+  }
+}
+template <class T>
+void add_product(T* acc, const T& w, const T& s) {
+  if constexpr (requires(T& j) {
+                  j.a;
+                  j.v;
+                }) {
+    acc->v += w.a * s.v + w.v * s.a;
+    acc->a += w.a * s.a;
+  } else {
+    *acc += w * s;
+  }
+}
+}  // namespace detail
+
 template <class T>
 class SoeOperator {
  public:
@@ -211,10 +242,10 @@ class SoeOperator {
     const T& entering = f[local_ - 1];
     T acc(0.0);
     for (int k = 0; k < int(decay_.size()); ++k) {
-      state_(k) = decay_(k) * state_(k) + entering;
-      acc += weight_(k) * state_(k);
+      detail::decay_add(&state_(k), decay_(k), entering);  // state = decay·state + entering
+      detail::add_product(&acc, weight_(k), state_(k));    // acc += weight·state
     }
-    for (int j = 1; j < local_; ++j) acc += local_weights_[std::size_t(j)] * f[j - 1];
+    for (int j = 1; j < local_; ++j) detail::add_product(&acc, local_weights_[std::size_t(j)], f[j - 1]);
     pending_ = acc;
   }
   void reset() {
