@@ -31,6 +31,15 @@ struct DesignCase {
 
 DesignCase load_design_case(const std::string& path);
 
+/// Whether `qcd design` writes gains.yaml: never uncertified gains of an
+/// interrupted loop presented as its result.
+inline bool writes_gains(const loop::DesignLoopSummary& sum) { return !sum.partial() || sum.final_certified; }
+/// Whether the loop's gains come from a round with a certificate (written
+/// as certificate.json and falsification.json).
+inline bool has_final_certificate(const loop::DesignLoopSummary& sum) {
+  return sum.final_round > 0 && !sum.certification.certificate.boxes.empty();
+}
+
 /// design.json (SPEC §12) of a loop run on the case at `case_path`; it names
 /// gains.yaml, certificate.json and falsification.json where `qcd design` writes them.
 nlohmann::json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptions& o,

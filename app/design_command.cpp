@@ -62,8 +62,8 @@ json falsification_json(const verify::CertificationSummary& cs, const std::strin
 }  // namespace
 
 json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptions& o, const std::string& case_path) {
-  const bool write_gains = !sum.partial() || sum.final_certified;
-  const bool certified_round = sum.final_round > 0 && !sum.certification.certificate.boxes.empty();
+  const bool write_gains = writes_gains(sum);
+  const bool certified_round = has_final_certificate(sum);
   json rounds = json::array();
   for (const loop::DesignRound& r : sum.rounds) {
     json tilt = nullptr;
@@ -121,7 +121,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   fs::create_directories(out_dir);
 
   // gains.yaml: the loop's gains — never presented as certified when they are not.
-  const bool write_gains = !sum.partial() || sum.final_certified;
+  const bool write_gains = writes_gains(sum);
   if (write_gains) {
     std::string comment = "qcd design " + case_path + ": " + sum.status_text() +
                           (sum.partial() ? " PARTIAL (interrupted)" : "") + "; gains of round " +
@@ -131,7 +131,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     comment += "\ndrop-in for a case: put this 'gains:' mapping under 'controller:'";
     write_file_atomic(out_dir + "/gains.yaml", gains_yaml(sum.final.gains, comment));
   }
-  const bool certified_round = sum.final_round > 0 && !sum.certification.certificate.boxes.empty();
+  const bool certified_round = has_final_certificate(sum);
   if (certified_round) {
     write_file_atomic(out_dir + "/certificate.json",
                       certificate_json(sum.certification, sum.certification_options, case_path).dump(1) + "\n");
@@ -192,7 +192,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                      g(a.k) + " → " + g(b.k), g(a.kd) + " → " + g(b.kd), g(a.kp) + " → " + g(b.kp)});
   }
   rep.table({"channel", "λ", "k", "kd", "kp"}, grows);
-  if (sum.final_round > 0 && !sum.certification.certificate.boxes.empty()) {
+  if (certified_round) {
     rep.heading(1, "Final paving");
     const verify::Certificate& cert = sum.certification.certificate;
     rep.paragraph("The certificate of round " + std::to_string(sum.final_round) + " over P: " +

@@ -59,23 +59,31 @@ json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyO
   return j;
 }
 
+std::vector<RobustnessStep> robustness_history(const verify::FalsifySummary& sum) {
+  std::vector<RobustnessStep> steps;
+  std::vector<double> best(sum.requirements.size(), std::numeric_limits<double>::infinity());
+  for (const verify::FalsifyPoint& p : sum.points)
+    for (std::size_t r = 0; r < best.size(); ++r)
+      if (p.robustness[r] < best[r]) {
+        best[r] = p.robustness[r];
+        steps.push_back({r, p.simulation, best[r], p.source});
+      }
+  return steps;
+}
+
 json falsification_document(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o,
                             const std::string& case_path, const json& requirements) {
   json space = json::array();
   for (const auto& d : o.space)
     space.push_back({{"name", d.name()}, {"lower", d.lower}, {"upper", d.upper}, {"unit", d.unit()},
                      {"differentiable", d.differentiable()}});
-  // How the lowest robustness fell: after each simulation that improved it.
   json history = json::array();
-  std::vector<double> best(sum.requirements.size(), std::numeric_limits<double>::infinity());
-  for (const verify::FalsifyPoint& p : sum.points)
-    for (std::size_t r = 0; r < best.size(); ++r)
-      if (p.robustness[r] < best[r]) {
-        best[r] = p.robustness[r];
-        json h = {{"simulation", p.simulation}, {"requirement", sum.requirements[r].name}, {"source", p.source}};
-        put_robustness(&h, "worst", best[r]);
-        history.push_back(h);
-      }
+  for (const RobustnessStep& step : robustness_history(sum)) {
+    json h = {{"simulation", step.simulation}, {"requirement", sum.requirements[step.requirement].name},
+              {"source", step.source}};
+    put_robustness(&h, "worst", step.worst);
+    history.push_back(h);
+  }
   return {{"requirements", requirements},
           {"space", space},
           {"history", history},

@@ -33,6 +33,16 @@ std::string slug(const std::string& name);
 nlohmann::json requirement_entry(const verify::FalsifySummary& sum, const verify::FalsifyOptions& o, std::size_t r,
                                  const std::string& out_dir, CounterexampleRun* run = nullptr);
 
+/// How the lowest robustness fell: one step per simulation that lowered a
+/// requirement's lowest value so far, in the order flown.
+struct RobustnessStep {
+  std::size_t requirement = 0;  ///< index into FalsifySummary::requirements
+  long simulation = 0;
+  double worst = 0.0;           ///< the requirement's lowest robustness after it
+  std::string source;           ///< what flew the point ("sobol", "descent …")
+};
+std::vector<RobustnessStep> robustness_history(const verify::FalsifySummary& sum);
+
 /// falsification.json (SPEC §11) around the requirement entries (keyed by
 /// name): the space, the history of the lowest robustness, the counts,
 /// termination and the inputs.

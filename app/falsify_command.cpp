@@ -113,15 +113,11 @@ int run_falsify(const std::string& case_path, const std::string& out_dir, bool p
                     sum.points.empty() ? "—" : point_text(o, sum.points[q.point].x)});
   }
   // How the lowest robustness fell, for the figure (falsification.json's "history").
-  std::vector<double> best(sum.requirements.size(), std::numeric_limits<double>::infinity());
   std::vector<reports::Series> fall(sum.requirements.size());
-  for (const verify::FalsifyPoint& p : sum.points)
-    for (std::size_t r = 0; r < best.size(); ++r)
-      if (p.robustness[r] < best[r]) {
-        best[r] = p.robustness[r];
-        fall[r].x.push_back(double(p.simulation));
-        fall[r].y.push_back(best[r]);
-      }
+  for (const RobustnessStep& step : robustness_history(sum)) {
+    fall[step.requirement].x.push_back(double(step.simulation));
+    fall[step.requirement].y.push_back(step.worst);
+  }
   const json doc = falsification_document(sum, o, case_path, reqs);
 
   // Report: the verdict first.

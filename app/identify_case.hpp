@@ -76,6 +76,29 @@ design::FlightLog flight_log_of(const CsvTable& table, const LogColumns& columns
 /// The columns a flight log needs under the mapping: time, acc_z, gyro ×3, motors ×4.
 std::vector<std::string> log_column_names(const LogColumns& columns);
 
+/// The flights of an identification, each log read and checked once.
+struct IdentifyLogs {
+  std::vector<design::LogInput> inputs;             ///< the flights to fit, in order
+  std::vector<std::string> files;                   ///< their names, in order
+  std::vector<ValidationSpec> validation;           ///< the case's held-out logs, then `validate`'s
+  std::map<std::string, design::FlightLog> read;    ///< every log, by file name
+};
+
+/// The case's logs (identification.logs), or, when it lists none, the one
+/// log `data` names: a CSV path read here, or with `data_log` a log already
+/// in memory under that name; then the held-out logs, the case's and each
+/// CSV of `validate`. Each log is read once and checked (finite values,
+/// increasing time), each window against its log. `data_flag` and
+/// `validate_flag` name the arguments in messages ("--data", "--validate").
+/// Whether data is required or excluded the caller checks.
+IdentifyLogs read_identify_logs(const IdentifyCase& c, const std::string& data, const design::FlightLog* data_log,
+                                const std::vector<std::string>& validate, const std::string& data_flag,
+                                const std::string& validate_flag);
+/// The identification of those logs (one log of a case without
+/// identification.logs is fitted as identify(log) fits it).
+design::IdentificationSummary identify_logs(const IdentifyCase& c, const IdentifyLogs& logs,
+                                            const design::IdentificationOptions& options);
+
 /// The identify command's warnings about the case itself (a motor lag held
 /// at a preset's guess), first in s->warnings.
 void add_case_warnings(const IdentifyCase& c, design::IdentificationSummary* s);

@@ -521,6 +521,56 @@ nlohmann::json validation_json(const design::ValidationResult& v) {
   return {{"name", v.name}, {"horizon", v.horizon}, {"horizons", v.horizons}, {"samples", v.samples}, {"rms", sets}};
 }
 
+IdentifyLogs read_identify_logs(const IdentifyCase& c, const std::string& data, const design::FlightLog* data_log,
+                                const std::vector<std::string>& validate, const std::string& data_flag,
+                                const std::string& validate_flag) {
+  IdentifyLogs out;
+  const auto load = [&](const std::string& file, const std::string& where) -> const design::FlightLog& {
+    auto it = out.read.find(file);
+    if (it != out.read.end()) return it->second;
+    design::FlightLog log;
+    if (data_log && file == data) {
+      log = *data_log;
+    } else {
+      if (!std::filesystem::is_regular_file(file)) throw InputError(where + ": no such file " + file);
+      log = read_flight_log(file, c.columns);
+    }
+    std::string why;
+    if (!log.is_valid(&why)) throw InputError(file + ": " + why);
+    return out.read.emplace(file, std::move(log)).first->second;
+  };
+  if (c.logs.empty()) {
+    const design::FlightLog& log = load(data, data_flag);
+    check_windows(c, log, data);
+    out.inputs.push_back({"", log, c.options.windows});
+    out.files.push_back(data);
+  } else {
+    for (std::size_t i = 0; i < c.logs.size(); ++i) {
+      const std::string where = c.path + ": identification.logs[" + std::to_string(i) + "]";
+      const design::FlightLog& log = load(c.logs[i].file, where + ".file");
+      check_windows(where + ".windows", c.logs[i].windows, log, c.logs[i].file);
+      out.inputs.push_back({c.logs[i].name, log, c.logs[i].windows});
+      out.files.push_back(c.logs[i].file);
+    }
+  }
+  out.validation = c.validation;
+  for (const auto& v : validate) out.validation.push_back({std::filesystem::path(v).stem().string(), v, {}, -1});
+  for (std::size_t i = 0; i < out.validation.size(); ++i) {
+    const ValidationSpec& v = out.validation[i];
+    const std::string where = i < c.validation.size()
+                                  ? c.path + ": identification.validation.logs[" + std::to_string(i) + "]"
+                                  : validate_flag + " " + v.file;
+    check_windows(where + ".windows", v.windows, load(v.file, where), v.file);
+  }
+  return out;
+}
+
+design::IdentificationSummary identify_logs(const IdentifyCase& c, const IdentifyLogs& logs,
+                                            const design::IdentificationOptions& options) {
+  return logs.inputs.size() == 1 && c.logs.empty() ? design::identify(logs.inputs[0].log, options)
+                                                    : design::identify(logs.inputs, options);
+}
+
 int run_identify(const std::string& case_path, const std::string& data_path, const std::vector<std::string>& validate,
                  const std::string& out_dir) {
   const IdentifyCase c = load_identify_case(case_path);
@@ -530,43 +580,9 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   if (c.logs.empty() && data_path.empty())
     throw InputError("qcd identify: --data LOG.csv is required: the case " + case_path +
                      " lists no logs (identification.logs)");
-  // The flights to fit (one log read once even when validation also names it).
-  std::vector<design::LogInput> inputs;
-  std::vector<std::string> files;
-  std::map<std::string, design::FlightLog> read;
-  const auto load = [&](const std::string& file, const std::string& where) -> const design::FlightLog& {
-    auto it = read.find(file);
-    if (it != read.end()) return it->second;
-    if (!std::filesystem::is_regular_file(file)) throw InputError(where + ": no such file " + file);
-    design::FlightLog log = read_flight_log(file, c.columns);
-    std::string why;
-    if (!log.is_valid(&why)) throw InputError(file + ": " + why);
-    return read.emplace(file, std::move(log)).first->second;
-  };
-  if (c.logs.empty()) {
-    const design::FlightLog& log = load(data_path, "--data");
-    check_windows(c, log, data_path);
-    inputs.push_back({"", log, c.options.windows});
-    files.push_back(data_path);
-  } else {
-    for (std::size_t i = 0; i < c.logs.size(); ++i) {
-      const std::string where = case_path + ": identification.logs[" + std::to_string(i) + "].file";
-      const design::FlightLog& log = load(c.logs[i].file, where);
-      check_windows(case_path + ": identification.logs[" + std::to_string(i) + "].windows", c.logs[i].windows, log,
-                    c.logs[i].file);
-      inputs.push_back({c.logs[i].name, log, c.logs[i].windows});
-      files.push_back(c.logs[i].file);
-    }
-  }
-  std::vector<ValidationSpec> validation = c.validation;
-  for (const auto& v : validate) validation.push_back({std::filesystem::path(v).stem().string(), v, {}, -1});
-  for (std::size_t i = 0; i < validation.size(); ++i) {
-    const std::string where = i < c.validation.size()
-                                  ? case_path + ": identification.validation.logs[" + std::to_string(i) + "]"
-                                  : "--validate " + validation[i].file;
-    const design::FlightLog& log = load(validation[i].file, where);
-    check_windows(where + ".windows", validation[i].windows, log, validation[i].file);
-  }
+  const IdentifyLogs logs = read_identify_logs(c, data_path, nullptr, validate, "--data", "--validate");
+  const std::vector<design::LogInput>& inputs = logs.inputs;
+  const std::vector<std::string>& files = logs.files;
   const design::JoinedLogs joined = design::join_logs(inputs);
   design::IdentificationOptions cut = c.options;
   cut.windows = joined.windows;
@@ -589,7 +605,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
   design::IdentificationSummary s;
   {
     SigintScope guard;
-    s = inputs.size() == 1 && c.logs.empty() ? design::identify(inputs[0].log, opt) : design::identify(inputs, opt);
+    s = identify_logs(c, logs, opt);
   }
   if (!s.ok) {
     std::fprintf(stderr, "identify: %s\n", s.message.c_str());
@@ -611,9 +627,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
     notes.push_back("vehicle.yaml not written: the fitted vehicle is not physical (" + vehicle_problem +
                     "); see the identifiability section");
 
-  // Prediction on held-out data: the fitted set (its shared terms; a fitted
-  // log's own terms on that log's held-out windows), the reference, hold.
-  const std::vector<design::ValidationResult> results = validate_fit(c, s, validation, read);
+  // Prediction on held-out data (validate_fit).
+  const std::vector<design::ValidationResult> results = validate_fit(c, s, logs.validation, logs.read);
   for (const auto& r : results) std::fprintf(stdout, "validation %s\n", r.brief().c_str());
 
   const auto plots = make_plots(s, out_dir, &notes);

@@ -78,16 +78,6 @@ py::object to_python(const json& j) {
   }
 }
 
-json gains_json(const std::array<ChannelGains<double>, kChannelCount>& gains) {
-  json j = json::object();
-  for (int c = 0; c < kChannelCount; ++c) {
-    const ChannelGains<double>& g = gains[std::size_t(c)];
-    j[std::string(kChannelNames[std::size_t(c)])] = {{"kp", g.kp},         {"ki", g.ki},   {"kd", g.kd}, {"kf", g.kf},
-                                                     {"lambda", g.lambda}, {"k", g.k},     {"gamma", g.gamma},
-                                                     {"eta", g.eta},       {"a", g.a},     {"b", g.b}};
-  }
-  return j;
-}
 
 // ---------------------------------------------------------------------------
 // Running library work interruptibly.
@@ -151,8 +141,14 @@ bool interruptible(Work&& work) {
 /// What the wrapper gets back from every long call: the result document (a
 /// Python dict), a one-paragraph text for the repr, and whether a
 /// KeyboardInterrupt stopped it.
-py::tuple outcome(const json& doc, const std::string& text, bool interrupted) {
-  return py::make_tuple(to_python(doc), text, interrupted);
+py::object gains_dict(const std::array<ChannelGains<double>, kChannelCount>& gains);
+
+/// With `gains`, the document's "gains" is their mapping (gains_dict).
+py::tuple outcome(const json& doc, const std::string& text, bool interrupted,
+                  const std::array<ChannelGains<double>, kChannelCount>* gains = nullptr) {
+  py::object d = to_python(doc);
+  if (gains) d["gains"] = gains_dict(*gains);
+  return py::make_tuple(d, text, interrupted);
 }
 
 // ---------------------------------------------------------------------------
@@ -243,6 +239,12 @@ py::object yaml_to_python(const YAML::Node& n) {
   } catch (const std::exception&) {
   }
   return py::str(v);
+}
+
+/// The gains as the mapping gains.yaml holds (app/gains_file.hpp's format,
+/// read back: the same doubles, the same keys).
+py::object gains_dict(const std::array<ChannelGains<double>, kChannelCount>& gains) {
+  return yaml_to_python(YAML::Load(app::gains_yaml(gains, ""))["gains"]);
 }
 
 std::atomic<long> g_dict_cases{0};
@@ -481,7 +483,6 @@ py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
                     {"final_cost", s.usable ? json(s.final_cost) : json(nullptr)},
                     {"iterations", s.iterations.size()},
                     {"parameters", values},
-                    {"gains", gains_json(s.final.gains)},
                     {"gains_yaml", app::gains_yaml(s.final.gains, "qcd.synthesize " + pc->c().name +
                                                                       (s.partial ? " PARTIAL (interrupted)" : ""))},
                     {"usable", s.usable},
@@ -496,7 +497,7 @@ py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
   else
     std::snprintf(text, sizeof text, "%zu free parameters, no usable iterate (%s): the gains are the starting ones",
                   s.names.size(), s.termination.c_str());
-  return outcome(doc, text, interrupted);
+  return outcome(doc, text, interrupted, &s.final.gains);
 }
 
 py::tuple design_loop(const std::shared_ptr<PyCase>& pc, bool progress) {
@@ -514,15 +515,13 @@ py::tuple design_loop(const std::shared_ptr<PyCase>& pc, bool progress) {
   });
   if (!sum.is_valid()) throw app::InputError(pc->path() + ": design: " + sum.message);
   json doc = app::design_json(sum, o, pc->path());
-  // The files `qcd design` writes are here as values: the gains, and the
-  // final round's certificate.
-  const bool write_gains = !sum.partial() || sum.final_certified;
-  doc["gains"] = write_gains ? gains_json(sum.final.gains) : json(nullptr);
-  doc["certificate"] = doc["certificate"].is_null() ? json(nullptr)
-                                                    : app::certificate_json(sum.certification, sum.certification_options,
-                                                                            pc->path());
+  // The files `qcd design` writes are here as values: the gains (where
+  // design.json names gains.yaml) and the final round's certificate.
+  const bool has_gains = !doc["gains"].is_null();
+  if (!doc["certificate"].is_null())
+    doc["certificate"] = app::certificate_json(sum.certification, sum.certification_options, pc->path());
   doc.erase("falsification");
-  return outcome(doc, sum.brief_report(), interrupted);
+  return outcome(doc, sum.brief_report(), interrupted, has_gains ? &sum.final.gains : nullptr);
 }
 
 /// A flight log from numpy columns under the case's column names: the same
@@ -558,72 +557,35 @@ design::FlightLog log_of_arrays(const py::dict& arrays, const app::LogColumns& c
 py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, const std::vector<std::string>& validate,
                    bool progress) {
   const app::IdentifyCase c = app::load_identify_case(pc->path());
-  std::vector<design::LogInput> inputs;
-  std::vector<std::string> files;
-  // Every log read once, by file name (validation may name a fitted one).
-  std::map<std::string, design::FlightLog> read;
-  const auto load = [&](const std::string& file, const std::string& where) -> const design::FlightLog& {
-    auto it = read.find(file);
-    if (it != read.end()) return it->second;
-    if (!std::filesystem::is_regular_file(file)) throw app::InputError(where + ": no such file " + file);
-    design::FlightLog log = app::read_flight_log(file, c.columns);
-    std::string why;
-    if (!log.is_valid(&why)) throw app::InputError(file + ": " + why);
-    return read.emplace(file, std::move(log)).first->second;
-  };
   if (!c.logs.empty() && !data.is_none())
     throw app::InputError("qcd.identify: data: the case " + pc->path() +
                           " lists its logs under identification.logs; give the logs there or data, not both");
-  if (c.logs.empty()) {
-    if (data.is_none())
-      throw app::InputError("qcd.identify: data is required (a CSV path or a dict of arrays): the case " + pc->path() +
-                            " lists no logs (identification.logs)");
-    std::string file;
-    if (py::isinstance<py::dict>(data)) {
-      file = "data (arrays)";
-      design::FlightLog log = log_of_arrays(data.cast<py::dict>(), c.columns);
-      std::string why;
-      if (!log.is_valid(&why)) throw app::InputError(file + ": " + why);
-      read.emplace(file, std::move(log));
-    } else {
-      file = py::str(data);
-      load(file, "qcd.identify: data");
-    }
-    app::check_windows(c, read.at(file), file);
-    inputs.push_back({"", read.at(file), c.options.windows});
-    files.push_back(file);
-  } else {
-    for (std::size_t i = 0; i < c.logs.size(); ++i) {
-      const std::string where = pc->path() + ": identification.logs[" + std::to_string(i) + "]";
-      const design::FlightLog& log = load(c.logs[i].file, where + ".file");
-      app::check_windows(where + ".windows", c.logs[i].windows, log, c.logs[i].file);
-      inputs.push_back({c.logs[i].name, log, c.logs[i].windows});
-      files.push_back(c.logs[i].file);
-    }
+  if (c.logs.empty() && data.is_none())
+    throw app::InputError("qcd.identify: data is required (a CSV path or a dict of arrays): the case " + pc->path() +
+                          " lists no logs (identification.logs)");
+  std::string file;
+  std::optional<design::FlightLog> arrays;
+  if (!data.is_none()) {
+    file = py::isinstance<py::dict>(data) ? std::string("data (arrays)") : std::string(py::str(data));
+    if (py::isinstance<py::dict>(data)) arrays = log_of_arrays(data.cast<py::dict>(), c.columns);
   }
-  std::vector<app::ValidationSpec> validation = c.validation;
-  for (const auto& v : validate) validation.push_back({std::filesystem::path(v).stem().string(), v, {}, -1});
-  for (std::size_t i = 0; i < validation.size(); ++i) {
-    const std::string where = i < c.validation.size()
-                                  ? pc->path() + ": identification.validation.logs[" + std::to_string(i) + "]"
-                                  : "qcd.identify: validate " + validation[i].file;
-    app::check_windows(where + ".windows", validation[i].windows, load(validation[i].file, where), validation[i].file);
-  }
+  const app::IdentifyLogs logs = app::read_identify_logs(c, file, arrays ? &*arrays : nullptr, validate,
+                                                         "qcd.identify: data", "qcd.identify: validate");
   design::IdentificationSummary s;
   std::vector<design::ValidationResult> results;
   const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
     design::IdentificationOptions opt = c.options;
     opt.interrupt = stop;
     opt.progress = progress;
-    s = inputs.size() == 1 && c.logs.empty() ? design::identify(inputs[0].log, opt) : design::identify(inputs, opt);
-    if (s.ok) results = app::validate_fit(c, s, validation, read);
+    s = app::identify_logs(c, logs, opt);
+    if (s.ok) results = app::validate_fit(c, s, logs.validation, logs.read);
   });
   if (!s.ok) throw app::InputError(pc->path() + ": identification did not run: " + s.message);
   app::add_case_warnings(c, &s);
   std::string text = s.brief_report();
   for (const auto& w : s.warnings) text += "WARNING: " + w + "\n";
   for (const auto& r : results) text += "validation " + r.brief() + "\n";
-  return outcome(app::identification_json(c, s, files, results), text, interrupted);
+  return outcome(app::identification_json(c, s, logs.files, results), text, interrupted);
 }
 
 /// `source`: a case's path (a registered dictionary case's name too) or a gains file's.
