@@ -48,8 +48,8 @@ concept Measures = requires(D& d, const X& x) { { d.measure(x) }; };
 ///    `Vec12<T> measure(const Vec12<T>&)`, the controller sees measure(x)
 ///    (measurement noise); Ω̄ is measured exactly (SPEC §2);
 ///  - observe(const ClosedLoopView<T>&) at every control instant.
-template <class T, class Op, class Reference, class Disturbance, class Observer>
-SimResult run_closed_loop(const QuadParamsTpl<T>& plant, const ControllerConfig<T>& config,
+template <class T, class Op, class Reference, class Disturbance, class Observer, class P>
+SimResult run_closed_loop(const QuadParamsTpl<P>& plant, const ControllerConfig<T>& config,
                           const typename FlightController<T, Op>::OperatorFactory& make_operator,
                           const Reference& reference, Disturbance& disturbance, const SimOptions& opt,
                           const Vec12<T>& x0, Observer&& observe) {
@@ -90,8 +90,8 @@ typename FlightController<T, FractionalOperatorWithRate<T>>::OperatorFactory fra
 }
 
 /// run_closed_loop with the default fractional operators.
-template <class T, class Reference, class Disturbance, class Observer>
-SimResult run_closed_loop(const QuadParamsTpl<T>& plant, const ControllerConfig<T>& config, const Reference& reference,
+template <class T, class Reference, class Disturbance, class Observer, class P>
+SimResult run_closed_loop(const QuadParamsTpl<P>& plant, const ControllerConfig<T>& config, const Reference& reference,
                           Disturbance& disturbance, const SimOptions& opt, const Vec12<T>& x0, Observer&& observe) {
   return run_closed_loop<T, FractionalOperatorWithRate<T>>(plant, config,
                                                            fractional_factory<T>(config.fractional, opt.dt_ctrl, opt.steps()),

@@ -7,8 +7,8 @@
 namespace qcd {
 
 /// The drift f of each rotational channel (ξ̈ = f + β·u + d), SPEC §5.
-template <class T>
-Vec3<T> rotational_drift(const QuadParamsTpl<T>& p, const Vec12<T>& x, const T& omega_bar) {
+template <class P, class T>
+Vec3<T> rotational_drift(const QuadParamsTpl<P>& p, const Vec12<T>& x, const T& omega_bar) {
   Vec3<T> f;
   f(0) = ((p.Jyy - p.Jzz) / p.Jxx) * x(kThetaDot) * x(kPsiDot) + (p.Jr / p.Jxx) * x(kThetaDot) * omega_bar;
   f(1) = ((p.Jzz - p.Jxx) / p.Jyy) * x(kPhiDot) * x(kPsiDot) - (p.Jr / p.Jyy) * x(kPhiDot) * omega_bar;
@@ -19,8 +19,8 @@ Vec3<T> rotational_drift(const QuadParamsTpl<T>& p, const Vec12<T>& x, const T& 
 /// Time derivative of the 12-state vector [φ, φ̇, θ, θ̇, ψ, ψ̇, z, ż, x, ẋ, y, ẏ]
 /// for inputs u = [uz, uφ, uθ, uψ], net rotor speed Ω̄ (rad/s) and the lumped
 /// disturbance accelerations d = [dφ, dθ, dψ, dz, dx, dy] (SPEC §2, §3).
-template <class T>
-Vec12<T> euler_derivative(const QuadParamsTpl<T>& p, const Vec12<T>& x, const Vec4<T>& u,
+template <class P, class T>
+Vec12<T> euler_derivative(const QuadParamsTpl<P>& p, const Vec12<T>& x, const Vec4<T>& u,
                           const T& omega_bar, const Vec6<T>& d) {
   using std::cos;
   using std::sin;

@@ -25,8 +25,8 @@ struct RotorOutput {
 /// The rotors' thrust, speeds, body inputs and Ω̄ from the actuator state and
 /// the held actuator set point (actuator_command's state): the thrust is the
 /// set point on the speed-lag plant and follows the state otherwise.
-template <class T>
-RotorOutput<T> rotor_output(const QuadParamsTpl<T>& p, const Vec4<T>& actuator_state, const Vec4<T>& set_point) {
+template <class P, class T>
+RotorOutput<T> rotor_output(const QuadParamsTpl<P>& p, const Vec4<T>& actuator_state, const Vec4<T>& set_point) {
   RotorOutput<T> out;
   out.thrusts = p.actuator.thrust_lagged() ? rotor_thrusts(p.actuator, actuator_state) : set_point;
   out.speeds = rotor_speeds(p.actuator, actuator_state);
@@ -54,8 +54,8 @@ struct ActuatorHold {
   Vec4<T> target;
 };
 
-template <class T>
-ActuatorHold<T> hold_actuator(const ActuatorTpl<T>& act, const Vec4<T>& set_point) {
+template <class P, class T>
+ActuatorHold<T> hold_actuator(const ActuatorTpl<P>& act, const Vec4<T>& set_point) {
   return {set_point, lag_target(act, set_point)};
 }
 
@@ -63,8 +63,8 @@ ActuatorHold<T> hold_actuator(const ActuatorTpl<T>& act, const Vec4<T>& set_poin
 /// and disturbance accelerations d (SPEC §3 order φ, θ, ψ, z, x, y).
 /// With a zero lag the actuator states do not move here; the simulator sets
 /// them to their target at each control step.
-template <class T>
-PlantVec<T> plant_derivative(const QuadParamsTpl<T>& p, const PlantVec<T>& state, const ActuatorHold<T>& held,
+template <class P, class T>
+PlantVec<T> plant_derivative(const QuadParamsTpl<P>& p, const PlantVec<T>& state, const ActuatorHold<T>& held,
                              const Vec6<T>& d) {
   const Vec12<T> x = state.template head<12>();
   const Vec4<T> a = state.template tail<4>();

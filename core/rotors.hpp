@@ -118,16 +118,16 @@ template <class T>
 Vec4<T> inputs_from_wrench(const Vec4<T>& wrench, const T& arm) {
   return Vec4<T>(wrench(0), wrench(1) / arm, wrench(2) / arm, wrench(3));
 }
-template <class T>
-Vec4<T> wrench_from_inputs(const Vec4<T>& u, const T& arm) {
+template <class T, class P>
+Vec4<T> wrench_from_inputs(const Vec4<T>& u, const P& arm) {
   return Vec4<T>(u(0), u(1) * arm, u(2) * arm, u(3));
 }
 
 /// Per-rotor thrust (N) from the state of a thrust-lagged actuator
 /// (thrust_lagged(); the speed-lag plant's thrust is its set point, see
 /// plant.hpp's rotor_output).
-template <class T>
-Vec4<T> rotor_thrusts(const ActuatorTpl<T>& act, const Vec4<T>& state) {
+template <class P, class T>
+Vec4<T> rotor_thrusts(const ActuatorTpl<P>& act, const Vec4<T>& state) {
   Vec4<T> f;
   for (int i = 0; i < 4; ++i) {
     const T& a = state(i);
@@ -143,8 +143,8 @@ Vec4<T> rotor_thrusts(const ActuatorTpl<T>& act, const Vec4<T>& state) {
 /// Rotor speeds Ω_i (rad/s) from the actuator state: for `ideal` with a motor
 /// lag the speed that gives the lagged thrust, sqrt(max(f/kf, 0)); for the
 /// speed-lag plant the state itself; for `command`, ω·Ωmax.
-template <class T>
-Vec4<T> rotor_speeds(const ActuatorTpl<T>& act, const Vec4<T>& state) {
+template <class P, class T>
+Vec4<T> rotor_speeds(const ActuatorTpl<P>& act, const Vec4<T>& state) {
   if (!act.thrust_lagged()) return state;
   Vec4<T> omega = Vec4<T>::Zero();
   for (int i = 0; i < 4; ++i) {
@@ -159,8 +159,8 @@ Vec4<T> rotor_speeds(const ActuatorTpl<T>& act, const Vec4<T>& state) {
 
 /// What the actuator state follows: the set point itself, or for the
 /// speed-lag plant the speeds that give the commanded thrusts, sqrt(max(f/kf, 0)).
-template <class T>
-Vec4<T> lag_target(const ActuatorTpl<T>& act, const Vec4<T>& set_point) {
+template <class P, class T>
+Vec4<T> lag_target(const ActuatorTpl<P>& act, const Vec4<T>& set_point) {
   if (act.thrust_lagged()) return set_point;
   Vec4<T> omega;
   for (int i = 0; i < 4; ++i) omega(i) = sqrt_nonneg(T(set_point(i) / act.kf));
@@ -168,8 +168,8 @@ Vec4<T> lag_target(const ActuatorTpl<T>& act, const Vec4<T>& set_point) {
 }
 
 /// Ω̄ = Σ dir_i Ω_i (SPEC §2; Ω1 − Ω2 + Ω3 − Ω4 for the "+" layout).
-template <class T>
-T net_rotor_speed(const RotorLayoutTpl<T>& layout, const Vec4<T>& omega) {
+template <class P, class T>
+T net_rotor_speed(const RotorLayoutTpl<P>& layout, const Vec4<T>& omega) {
   T sum = T(0);
   for (int i = 0; i < 4; ++i) sum += T(double(layout.rotors[i].spin)) * omega(i);
   return sum;
@@ -184,11 +184,13 @@ struct ActuatorCommand {
 
 /// Inverse mixing: wrench → per-rotor thrust f = A⁻¹ w → actuator set point,
 /// clamped to the actuator's range (unclamped for `ideal`).
-template <class T>
-ActuatorCommand<T> actuator_command(const RotorLayoutTpl<T>& layout, const ActuatorTpl<T>& act,
+template <class P, class T>
+ActuatorCommand<T> actuator_command(const RotorLayoutTpl<P>& layout, const ActuatorTpl<P>& act,
                                     const Vec4<T>& wrench) {
-  const Mat4<T> a = wrench_matrix(layout);
-  const Vec4<T> f = a.inverse() * wrench;  // 4×4: closed-form cofactor inverse in Eigen
+  const Mat4<P> a = wrench_matrix(layout);
+  // 4×4: closed-form cofactor inverse in Eigen, in the parameters' scalar
+  // (for a Jet state with double parameters, not in Jet arithmetic).
+  const Vec4<T> f = Mat4<T>(Mat4<P>(a.inverse()).template cast<T>()) * wrench;
   ActuatorCommand<T> out;
   for (int i = 0; i < 4; ++i) {
     switch (act.kind) {
@@ -197,7 +199,7 @@ ActuatorCommand<T> actuator_command(const RotorLayoutTpl<T>& layout, const Actua
         break;
       case ActuatorKind::quadratic: {
         const T omega_sq = f(i) / act.kf;
-        const T omega_sq_max = act.omega_max * act.omega_max;
+        const T omega_sq_max = T(act.omega_max * act.omega_max);
         if (value_of(omega_sq) < 0.0 || value_of(omega_sq) > value_of(omega_sq_max)) out.saturated = true;
         out.state(i) = sqrt_nonneg(clamp(omega_sq, T(0), omega_sq_max));
         break;
@@ -223,8 +225,8 @@ ActuatorCommand<T> actuator_command(const RotorLayoutTpl<T>& layout, const Actua
 /// The first-order lag of SPEC §2, d/dt state = (target − state)/lag(): the
 /// motor lag of the thrust, or the speed lag of `ideal` rotors' Ω.
 /// With lag() = 0 the caller sets the state to the target instead.
-template <class T>
-Vec4<T> actuator_rate(const ActuatorTpl<T>& act, const Vec4<T>& state, const Vec4<T>& set_point) {
+template <class P, class T>
+Vec4<T> actuator_rate(const ActuatorTpl<P>& act, const Vec4<T>& state, const Vec4<T>& set_point) {
   return (lag_target(act, set_point) - state) / act.lag();
 }
 

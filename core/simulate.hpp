@@ -87,7 +87,9 @@ template <class C>
 concept HasReferencePosition = requires(const C& c) { { c.reference_position() } -> std::convertible_to<Vec3<double>>; };
 }  // namespace detail
 
-/// Runs the closed (or open) loop.
+/// Runs the closed (or open) loop. The vehicle's scalar P may be the state's
+/// T or plain double beside a Jet state (synthesis differentiates the gains,
+/// not the vehicle: a double times a Jet is half the work of a Jet times one).
 ///  - controller: `Vec4<T> command(double t, const Vec12<T>& x, const T& omega_bar)`,
 ///    the inputs u = [uz, uφ, uθ, uψ] to hold over the next control period;
 ///  - disturbance: `Vec6<T> operator()(double t, const PlantVec<T>& state)`
@@ -96,8 +98,8 @@ concept HasReferencePosition = requires(const C& c) { { c.reference_position() }
 ///    random draws happen there);
 ///  - observe: called at every control instant t_0 … t_N with a StepView.
 /// The actuators start at the first command (the vehicle starts in trim).
-template <class T, class Controller, class Disturbance, class Observer>
-SimResult simulate(const QuadParamsTpl<T>& p, const SimOptions& opt, const Vec12<T>& x0, Controller& controller,
+template <class P, class T, class Controller, class Disturbance, class Observer>
+SimResult simulate(const QuadParamsTpl<P>& p, const SimOptions& opt, const Vec12<T>& x0, Controller& controller,
                    Disturbance& disturbance, Observer&& observe) {
   SimResult result;
   PlantVec<T> state;

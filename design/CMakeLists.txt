@@ -17,9 +17,10 @@ add_library(qcd_design STATIC
 )
 add_library(qcd::design ALIAS qcd_design)
 target_link_libraries(qcd_design PUBLIC qcd::core Ceres::ceres)
-# The flattened 50-lane design run (design/design_cost.hpp): 1.75× faster
-# synthesis of 50 parameters, 5.5 min more compiling. Off by default.
-option(QCD_FLATTEN_DESIGN_JETS "flatten the Jet<50> design run (faster 50-parameter synthesis, slow to compile)" OFF)
+# The flattened 50-lane synthesis run (design/design_cost.hpp): 1.4-1.5x faster
+# synthesis of 50 parameters for 2 min more compiling of one file. On by
+# default since session 13 (the design loop's inner loop); OFF for quick builds.
+option(QCD_FLATTEN_DESIGN_JETS "flatten the Jet<50> synthesis run (faster 50-parameter synthesis, 2 min more compiling)" ON)
 if(QCD_FLATTEN_DESIGN_JETS)
   target_compile_definitions(qcd_design PUBLIC QCD_FLATTEN_DESIGN_JETS=1)
 endif()

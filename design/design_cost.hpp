@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <ceres/ceres.h>
@@ -52,7 +53,11 @@ struct ScenarioResiduals {
   bool evaluate(const ControllerConfig<T>& cfg, T* r) const {
     using std::sqrt;
     const DesignScenario& sc = *scenario;
-    const QuadParamsTpl<T> plant = sc.plant.cast<T>();
+    // The vehicle's parameters stay doubles: nothing is differentiated with
+    // respect to them here, and a double times a Jet is half the work of a
+    // Jet times a Jet whose derivatives are zero (core/simulate.hpp takes the
+    // parameters' scalar apart from the state's).
+    const QuadParamsTpl<double>& plant = sc.plant;
     DisturbanceModel<T> dist(sc.disturbances, sc.plant);
     const auto reference = [&](double t) { return to_flight_reference<T>(qcd::evaluate(sc.trajectory, t)); };
     const double dt = sim.dt_ctrl, T_run = sim.duration;
@@ -123,7 +128,7 @@ struct FitResiduals {
 
   template <class T>
   bool evaluate(const ControllerConfig<T>& cfg, T* r) const {
-    const QuadParamsTpl<T> p = plant.cast<T>();
+    const QuadParamsTpl<double>& p = plant;  // doubles, as in ScenarioResiduals
     DisturbanceModel<T> dist(disturbances, plant);
     const auto ref = [&](double t) { return to_flight_reference<T>(qcd::evaluate(*reference, t)); };
     const std::size_t n = step.size(), m = states.size();
@@ -157,12 +162,12 @@ struct FitResiduals {
   }
 };
 
-/// Only the widest Jet's run may be flattened, and only in a build configured
-/// with -DQCD_FLATTEN_DESIGN_JETS=ON: flattened, the 50-lane run is 1.75×
-/// faster (default synthesis case: 14 s → 8 s per iteration, same iterates),
-/// but it takes GCC 5.5 min to compile — more than the 20-min budget of a
-/// fresh clone's CI allows beside everything else (session 9: 1309 s with it).
-/// Problems up to 30 parameters are fast enough without it.
+/// Only the widest Jet's synthesis run (ScenarioResiduals) is flattened, in
+/// builds with QCD_FLATTEN_DESIGN_JETS (the default): 1.4–1.5× faster (the
+/// default synthesis case single-threaded, 3 iterations: 22.4 s → 15.3 s, same
+/// iterates). It costs GCC 2 min for that one file (23 s → 144 s); flattening
+/// the 50-parameter fit run too took 287 s, and a fit is not the design loop's
+/// inner loop. Problems up to 30 parameters are fast enough without it.
 #if defined(QCD_FLATTEN_DESIGN_JETS) && QCD_FLATTEN_DESIGN_JETS
 inline constexpr int kFlattenedJetWidth = 50;
 #else
@@ -195,7 +200,7 @@ class ClosedLoopCost final : public ceres::CostFunction {
     const ControllerConfig<J> cfg = param_->config<J>(raw.data());
     std::vector<J> r(static_cast<std::size_t>(m));
     bool ok;
-    if constexpr (N >= kFlattenedJetWidth) {
+    if constexpr (N >= kFlattenedJetWidth && std::is_same_v<Model, ScenarioResiduals>) {
       ok = evaluate_flattened(*model_, cfg, r.data());
     } else {
       ok = model_->evaluate(cfg, r.data());

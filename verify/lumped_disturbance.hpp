@@ -196,7 +196,7 @@ S mismatch_term(const LumpedModel& model, Channel ch, const Coordinates<S>& z) {
   Vec4<D> u;
   for (int i = 0; i < kInputSize; ++i) u(i) = D(z[input_var(i)]);
   const D omega_bar(z[kVarOmegaBar]);
-  const Vec12<D> acc = euler_derivative<D>(p, x, u, omega_bar, Vec6<D>::Zero());
+  const Vec12<D> acc = euler_derivative<D, D>(p, x, u, omega_bar, Vec6<D>::Zero());
   return acc(kChannelState[ch] + 1).d;
 }
 

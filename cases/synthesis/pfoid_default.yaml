@@ -55,7 +55,7 @@ synthesis:
   dt_ctrl: 0.002          # design runs: 2 ms (at 4 ms the seed attitude loop with Phi = 1 sits at the discrete boundary-layer limit and its sensitivities explode); evaluation at 1 ms
   samples: 300            # residual samples per scenario and channel
   fractional_tolerance: 1.0e-4
-  max_iterations: 14      # 56-59 s on 2 cores with the quadratic line search, see bench/RESULTS.md
+  max_iterations: 14      # 38-39 s on 2 cores with the quadratic line search, see bench/RESULTS.md
   threads: 2
   gradient_check: true
   # Ceres' projected line search: quadratic interpolation costs a double run per

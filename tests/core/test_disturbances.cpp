@@ -290,7 +290,7 @@ TEST(Disturbances, WindMomentTiltsTheThrustDownwind) {
     x(kPsi) = psi;
     x(kPhi) = 1e-3 * d(kChPhi);
     x(kTheta) = 1e-3 * d(kChTheta);
-    const Vec12<double> dx = euler_derivative<double>(p, x, hover, 0.0, Vec6<double>::Zero());
+    const Vec12<double> dx = euler_derivative<double, double>(p, x, hover, 0.0, Vec6<double>::Zero());
     EXPECT_GT(dx(kXDot), 0.0) << "psi = " << psi;
     EXPECT_NEAR(dx(kYDot), 0.0, 1e-4 * std::abs(dx(kXDot)));  // O(tilt²) relative << "psi = " << psi;
   }

@@ -6,7 +6,10 @@
 
 #include <random>
 
+#include "core/closed_loop.hpp"
+#include "core/controllers/controller.hpp"
 #include "core/euler_model.hpp"
+#include "core/open_loop.hpp"
 #include "core/plant.hpp"
 #include "core/rigid_body_model.hpp"
 #include "core/simulate.hpp"
@@ -18,15 +21,15 @@ using Jet16 = ceres::Jet<double, 16>;
 using verify::Interval;
 
 // Explicit instantiations: each must compile for each scalar.
-template Vec12<double> euler_derivative<double>(const QuadParamsTpl<double>&, const Vec12<double>&,
+template Vec12<double> euler_derivative<double, double>(const QuadParamsTpl<double>&, const Vec12<double>&,
                                                 const Vec4<double>&, const double&, const Vec6<double>&);
-template Vec12<Jet16> euler_derivative<Jet16>(const QuadParamsTpl<Jet16>&, const Vec12<Jet16>&, const Vec4<Jet16>&,
+template Vec12<Jet16> euler_derivative<Jet16, Jet16>(const QuadParamsTpl<Jet16>&, const Vec12<Jet16>&, const Vec4<Jet16>&,
                                               const Jet16&, const Vec6<Jet16>&);
-template Vec12<Interval> euler_derivative<Interval>(const QuadParamsTpl<Interval>&, const Vec12<Interval>&,
+template Vec12<Interval> euler_derivative<Interval, Interval>(const QuadParamsTpl<Interval>&, const Vec12<Interval>&,
                                                     const Vec4<Interval>&, const Interval&, const Vec6<Interval>&);
-template PlantVec<Jet16> plant_derivative<Jet16>(const QuadParamsTpl<Jet16>&, const PlantVec<Jet16>&,
+template PlantVec<Jet16> plant_derivative<Jet16, Jet16>(const QuadParamsTpl<Jet16>&, const PlantVec<Jet16>&,
                                                  const ActuatorHold<Jet16>&, const Vec6<Jet16>&);
-template PlantVec<Interval> plant_derivative<Interval>(const QuadParamsTpl<Interval>&, const PlantVec<Interval>&,
+template PlantVec<Interval> plant_derivative<Interval, Interval>(const QuadParamsTpl<Interval>&, const PlantVec<Interval>&,
                                                        const ActuatorHold<Interval>&, const Vec6<Interval>&);
 template RigidVec<Jet16> rigid_body_derivative<Jet16>(const QuadParamsTpl<Jet16>&, const RigidVec<Jet16>&,
                                                       const RotorOutput<Jet16>&, const Vec3<Jet16>&,
@@ -34,8 +37,13 @@ template RigidVec<Jet16> rigid_body_derivative<Jet16>(const QuadParamsTpl<Jet16>
 template RigidVec<Interval> rigid_body_derivative<Interval>(const QuadParamsTpl<Interval>&, const RigidVec<Interval>&,
                                                             const RotorOutput<Interval>&, const Vec3<Interval>&,
                                                             const Vec3<Interval>&);
-template ActuatorCommand<Jet16> actuator_command<Jet16>(const RotorLayoutTpl<Jet16>&, const ActuatorTpl<Jet16>&,
+template ActuatorCommand<Jet16> actuator_command<Jet16, Jet16>(const RotorLayoutTpl<Jet16>&, const ActuatorTpl<Jet16>&,
                                                         const Vec4<Jet16>&);
+// Double parameters with a Jet state (synthesis: only the gains are differentiated).
+template PlantVec<Jet16> plant_derivative<double, Jet16>(const QuadParamsTpl<double>&, const PlantVec<Jet16>&,
+                                                         const ActuatorHold<Jet16>&, const Vec6<Jet16>&);
+template ActuatorCommand<Jet16> actuator_command<double, Jet16>(const RotorLayoutTpl<double>&,
+                                                                const ActuatorTpl<double>&, const Vec4<Jet16>&);
 
 namespace {
 
@@ -50,7 +58,7 @@ Vec12<T> evaluate(const Eigen::Matrix<T, kFree, 1>& v, const Vec4<double>& u, do
   p.Jr = v(14);
   p.l = v(15);
   const Vec12<T> x = v.template head<12>();
-  return euler_derivative<T>(p, x, u.cast<T>(), T(omega_bar), Vec6<T>::Zero());
+  return euler_derivative<T, T>(p, x, u.cast<T>(), T(omega_bar), Vec6<T>::Zero());
 }
 
 Eigen::Matrix<double, kFree, 1> base_point() {
@@ -109,6 +117,64 @@ TEST(ScalarTypes, IntervalEnclosesSampledDynamics) {
     }
   }
   EXPECT_EQ(samples, 10000);
+}
+
+// Parameters held as doubles beside a Jet state (what synthesis runs) against
+// the same parameters as Jets with zero derivatives (what it ran before): the
+// same closed loop to rounding, values and derivatives, over the first 0.1 s
+// (50 periods) of the seed's PFOID-SMC-BS with a 20 ms motor lag, the gains of
+// three channels free. The two differ only where a quotient of parameters is
+// rounded once (double) or as a product with a reciprocal (Jet): measured
+// 4e-16 after one period, 2e-14 after 50; the closed loop then amplifies that
+// rounding (1e-10 after 200 periods, 3e-7 at worst over 2 s), so the test
+// stops where the difference is still the rounding's.
+TEST(ScalarTypes, DoubleParametersBesideJetStateMatchJetParameters) {
+  QuadParams plant = paper_params();
+  plant.actuator.motor_lag = 0.02;
+  ControllerConfig<double> seed = seed_controller_config(ControllerType::pfoid_smc_bs);
+  seed.switching = Switching::tanh;  // as synthesis runs it: no relay to amplify a rounding difference
+  seed.boundary_layer = 1.0;
+  ControllerConfig<Jet16> cfg = seed.cast<Jet16>();
+  // kp, kd, lambda, k of z, x and phi: 12 derivative lanes.
+  const int channels[] = {kChZ, kChX, kChPhi};
+  int lane = 0;
+  for (const int c : channels) {
+    cfg.gains[c].kp.v[lane++] = 1.0;
+    cfg.gains[c].kd.v[lane++] = 1.0;
+    cfg.gains[c].lambda.v[lane++] = 1.0;
+    cfg.gains[c].k.v[lane++] = 1.0;
+  }
+  SimOptions opt;
+  opt.duration = 0.1;
+  opt.dt_ctrl = 2e-3;
+  opt.substeps = 2;
+  FlightReference<Jet16> target;
+  target.pos << Jet16(0.5), Jet16(-0.3), Jet16(1.0);
+  const auto reference = [&](double) { return target; };
+  const auto run = [&](const auto& params) {
+    NoDisturbance<Jet16> none;
+    std::vector<PlantVec<Jet16>> states;
+    const SimResult r = run_closed_loop(params, cfg, reference, none, opt, Vec12<Jet16>::Zero().eval(),
+                                        [&](const ClosedLoopView<Jet16>& v) { states.push_back(v.step.state); });
+    EXPECT_EQ(r.status, SimStatus::ok);
+    return states;
+  };
+  const std::vector<PlantVec<Jet16>> mixed = run(plant), uniform = run(plant.cast<Jet16>());
+  ASSERT_EQ(mixed.size(), uniform.size());
+  ASSERT_EQ(mixed.size(), std::size_t(51));
+  double worst = 0.0, largest_derivative = 0.0;
+  for (std::size_t k = 0; k < mixed.size(); ++k)
+    for (int i = 0; i < 16; ++i) {
+      const Jet16& a = mixed[k](i);
+      const Jet16& b = uniform[k](i);
+      worst = std::max(worst, std::abs(a.a - b.a) / std::max(1.0, std::abs(b.a)));
+      for (int j = 0; j < 16; ++j) {
+        worst = std::max(worst, std::abs(a.v[j] - b.v[j]) / std::max(1.0, std::abs(b.v[j])));
+        largest_derivative = std::max(largest_derivative, std::abs(b.v[j]));
+      }
+    }
+  EXPECT_LT(worst, 1e-13);
+  EXPECT_GT(largest_derivative, 1e-3);  // the gains do move the trajectory
 }
 
 }  // namespace

@@ -156,7 +156,7 @@ TEST(Deviation, EulerModelMismatchEqualsThePlainDifference) {
     for (int i = 0; i < 12; ++i) xd(i) = D(x(i));
     Vec4<D> ud;
     for (int i = 0; i < 4; ++i) ud(i) = D(in(i));
-    const Vec12<D> dev = euler_derivative<D>(p, xd, ud, D(ob), Vec6<D>::Zero());
+    const Vec12<D> dev = euler_derivative<D, D>(p, xd, ud, D(ob), Vec6<D>::Zero());
     for (int i = 0; i < 12; ++i) {
       const double scale = std::abs(euler_derivative(plant, x, in, ob, zero)(i)) + 1.0;
       ASSERT_NEAR(dev(i).d, plain(i), 1e-12 * scale) << "row " << i;
