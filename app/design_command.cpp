@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
-#include <tuple>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -156,6 +156,49 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                                                                  : "no certified gains, none written)")
                            : "";
   rep.paragraph(verdict + ".");
+
+  // Before and after: the starting gains and the loop's, on the nominal
+  // vehicle, on trajectory 1 (the case's) and the helix (SPEC §4, 50 s). Run
+  // here so that the report says under its verdict how the designed gains fly
+  // against the starting ones (certified gains may track worse).
+  const bool flown = sum.final_round > 0 && !sum.partial();
+  Case before = dc.certify.simulation, after = dc.certify.simulation;
+  before.closed_loop->controller = sum.initial;
+  after.closed_loop->controller = sum.final;
+  const auto helix = [](Case c) {
+    c.closed_loop->trajectory = HelixTrajectory(1.0, 0.5, 0.1, 0.0);
+    c.sim.duration = 50.0;
+    return c;
+  };
+  struct Flight {
+    std::string name, prefix;
+    ClosedLoopOutcome starting, designed;
+  };
+  std::vector<Flight> flights;
+  if (flown) {
+    flights.push_back({"trajectory 1", "t1", run_closed_loop_case(before), run_closed_loop_case(after)});
+    flights.push_back({"helix", "helix", run_closed_loop_case(helix(before)), run_closed_loop_case(helix(after))});
+  }
+  const auto summed_rmse = [](const ClosedLoopOutcome& o) -> std::optional<double> {
+    if (o.result.status != SimStatus::ok) return std::nullopt;
+    double s = 0.0;
+    for (const auto& m : o.metrics) s += m.rmse.value_or(0.0);
+    return s;
+  };
+  if (flown) {
+    std::string s = "In flight on the nominal vehicle (summed RMSE over the six channels, designed against "
+                    "starting gains):";
+    for (std::size_t i = 0; i < flights.size(); ++i) {
+      const auto b = summed_rmse(flights[i].starting), a = summed_rmse(flights[i].designed);
+      s += std::string(i == 0 ? " " : "; ") + flights[i].name + " ";
+      if (!a) s += "diverged with the designed gains";
+      else if (!b) s += g(*a) + " (the starting gains diverged)";
+      else
+        s += g(*a) + " vs " + g(*b) + " (" + (*a <= *b ? "better by " : "worse by ") +
+             g(100.0 * std::abs(*a - *b) / *b) + " %)";
+    }
+    rep.paragraph(s + ".");
+  }
   rep.paragraph("Each round: d⁺ over P × X × U by interval branch-and-bound; synthesis with k ≥ (1 + margin)·d⁺/min β "
                 "over P (" + std::string(o.form == loop::LoopForm::energy ? "energy form" : "seed form, with λ") +
                 ") and, for x and y, k ≤ a_max; certification and falsification over P; a run that leaves X × U "
@@ -206,36 +249,21 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                                 "hold on the leaf)");
     for (const auto& n : notes) rep.paragraph("Plot not drawn: " + n);
   }
-  if (sum.final_round > 0 && !sum.partial()) {
-    // Before and after: the starting gains and the loop's, on the nominal
-    // vehicle, on trajectory 1 (the case's) and the helix (SPEC §4, 50 s).
-    Case before = dc.certify.simulation, after = dc.certify.simulation;
-    before.closed_loop->controller = sum.initial;
-    after.closed_loop->controller = sum.final;
-    const auto helix = [](Case c) {
-      c.closed_loop->trajectory = HelixTrajectory(1.0, 0.5, 0.1, 0.0);
-      c.sim.duration = 50.0;
-      return c;
-    };
+  if (flown) {
     rep.heading(1, "Starting and designed gains in flight (nominal vehicle)");
     std::vector<std::string> notes;
     std::vector<std::vector<std::string>> rmse_rows;
-    for (const auto& [name, b, a] : {std::tuple<std::string, Case, Case>{"trajectory 1", before, after},
-                                     std::tuple<std::string, Case, Case>{"helix", helix(before), helix(after)}}) {
-      const ClosedLoopOutcome rb = run_closed_loop_case(b), ra = run_closed_loop_case(a);
-      const auto summed = [](const ClosedLoopOutcome& o) {
-        if (o.result.status != SimStatus::ok) return std::string("diverged");
-        double s = 0.0;
-        for (const auto& m : o.metrics) s += m.rmse.value_or(0.0);
-        return g(s);
-      };
-      rmse_rows.push_back({name, summed(rb), summed(ra)});
-      const std::string prefix = name == "helix" ? "helix" : "t1";
-      const auto files = reports::plot_comparison({run_signals(rb.record, "starting gains"),
-                                                   run_signals(ra.record, "designed gains")},
-                                                  out_dir + "/figures", prefix, name, &notes);
-      for (const auto& f : files)
-        rep.image("figures/" + f, name + ", starting and designed gains. " + reports::figure_caption(f) + ".");
+    const auto summed = [&](const ClosedLoopOutcome& o) {
+      const auto s = summed_rmse(o);
+      return s ? g(*s) : std::string("diverged");
+    };
+    for (const Flight& f : flights) {
+      rmse_rows.push_back({f.name, summed(f.starting), summed(f.designed)});
+      const auto files = reports::plot_comparison({run_signals(f.starting.record, "starting gains"),
+                                                   run_signals(f.designed.record, "designed gains")},
+                                                  out_dir + "/figures", f.prefix, f.name, &notes);
+      for (const auto& file : files)
+        rep.image("figures/" + file, f.name + ", starting and designed gains. " + reports::figure_caption(file) + ".");
     }
     rep.table({"run", "summed RMSE, starting gains (m + rad)", "designed gains"}, rmse_rows);
     for (const auto& n : notes) rep.paragraph("Plots: " + n + ".");

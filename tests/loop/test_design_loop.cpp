@@ -189,6 +189,29 @@ TEST(DesignLoop, SameCaseTwiceGivesTheSameFiles) {
   EXPECT_NE(md.find("| starting | 20 ms |"), std::string::npos);
   EXPECT_NE(md.find("| designed | 20 ms |"), std::string::npos);
   EXPECT_EQ(md.find("Verdict: achieved"), md.find("Verdict"));  // the verdict comes first
+  // Under it, how the designed gains fly against the starting ones: the same
+  // numbers as the table further down, and the percentage computed from them.
+  const std::size_t flight = md.find("In flight on the nominal vehicle");
+  ASSERT_NE(flight, std::string::npos);
+  EXPECT_LT(flight, md.find("## Rounds"));
+  for (const std::string run : {"trajectory 1", "helix"}) {
+    const std::regex said(run + R"re( ([0-9.e+-]+) vs ([0-9.e+-]+) \((better|worse) by ([0-9.e+-]+) %\))re");
+    const std::regex row("\\| " + run + R"re( \| ([0-9.e+-]+) \| ([0-9.e+-]+) \|)re");
+    std::smatch s, t;
+    const std::string from_flight = md.substr(flight, md.find('\n', flight) - flight);
+    ASSERT_TRUE(std::regex_search(from_flight, s, said)) << run << ": " << from_flight;
+    ASSERT_TRUE(std::regex_search(md, t, row)) << run;
+    EXPECT_EQ(s[1].str(), t[2].str()) << run << ": designed";
+    EXPECT_EQ(s[2].str(), t[1].str()) << run << ": starting";
+    const double a = std::stod(s[1].str()), b = std::stod(s[2].str());
+    EXPECT_EQ(s[3].str(), a <= b ? "better" : "worse") << run;
+    // The report prints 4 significant digits and computes the percentage from
+    // the unrounded sums: allow the rounding of a, b (5e-4 each, relative)
+    // carried through 100·|a − b|/b, and that of the percentage itself.
+    const double p = 100.0 * std::abs(a - b) / b;
+    const double carried = 100.0 * (5e-4 * a + 5e-4 * b * a / b) / b;
+    EXPECT_NEAR(std::stod(s[4].str()), p, carried + 5e-4 * p) << run;
+  }
   EXPECT_NE(md.find("## Final paving"), std::string::npos);
   if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
     const std::regex img(R"re(\]\((figures/paving_final_[^)]+\.svg)\))re");
