@@ -13,7 +13,12 @@
 #    switching gains chatter into a limit cycle under a 20 ms lag whose
 #    gradients reach 1e33 (no usable synthesis step);
 #  - kp, ki of z, x, y are free besides k, λ of every channel, so the
-#    synthesis can remove the integral tail the settle penalties see.
+#    synthesis can remove the integral tail the settle penalties see;
+#  - the first 15 s of the helix is a synthesis scenario and the synthesis
+#    runs 16 iterations: with trajectory 1 alone (8 or 16 iterations) the
+#    designed gains flew the 50 s helix 6.6-8.2 % worse than the seed's (their
+#    k_x, k_y are capped at a_max = 3.36 where the seed's are 20, SPEC §8's
+#    tilt feasibility); with it, not worse (bench/RESULTS.md, session 13).
 #   qcd design cases/design/paper_robust_short.yaml --out out/design_short
 name: paper_robust_short
 description: PFOID-SMC-BS (first-order reaching, tanh Φ = 1) designed over mass ±10 %, s_en in [0, 0.02], A_sn in [0, 0.25], T_m 0-20 ms falsified
@@ -80,9 +85,12 @@ scenarios:
   - name: t1_nominal
   - name: t1_lag20
     motor_lag: 0.02
+  - name: helix_15s
+    duration: 15.0
+    trajectory: {type: helix, radius: 1.0, omega: 0.5, climb_rate: 0.1, psi: 0}
 synthesis:
   free: {all: [k, lambda], z: [k, lambda, kp, ki], x: [k, lambda, kp, ki], y: [k, lambda, kp, ki]}
-  max_iterations: 8
+  max_iterations: 16
   gradient_check: false
   threads: 2
   dt_ctrl: 0.002

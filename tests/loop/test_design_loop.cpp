@@ -244,7 +244,10 @@ bool settles_by_8s(const qcd::SimResult& result, const qcd::ClosedLoopRecord& r,
 // it ends `achieved`, and its gains settle trajectory 1 in x, y and z on the
 // nominal vehicle with a 20 ms motor lag — checked here on the record of a
 // run, not by the loop's falsification — while the seed's Table 2 gains in
-// the seed's own form (sign switching, second-order reaching) do not.
+// the seed's own form (sign switching, second-order reaching) do not. On the
+// 50 s helix (SPEC §4) with the case's disturbances on the nominal vehicle,
+// the designed gains' summed RMSE is not above the starting (seed's Table 2)
+// gains', computed here from the record's true states and references.
 TEST(DesignLoop, DemoIsAchievedAndItsGainsSettleTrajectory1WithA20msMotorLag) {
   const std::string demo = std::string(QCD_SOURCE_DIR) + "/cases/design/paper_robust_short.yaml";
   qcd::app::DesignCase dc = qcd::app::load_design_case(demo);
@@ -273,6 +276,30 @@ TEST(DesignLoop, DemoIsAchievedAndItsGainsSettleTrajectory1WithA20msMotorLag) {
   const qcd::SimResult rs = qcd::verify::record_at(fo, {}, &seed);
   EXPECT_FALSE(settles_by_8s(rs, seed, &why)) << "the seed's gains settle";
   std::printf("seed's gains with T_m = 20 ms: %s\n", why.c_str());
+
+  const auto helix_summed_rmse = [&](const qcd::ControllerConfig<double>& gains) {
+    qcd::verify::FalsifyOptions h;
+    h.scenario = *dc.options.certification.scenario;
+    h.scenario.trajectory = qcd::HelixTrajectory(1.0, 0.5, 0.1, 0.0);
+    h.scenario.sim.duration = 50.0;
+    h.scenario.controller = gains;
+    qcd::ClosedLoopRecord r;
+    const qcd::SimResult res = qcd::verify::record_at(h, {}, &r);
+    EXPECT_EQ(res.status, qcd::SimStatus::ok);
+    double sum = 0.0;
+    for (int c = 0; c < qcd::kChannelCount; ++c) {
+      double sq = 0.0;
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        const double e = r.ref[std::size_t(c)][k] - r.state[k](qcd::kChannelState[std::size_t(c)]);
+        sq += e * e;
+      }
+      sum += std::sqrt(sq / double(r.size()));
+    }
+    return sum;
+  };
+  const double helix_start = helix_summed_rmse(s.initial), helix_designed = helix_summed_rmse(s.final);
+  std::printf("helix summed RMSE: starting gains %.5f, designed %.5f\n", helix_start, helix_designed);
+  EXPECT_LE(helix_designed, helix_start);
 }
 
 TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
