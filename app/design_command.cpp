@@ -175,10 +175,6 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     ClosedLoopOutcome starting, designed;
   };
   std::vector<Flight> flights;
-  if (flown) {
-    flights.push_back({"trajectory 1", "t1", run_closed_loop_case(before), run_closed_loop_case(after)});
-    flights.push_back({"helix", "helix", run_closed_loop_case(helix(before)), run_closed_loop_case(helix(after))});
-  }
   const auto summed_rmse = [](const ClosedLoopOutcome& o) -> std::optional<double> {
     if (o.result.status != SimStatus::ok) return std::nullopt;
     double s = 0.0;
@@ -186,6 +182,8 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     return s;
   };
   if (flown) {
+    flights.push_back({"trajectory 1", "t1", run_closed_loop_case(before), run_closed_loop_case(after)});
+    flights.push_back({"helix", "helix", run_closed_loop_case(helix(before)), run_closed_loop_case(helix(after))});
     std::string s = "In flight on the nominal vehicle (summed RMSE over the six channels, designed against "
                     "starting gains):";
     for (std::size_t i = 0; i < flights.size(); ++i) {

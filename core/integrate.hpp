@@ -1,5 +1,6 @@
 #pragma once
 /// Fixed-step classical Runge–Kutta (SPEC §2 "Integration").
+#include "core/scalar.hpp"
 
 namespace qcd {
 
@@ -11,10 +12,7 @@ namespace qcd {
 /// are zero (the same values, without half the arithmetic).
 template <class S>
 auto rk4_constant(double c) {
-  if constexpr (requires(const S& s) {
-                  s.a;
-                  s.v;
-                })
+  if constexpr (JetLike<S>)
     return c;
   else
     return S(c);

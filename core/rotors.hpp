@@ -187,10 +187,10 @@ struct ActuatorCommand {
 template <class P, class T>
 ActuatorCommand<T> actuator_command(const RotorLayoutTpl<P>& layout, const ActuatorTpl<P>& act,
                                     const Vec4<T>& wrench) {
-  const Mat4<P> a = wrench_matrix(layout);
   // 4×4: closed-form cofactor inverse in Eigen, in the parameters' scalar
   // (for a Jet state with double parameters, not in Jet arithmetic).
-  const Vec4<T> f = Mat4<T>(Mat4<P>(a.inverse()).template cast<T>()) * wrench;
+  const Mat4<P> inverse = wrench_matrix(layout).inverse();
+  const Vec4<T> f = inverse.template cast<T>() * wrench;
   ActuatorCommand<T> out;
   for (int i = 0; i < 4; ++i) {
     switch (act.kind) {

@@ -29,6 +29,15 @@ struct ScalarOps {
   }
 };
 
+/// A scalar that carries a value and derivative lanes (ceres::Jet: members a
+/// and v): code that scales or accumulates one can work lane by lane instead
+/// of through Jet × Jet products with constants.
+template <class T>
+concept JetLike = requires(const T& s) {
+  s.a;
+  s.v;
+};
+
 template <class T>
 double value_of(const T& x) { return ScalarOps<T>::value(x); }
 template <class T>

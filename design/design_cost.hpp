@@ -53,11 +53,6 @@ struct ScenarioResiduals {
   bool evaluate(const ControllerConfig<T>& cfg, T* r) const {
     using std::sqrt;
     const DesignScenario& sc = *scenario;
-    // The vehicle's parameters stay doubles: nothing is differentiated with
-    // respect to them here, and a double times a Jet is half the work of a
-    // Jet times a Jet whose derivatives are zero (core/simulate.hpp takes the
-    // parameters' scalar apart from the state's).
-    const QuadParamsTpl<double>& plant = sc.plant;
     DisturbanceModel<T> dist(sc.disturbances, sc.plant);
     const auto reference = [&](double t) { return to_flight_reference<T>(qcd::evaluate(sc.trajectory, t)); };
     const double dt = sim.dt_ctrl, T_run = sim.duration;
@@ -71,7 +66,11 @@ struct ScenarioResiduals {
     long k = -1;
     int filled = 0;
     const int per = per_sample();
-    const SimResult res = run_closed_loop(plant, cfg, reference, dist, sim, Vec12<T>(sc.x0.cast<T>()),
+    // The vehicle's parameters stay doubles (sc.plant): nothing is
+    // differentiated with respect to them here, and a double times a Jet is
+    // half the work of a Jet times a Jet whose derivatives are zero
+    // (core/simulate.hpp takes the parameters' scalar apart from the state's).
+    const SimResult res = run_closed_loop(sc.plant, cfg, reference, dist, sim, Vec12<T>(sc.x0.cast<T>()),
                                           [&](const ClosedLoopView<T>& v) {
       ++k;
       for (int c = 0; c < kChannelCount; ++c) {
@@ -128,14 +127,13 @@ struct FitResiduals {
 
   template <class T>
   bool evaluate(const ControllerConfig<T>& cfg, T* r) const {
-    const QuadParamsTpl<double>& p = plant;  // doubles, as in ScenarioResiduals
     DisturbanceModel<T> dist(disturbances, plant);
     const auto ref = [&](double t) { return to_flight_reference<T>(qcd::evaluate(*reference, t)); };
     const std::size_t n = step.size(), m = states.size();
     std::size_t next = 0;  // first sample not yet completed
     Vec12<T> previous = Vec12<T>::Zero();
     long k = -1;
-    const SimResult res = run_closed_loop(p, cfg, ref, dist, sim, Vec12<T>(x0.cast<T>()), [&](const ClosedLoopView<T>& v) {
+    const SimResult res = run_closed_loop(plant, cfg, ref, dist, sim, Vec12<T>(x0.cast<T>()), [&](const ClosedLoopView<T>& v) {
       ++k;
       const Vec12<T> x = v.step.state.template head<12>();
       // Samples in [t_{k−1}, t_k] interpolate between previous and x.

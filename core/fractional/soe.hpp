@@ -144,8 +144,6 @@ inline SoeDesign soe_design(double order, double tol, long horizon, int local = 
   return d;
 }
 
-/// The SOE operator of order −1 < α < 2 (value of α fixes the class; α
-/// itself may be a Jet). O(#exponentials + n0) per step, no allocation per step.
 namespace detail {
 // The SOE recursion's two updates. For a Jet (members a and v) each is one
 // pass over the value and the derivative lanes, in place: the arithmetic of
@@ -153,10 +151,7 @@ namespace detail {
 // the same order (so the same bits), without their Jet temporaries.
 template <class T>
 void decay_add(T* x, double d, const T& e) {
-  if constexpr (requires(T& j) {
-                  j.a;
-                  j.v;
-                }) {
+  if constexpr (JetLike<T>) {
     x->a = x->a * d + e.a;
     x->v = x->v * d + e.v;
   } else {
@@ -165,10 +160,7 @@ void decay_add(T* x, double d, const T& e) {
 }
 template <class T>
 void add_product(T* acc, const T& w, const T& s) {
-  if constexpr (requires(T& j) {
-                  j.a;
-                  j.v;
-                }) {
+  if constexpr (JetLike<T>) {
     acc->v += w.a * s.v + w.v * s.a;
     acc->a += w.a * s.a;
   } else {
@@ -177,6 +169,8 @@ void add_product(T* acc, const T& w, const T& s) {
 }
 }  // namespace detail
 
+/// The SOE operator of order −1 < α < 2 (value of α fixes the class; α
+/// itself may be a Jet). O(#exponentials + n0) per step, no allocation per step.
 template <class T>
 class SoeOperator {
  public:
