@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/distributed.hpp"
 #include "core/timing.hpp"
 #include "verify/bound.hpp"
 
@@ -270,7 +271,8 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     r.cost_after = ss.final_cost;
     if (ss.usable) gains = ss.final;
     r.gains = gains;
-    if (stop()) {
+    // Agreed between MPI ranks: the certification that follows is shared out.
+    if (distributed_agree_stop(o.interrupt)) {
       end_round();
       break;
     }

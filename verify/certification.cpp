@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/distributed.hpp"
 #include "verify/interval.hpp"
 
 namespace qcd::verify {
@@ -173,6 +174,9 @@ CertificationSummary run_certification(const CertificationOptions& co) {
     if (co.log) co.log(line);
   };
   auto stop = [&] { return co.interrupt && co.interrupt->load(); };
+  // Before a stage whose work is shared between MPI ranks (the paving's box
+  // checks, falsification's runs), the ranks agree on whether to go on.
+  auto agreed_stop = [&] { return distributed_agree_stop(co.interrupt); };
   const CertifyOptions& o = co.paving;
   sum.box = o.box;
   log("certify: paving " + box_range_text(o.box, o.box));
@@ -219,14 +223,14 @@ CertificationSummary run_certification(const CertificationOptions& co) {
       sets.push_back({"energy", e});
     }
     for (auto& [name, opt] : sets) {
-      if (stop()) break;
+      if (agreed_stop()) break;
       opt.progress = nullptr;
       MarginSet m;
       log("certify: margin (" + name + " inequalities), all parameters together");
       m.all = certify_margin(opt, co.margin.parameters, co.margin.max, co.margin.tolerance, &cache);
       if (co.margin.parameters.size() > 1)
         for (int j : co.margin.parameters) {
-          if (stop()) break;
+          if (agreed_stop()) break;
           log("certify: margin (" + name + " inequalities), " + std::string(kParamNames[j]) + " alone");
           m.per_parameter.push_back({j, certify_margin(opt, {j}, co.margin.max, co.margin.tolerance, &cache)});
         }
@@ -252,7 +256,7 @@ CertificationSummary run_certification(const CertificationOptions& co) {
   }
 
   // Falsification over P: the case's requirements and the envelope X.
-  if (co.scenario && !stop()) {
+  if (co.scenario && !agreed_stop()) {
     sum.falsification_options = falsification_over_box(co, cert, &sum.envelope_requirement);
     sum.falsification = falsify(sum.falsification_options);
     const std::size_t env = sum.envelope_requirement;

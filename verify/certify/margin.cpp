@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "core/distributed.hpp"
 #include "verify/falsify.hpp"
 
 namespace qcd::verify {
@@ -57,7 +58,8 @@ MarginResult certify_margin(const CertifyOptions& options, const std::vector<int
     return r;
   }
   double lo = 0.0, hi = delta_max;
-  while (hi - lo > tolerance && !(options.interrupt && options.interrupt->load())) {
+  // Agreed between MPI ranks: each step is a collective paving.
+  while (hi - lo > tolerance && !distributed_agree_stop(options.interrupt)) {
     const double mid = 0.5 * (lo + hi);
     if (certified(mid, &box)) {
       lo = mid;
