@@ -77,6 +77,7 @@ CertifyCase load_certify_case(const std::string& path) {
   if (o.width_limit > 1.0) s.fail("width_limit", "a relative width in (0, 1]", exact_text(o.width_limit));
   o.max_boxes = s.integer("max_boxes", o.max_boxes, 1, 100'000'000L);
   o.time_limit = s.positive_number("time_limit", o.time_limit);
+  o.threads = int(s.integer("threads", 2, 1, 64));
   std::vector<int> uncertain;
   for (int j = 0; j < kParamCount; ++j)
     if (o.box.upper[j] > o.box.lower[j]) uncertain.push_back(j);
@@ -132,7 +133,8 @@ verify::CertificationOptions certification_options(const CertifyCase& cc) {
   co.paving = cc.options;
   co.margin = cc.margin;
   co.falsification = cc.falsification;
-  if (cc.falsification.points > 0 || !cc.margin.parameters.empty()) co.scenario = falsify_scenario(cc.simulation);
+  if (cc.falsification.points > 0 || (cc.margin.enabled && !cc.margin.parameters.empty()))
+    co.scenario = falsify_scenario(cc.simulation);
   for (const auto& q : read_requirements(cc.simulation).list) co.requirements.push_back({q.name, q.formula});
   if (cc.simulation.closed_loop) co.max_tilt = cc.simulation.closed_loop->controller.max_tilt;
   return co;

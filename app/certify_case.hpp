@@ -12,11 +12,12 @@
 ///     width_limit: 0.0625         # relative to P's width, per dimension
 ///     max_boxes: 500              # boxes examined: the deterministic budget
 ///     time_limit: 300             # s: a safety net only (marks the result partial)
+///     threads: 2                  # the paving's: a box's channels side by side (same bits for any count)
 ///     margin: {tolerance: 0.005, max: 0.5, parameters: [m]}   # default: P's uncertain ones
 ///     falsification: {points: 8, seed: 1, threads: 2, starts: 1, iterations: 5, simulations: 200}
 ///                                 # qcd falsify's search over P (points: Sobol points besides the
 ///                                 # centre, the corners and the witnesses; points: 0 and no margin
-///                                 # parameters turn it off); the case's `requirements` and the
+///                                 # parameters (or margin: {enabled: false}) turn it off); the case's `requirements` and the
 ///                                 # envelope X (always) are falsified; `space:` (qcd falsify's keys,
 ///                                 # e.g. {T_m: [0, 0.03]}) adds dimensions beyond P: searched, not certified
 ///

@@ -432,7 +432,7 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
                 "left X, and the certificate, holds or violated, says nothing about a trajectory once it has left X.");
   if (fs_sum.points.empty()) {
     rep.paragraph(fs_sum.message.empty()
-                      ? "No falsification ran (certify.falsification.points: 0 and no margin parameters)."
+                      ? "No falsification ran (certify.falsification.points: 0 and no margins)."
                       : "No falsification ran: " + fs_sum.message + ".");
   } else {
     std::vector<std::vector<std::string>> rows;

@@ -29,7 +29,12 @@
 /// parameters); a vertex is shared by the neighbouring boxes of a paving and
 /// its search resumes where it stopped, so no sub-result is computed twice.
 /// Ipopt is not used: the branch-and-bound's box centres are the witnesses,
-/// which keeps the paving deterministic and single-threaded. An inequality
+/// which keeps the paving deterministic. The paving goes breadth first and
+/// checks a level's boxes ahead of their turn side by side (`threads`, and
+/// the MPI ranks), then keeps, in order, each check whose sub-searches have
+/// not been refined since (most: a level refines few of them) and makes the
+/// others again: the result has the same bits as checking box after box,
+/// for any number of threads and ranks. An inequality
 /// proved on a box holds on its children (β_i's minimum and d⁺_i are
 /// monotone in the box), so children skip it.
 ///
@@ -210,6 +215,9 @@ struct CertifyOptions {
   /// not used by the certifier.
   BoundOptions bound;
   double time_limit = 600.0; ///< seconds: a safety net only (the result is then partial)
+  /// Threads of the paving: a box's channels are checked side by side (the
+  /// result has the same bits for any count).
+  int threads = 1;
   const std::atomic<bool>* interrupt = nullptr;
   std::function<void(const CertifyProgress&)> progress;
 

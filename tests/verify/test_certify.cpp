@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <deque>
 #include <random>
 
 #include "verify/certify.hpp"
@@ -371,6 +373,104 @@ TEST(Certify, BoxBudgetIsDeterministicAndTheTimeLimitOnlyMarksPartial) {
   EXPECT_TRUE(t.timed_out);
   EXPECT_EQ(t.verdict, Label::undecided);
   EXPECT_NE(t.message.find("time_limit"), std::string::npos) << t.message;
+}
+
+// The paving checks a level of boxes at a time, each channel's boxes on its
+// own thread (and MPI rank), in breadth-first order. Against the paving as a
+// queue of single boxes (check_box one box after the other, children at the
+// back, one cache), written out here: the same leaves in the same order with
+// the same brackets, bit for bit, and the same counters, for 1 and 3 threads
+// — with six channels, a box budget that ends inside a level, and a box with
+// no inertia range (every leaf physical, so the reference needs no
+// feasibility rule).
+TEST(Certify, ChannelsSideBySideGiveTheOneBoxAtATimePaving) {
+  CertifyOptions o = paper_box_options();
+  const ParamPoint nom = o.nominal();
+  for (int j : {kPJxx, kPJyy, kPJzz}) o.box.lower[j] = o.box.upper[j] = nom[j];
+  o.channels = {kChPhi, kChTheta, kChPsi, kChZ, kChX, kChY};
+  o.gains[kChPhi] = {1.0, 19.0, 0.33};
+  o.gains[kChTheta] = {1.0, 19.0, 0.33};
+  o.gains[kChPsi] = {3.0, 20.0, 0.13};
+  o.gains[kChZ] = {2.0, 20.0, 0.11};
+  o.gains[kChX] = {2.0, 5.0, 0.66};
+  o.gains[kChY] = {2.0, 5.0, 0.66};
+  o.width_limit = 1.0 / 8;
+  o.max_boxes = 150;
+
+  // The reference: one queue, one box at a time.
+  struct Item {
+    ParamBox box;
+    std::vector<std::array<bool, 2>> proved;
+  };
+  DplusCache cache;
+  std::deque<Item> queue{{o.box, std::vector<std::array<bool, 2>>(o.channels.size(), {false, false})}};
+  std::vector<CertBox> leaves;
+  long examined = 0;
+  while (!queue.empty() && examined < o.max_boxes) {
+    Item item = queue.front();
+    queue.pop_front();
+    ASSERT_EQ(inertia_feasibility(item.box), Feasibility::whole);
+    CertBox b = check_box(o, item.box, item.proved, cache);
+    ++examined;
+    int split = -1;
+    double widest = 0.0;
+    for (int j = 0; j < kParamCount; ++j) {
+      if (j == kPKf || !(o.box.upper[j] > o.box.lower[j])) continue;
+      const double w = (item.box.upper[j] - item.box.lower[j]) / (o.box.upper[j] - o.box.lower[j]);
+      if (w > widest) {
+        widest = w;
+        split = j;
+      }
+    }
+    if (b.unresolved(o.seed_form, o.energy_form) && split >= 0 && widest > o.width_limit * (1.0 + 1e-9)) {
+      Item lo = item, hi = item;
+      for (std::size_t j = 0; j < b.channels.size(); ++j)
+        lo.proved[j] = hi.proved[j] = {b.channels[j].lambda.label == Label::holds, b.channels[j].k.label == Label::holds};
+      const double mid = 0.5 * (item.box.lower[split] + item.box.upper[split]);
+      lo.box.upper[split] = mid;
+      hi.box.lower[split] = mid;
+      queue.push_back(lo);
+      queue.push_back(hi);
+    } else {
+      leaves.push_back(b);
+    }
+  }
+  ASSERT_FALSE(queue.empty());  // the budget ends the paving with boxes waiting
+  for (const Item& item : queue) {
+    CertBox b;
+    b.box = item.box;
+    leaves.push_back(b);
+  }
+  for (int threads : {1, 3}) {
+    o.threads = threads;
+    const Certificate c = certify(o);
+    EXPECT_EQ(c.boxes_examined, o.max_boxes);
+    EXPECT_TRUE(c.partial);
+    EXPECT_EQ(c.bound_calls, cache.checks());
+    EXPECT_EQ(c.bound_entries, cache.entries());
+    EXPECT_EQ(c.bound_boxes, cache.boxes());
+    ASSERT_EQ(c.boxes.size(), leaves.size());
+    int violated = 0, holds = 0;
+    for (std::size_t i = 0; i < leaves.size(); ++i) {
+      const CertBox &a = c.boxes[i], &r = leaves[i];
+      EXPECT_EQ(a.box.lower, r.box.lower) << i;
+      EXPECT_EQ(a.box.upper, r.box.upper) << i;
+      EXPECT_EQ(a.label, r.label) << i;
+      ASSERT_EQ(a.channels.size(), r.channels.size());
+      for (std::size_t j = 0; j < a.channels.size(); ++j) {
+        // Bit for bit (NaN where no bracket was needed).
+        EXPECT_EQ(std::memcmp(&a.channels[j].dplus_lower, &r.channels[j].dplus_lower, sizeof(double)), 0) << i;
+        EXPECT_EQ(std::memcmp(&a.channels[j].dplus_upper, &r.channels[j].dplus_upper, sizeof(double)), 0) << i;
+        EXPECT_EQ(a.channels[j].k.label, r.channels[j].k.label);
+      }
+      ASSERT_EQ(a.witnesses.size(), r.witnesses.size());
+      for (std::size_t k = 0; k < a.witnesses.size(); ++k) EXPECT_EQ(a.witnesses[k].coordinates, r.witnesses[k].coordinates);
+      violated += a.label == Label::violated;
+      holds += a.label == Label::holds;
+    }
+    EXPECT_GT(violated, 0);  // a paving with both labels, not a trivial one
+    EXPECT_GT(holds + violated, 10);
+  }
 }
 
 // SPEC §8: P holds only physical vehicles. With Jzz ∈ [0.0223, 0.03] and

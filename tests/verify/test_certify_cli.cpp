@@ -244,8 +244,9 @@ std::string without_wall_seconds(const std::string& text) {
 // Determinism (issue 8): the paving stops at its width limit and box budgets,
 // never at a wall-clock limit, so two runs of the same case write the same
 // certificate.json byte for byte apart from the wall_seconds line — here the
-// first with one falsification thread, the second with two (the runs land at
-// their own index). The case has a boundary inside P (k_x = 20 against d⁺_x,
+// first with one paving and one falsification thread, the second with two
+// (a box's channels are checked side by side, the runs land at their own
+// index). The case has a boundary inside P (k_x = 20 against d⁺_x,
 // which crosses 20 inside s_en ∈ [0.1, 1]), so the paving refines and has
 // holds and violated leaves.
 TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
@@ -256,7 +257,8 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   std::string certificates[2];
   for (int k = 0; k < 2; ++k) {
     std::string t = text;
-    t.replace(fals, 36, "falsification: {points: 3, seed: 1, threads: " + std::to_string(k + 1) + "}");
+    t.replace(fals, 36, "falsification: {points: 3, seed: 1, threads: " + std::to_string(k + 1) + "}\n  threads: " +
+                            std::to_string(k + 1));
     write(file, t);
     const fs::path out = dir / ("out" + std::to_string(k));
     const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
@@ -273,9 +275,10 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
 }
 
-// Under `mpirun -np 2` (the falsification's runs shared between the ranks,
-// the paving on each) certificate.json is the one-process file apart from
-// its wall clock.
+// Under `mpirun -np 2` (the paving's channels and the falsification's runs
+// shared between the ranks) and `-np 3` (one rank more than the case has
+// channels: it owns none) certificate.json is the one-process file apart
+// from its wall clock.
 TEST(CertifyCli, TwoMpiRanksWriteTheCertificateOfOneProcess) {
   QCD_SKIP_WITHOUT_MPI();
 #ifdef QCD_MPIEXEC
@@ -288,9 +291,48 @@ TEST(CertifyCli, TwoMpiRanksWriteTheCertificateOfOneProcess) {
   ASSERT_EQ(one.status, 0) << one.output;
   const CommandRun two = run(qcd::testing::mpirun(2) + QCD_EXE + " certify " + file.string() + " --out " + (dir / "two").string());
   ASSERT_EQ(two.status, 0) << two.output;
+  const CommandRun three =
+      run(qcd::testing::mpirun(3) + QCD_EXE + " certify " + file.string() + " --out " + (dir / "three").string());
+  ASSERT_EQ(three.status, 0) << three.output;
   const std::string a = read(dir / "one" / "certificate.json"), b = read(dir / "two" / "certificate.json");
-  EXPECT_GT(nlohmann::json::parse(a)["falsification"]["runs"].size(), 8u);
+  const nlohmann::json j = nlohmann::json::parse(a);
+  EXPECT_GT(j["falsification"]["runs"].size(), 8u);
+  EXPECT_GT(j["boxes"].size(), 8u);  // refined: the ranks exchanged several levels
   EXPECT_EQ(without_wall_seconds(a), without_wall_seconds(b));
+  EXPECT_EQ(without_wall_seconds(a), without_wall_seconds(read(dir / "three" / "certificate.json")));
+#endif
+}
+
+// SIGTERM to rank 1 alone during a paving that would run for hours (width
+// limit 1e-9, no box budget): rank 1 stops checking boxes, rank 0 learns it
+// at the end of rank 1's chunk and the level ends on both; the certificate
+// is written with the boxes decided so far, marked partial and interrupted,
+// exit 0, within seconds.
+TEST(CertifyCli, SigtermOnOneRankEndsThePavingWithWhatItHasMarkedPartial) {
+  QCD_SKIP_WITHOUT_MPI();
+#ifdef QCD_MPIEXEC
+  const fs::path dir = scratch("mpi_sigterm"), file = dir / "c.yaml";
+  std::string text = read(fs::path(QCD_SOURCE_DIR) / "cases/certify/paper_mass20.yaml");
+  text.replace(text.find("width_limit: 0.03125"), 20, "width_limit: 1.0e-9");
+  text.replace(text.find("  max_boxes: 20000\n  time_limit: 600"), 35, "  max_boxes: 100000000\n  time_limit: 600");
+  write(file, text);
+  const std::string out = (dir / "out").string();
+  const std::string script =
+      qcd::testing::mpirun(2) + QCD_EXE + " certify " + file.string() + " --out " + out + " > " + (dir / "log").string() +
+      " 2>&1 & P=$!; R=; for i in $(seq 200); do sleep 0.02; "
+      "for p in $(pgrep -f '" + out + "'); do tr '\\0' '\\n' < /proc/$p/environ 2>/dev/null | "
+      "grep -qx OMPI_COMM_WORLD_RANK=1 && R=$p; done; [ -n \"$R\" ] && break; done; sleep 2; "
+      "kill -TERM $R; wait $P; echo status=$?";
+  const CommandRun r = run(script);
+  ASSERT_NE(r.output.find("status=0"), std::string::npos) << r.output << read(dir / "log");
+  const nlohmann::json j = nlohmann::json::parse(read(dir / "out" / "certificate.json"));
+  EXPECT_TRUE(j["partial"].get<bool>());
+  EXPECT_EQ(j["stats"]["stopped_by"].get<std::string>().rfind("interrupted", 0), 0u) << j["stats"].dump(2);
+  EXPECT_GT(j["stats"]["boxes_examined"].get<long>(), 100);  // two seconds of paving were kept
+  for (const char* form : {"seed", "energy"}) {
+    const auto& v = j["volume_by_form"][form];
+    EXPECT_NEAR(v["holds"].get<double>() + v["violated"].get<double>() + v["undecided"].get<double>(), 1.0, 1e-9) << form;
+  }
 #endif
 }
 

@@ -135,6 +135,7 @@ bool CertifyOptions::is_valid(std::string* error) const {
   if (!(width_limit > 0.0) || !(width_limit <= 1.0)) why << "width_limit must be in (0, 1]; ";
   if (max_boxes < 1) why << "max_boxes must be >= 1; ";
   if (!(time_limit > 0.0)) why << "time_limit must be > 0; ";
+  if (threads < 1) why << "threads must be >= 1; ";
   std::string e;
   BoundProblem p = envelope;
   if (!p.is_valid(&e)) why << "envelope: " << e << "; ";

@@ -7,9 +7,14 @@
 #include <cstdio>
 #include <deque>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
+
+#include "core/bytes.hpp"
+#include "core/distributed.hpp"
+#include "core/parallel.hpp"
 
 namespace qcd::verify {
 
@@ -22,73 +27,89 @@ Label detail::selected_label(const CertifyOptions& o, const std::array<Label, kF
   return l;
 }
 
-CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vector<std::array<bool, 2>>& proved,
-                  DplusCache& cache, DplusMode mode) {
-  cache_impl(cache).check_envelope(o);
-  cache_impl(cache).ensure_relevance(o);
+namespace {
+
+/// One channel's part of a box's check: its λ and k inequalities and the
+/// witnesses of those it violates.
+struct ChannelPart {
+  ChannelCheck check;
+  std::vector<Witness> witnesses;
+};
+
+ChannelPart check_channel(const CertifyOptions& o, const ParamBox& box, std::array<bool, 2> proved,
+                          DplusCache::Impl& cache, DplusMode mode, Channel ch, Speculation* ahead) {
+  ChannelPart part;
+  const CertGains& g = o.gains[ch];
+  ChannelCheck& c = part.check;
+  c.channel = ch;
+  c.dplus_lower = c.dplus_upper = std::nan("");
+  // SPEC §8, seed λ form: λ > 1/(β kd) on the whole box.
+  const Interval rhs = Interval(1.0) / (channel_beta(ch, box) * Interval(g.kd));
+  c.lambda.lhs = g.lambda;
+  c.lambda.rhs = rhs.upper();
+  if (proved[0]) {
+    c.lambda.label = Label::holds;
+    c.lambda.skipped = true;
+  } else if (g.lambda > rhs.upper()) {
+    c.lambda.label = Label::holds;
+  } else {
+    const ParamPoint pw = beta_minimiser(ch, box);
+    const double r = 1.0 / (channel_beta(ch, pw) * g.kd);
+    if (g.lambda <= r) {
+      c.lambda.label = Label::violated;
+      c.lambda_fails_everywhere = g.lambda <= rhs.lower();
+      if (o.seed_form) part.witnesses.push_back({pw, ch, "lambda", kFormSeed, g.lambda, r, {}});
+    }
+  }
+  // k > d⁺/β: k·min β > d⁺(B).
+  c.k.lhs = (Interval(g.k) * channel_beta(ch, box)).lower();
+  if (proved[1] && mode == DplusMode::decide) {
+    c.k.label = Label::holds;
+    c.k.skipped = true;
+    return part;
+  }
+  const KDecision d = refine_k(o, ch, box, cache, mode, c.k.lhs, ahead);
+  if (ahead && !ahead->valid) return part;
+  c.dplus_lower = d.lower;
+  c.dplus_upper = d.upper;
+  c.k.rhs = d.upper;
+  c.has_dplus_witness = d.witness.valid;
+  if (d.witness.valid) c.dplus_witness = d.witness.z;
+  if (d.upper < c.k.lhs) {
+    c.k.label = Label::holds;
+    return part;
+  }
+  if (!d.witness.valid) return part;
+  // The witness z attains |d_i(z)| ≥ lower; it violates at its own p when |d_i(z)| ≥ k β(p).
+  const ParamPoint& pw = d.witness.p;
+  const auto [lhs, lhs_upper] = k_beta(g, ch, pw);
+  if (!(d.witness.d_lower >= lhs_upper && d.witness.d >= lhs)) return part;
+  c.k.label = Label::violated;
+  // Fails on all of B when k·max β ≤ min over p ∈ B of |d_i| at the witness's (t, x, u).
+  Coordinates<Interval> zi;
+  for (int v = 0; v < kVarCount; ++v) zi[v] = Interval(d.witness.z[v]);
+  for (int q = 0; q < kParamCount; ++q)
+    if (enters(q) && !is_range_param(q)) zi[var_of(q)] = Interval(box.lower[q], box.upper[q]);
+  zi[kVarNoise] = Interval(std::min(d.witness.z[kVarNoise], box.lower[kPASn]));
+  zi[kVarWind] = Interval(std::min(d.witness.z[kVarWind], box.lower[kPWind]));
+  const Interval dz = lumped_disturbance<Interval>(o.envelope.model, ch, zi);
+  c.k_fails_everywhere = (Interval(g.k) * channel_beta(ch, box)).upper() <= mignitude(dz);
+  for (int f = 0; f < kFormCount; ++f)
+    if (f == kFormSeed ? o.seed_form : o.energy_form)
+      part.witnesses.push_back({pw, ch, "k", f, lhs, d.witness.d, d.witness.z});
+  return part;
+}
+
+/// The box's check from its channels' parts (in o.channels' order): the
+/// energy form's λ > 0, the ultimate bounds, the labels.
+CertBox assemble(const CertifyOptions& o, const ParamBox& box, std::vector<ChannelPart>&& parts) {
   CertBox out;
   out.box = box;
   const std::size_t n = o.channels.size();
   out.channels.resize(n);
   for (std::size_t j = 0; j < n; ++j) {
-    const Channel ch = o.channels[j];
-    const CertGains& g = o.gains[ch];
-    ChannelCheck& c = out.channels[j];
-    c.channel = ch;
-    c.dplus_lower = c.dplus_upper = std::nan("");
-    // SPEC §8, seed λ form: λ > 1/(β kd) on the whole box.
-    const Interval rhs = Interval(1.0) / (channel_beta(ch, box) * Interval(g.kd));
-    c.lambda.lhs = g.lambda;
-    c.lambda.rhs = rhs.upper();
-    if (proved[j][0]) {
-      c.lambda.label = Label::holds;
-      c.lambda.skipped = true;
-    } else if (g.lambda > rhs.upper()) {
-      c.lambda.label = Label::holds;
-    } else {
-      const ParamPoint pw = beta_minimiser(ch, box);
-      const double r = 1.0 / (channel_beta(ch, pw) * g.kd);
-      if (g.lambda <= r) {
-        c.lambda.label = Label::violated;
-        c.lambda_fails_everywhere = g.lambda <= rhs.lower();
-        if (o.seed_form) out.witnesses.push_back({pw, ch, "lambda", kFormSeed, g.lambda, r, {}});
-      }
-    }
-    // k > d⁺/β: k·min β > d⁺(B).
-    c.k.lhs = (Interval(g.k) * channel_beta(ch, box)).lower();
-    if (proved[j][1] && mode == DplusMode::decide) {
-      c.k.label = Label::holds;
-      c.k.skipped = true;
-      continue;
-    }
-    const KDecision d = refine_k(o, ch, box, cache_impl(cache), mode, c.k.lhs);
-    c.dplus_lower = d.lower;
-    c.dplus_upper = d.upper;
-    c.k.rhs = d.upper;
-    c.has_dplus_witness = d.witness.valid;
-    if (d.witness.valid) c.dplus_witness = d.witness.z;
-    if (d.upper < c.k.lhs) {
-      c.k.label = Label::holds;
-      continue;
-    }
-    if (!d.witness.valid) continue;
-    // The witness z attains |d_i(z)| ≥ lower; it violates at its own p when |d_i(z)| ≥ k β(p).
-    const ParamPoint& pw = d.witness.p;
-    const auto [lhs, lhs_upper] = k_beta(g, ch, pw);
-    if (!(d.witness.d_lower >= lhs_upper && d.witness.d >= lhs)) continue;
-    c.k.label = Label::violated;
-    // Fails on all of B when k·max β ≤ min over p ∈ B of |d_i| at the witness's (t, x, u).
-    Coordinates<Interval> zi;
-    for (int v = 0; v < kVarCount; ++v) zi[v] = Interval(d.witness.z[v]);
-    for (int q = 0; q < kParamCount; ++q)
-      if (enters(q) && !is_range_param(q)) zi[var_of(q)] = Interval(box.lower[q], box.upper[q]);
-    zi[kVarNoise] = Interval(std::min(d.witness.z[kVarNoise], box.lower[kPASn]));
-    zi[kVarWind] = Interval(std::min(d.witness.z[kVarWind], box.lower[kPWind]));
-    const Interval dz = lumped_disturbance<Interval>(o.envelope.model, ch, zi);
-    c.k_fails_everywhere = (Interval(g.k) * channel_beta(ch, box)).upper() <= mignitude(dz);
-    for (int f = 0; f < kFormCount; ++f)
-      if (f == kFormSeed ? o.seed_form : o.energy_form)
-        out.witnesses.push_back({pw, ch, "k", f, lhs, d.witness.d, d.witness.z});
+    out.channels[j] = parts[j].check;
+    for (Witness& w : parts[j].witnesses) out.witnesses.push_back(std::move(w));
   }
   // Energy form: any λ > 0.
   for (std::size_t j = 0; j < n; ++j) {
@@ -121,6 +142,251 @@ CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vecto
                         (o.energy_form && out.form_wholly_violated[kFormEnergy]);
   out.label = selected_label(o, out.form_label);
   return out;
+}
+
+// A channel's part in the bytes the ranks exchange, compactly (a paving's
+// level can hold 10⁵ boxes): the ultimate bound is left out (assemble()
+// computes it), the d⁺ witness only when there is one, and a witness's
+// (t, x, u, p) coordinates by reference when they are the d⁺ witness (a k
+// witness's always are) and its point and sides by reference when they are
+// the previous witness's (the k witness of the second form).
+void put_part(ByteWriter& w, const ChannelPart& p) {
+  const ChannelCheck& c = p.check;
+  w.put(c.channel).put(c.lambda).put(c.k).put(c.lambda_fails_everywhere).put(c.k_fails_everywhere);
+  w.put(c.dplus_lower).put(c.dplus_upper).put(c.has_dplus_witness);
+  if (c.has_dplus_witness) w.put(c.dplus_witness);
+  w.put(std::uint32_t(p.witnesses.size()));
+  const Witness* previous = nullptr;
+  for (const Witness& x : p.witnesses) {
+    const bool same = previous && x.inequality == previous->inequality && x.point == previous->point &&
+                      x.channel == previous->channel && x.lhs == previous->lhs && x.rhs == previous->rhs &&
+                      x.coordinates == previous->coordinates;
+    const bool at_dplus = c.has_dplus_witness && x.coordinates == c.dplus_witness;
+    w.put(char(same)).put(x.form);
+    if (!same) {
+      w.put(x.point).put(x.channel).put(x.inequality).put(x.lhs).put(x.rhs).put(char(at_dplus));
+      if (!at_dplus) w.put(x.coordinates);
+    }
+    previous = &x;
+  }
+}
+
+ChannelPart get_part(ByteReader& r) {
+  ChannelPart p;
+  ChannelCheck& c = p.check;
+  r.get(c.channel);
+  r.get(c.lambda);
+  r.get(c.k);
+  r.get(c.lambda_fails_everywhere);
+  r.get(c.k_fails_everywhere);
+  r.get(c.dplus_lower);
+  r.get(c.dplus_upper);
+  r.get(c.has_dplus_witness);
+  if (c.has_dplus_witness) r.get(c.dplus_witness);
+  p.witnesses.resize(r.get<std::uint32_t>());
+  for (std::size_t k = 0; k < p.witnesses.size(); ++k) {
+    Witness& x = p.witnesses[k];
+    const char same = r.get<char>();
+    const int form = r.get<int>();
+    if (same) {
+      x = p.witnesses[k - 1];
+    } else {
+      r.get(x.point);
+      r.get(x.channel);
+      r.get(x.inequality);
+      r.get(x.lhs);
+      r.get(x.rhs);
+      if (r.get<char>()) x.coordinates = c.dplus_witness;
+      else r.get(x.coordinates);
+    }
+    x.form = form;
+  }
+  return p;
+}
+
+}  // namespace
+
+BoxRun detail::check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache,
+                           DplusMode mode, const std::function<unsigned()>& stop) {
+  cache.check_envelope(o);
+  cache.ensure_relevance(o);
+  cache.responsive = distributed_size() == 1;
+  const std::size_t n = o.channels.size(), count = tasks.size();
+  const auto checked = [&](std::size_t i, std::size_t j) {
+    return !tasks[i].skip && !((*tasks[i].proved)[j][1] && mode == DplusMode::decide);
+  };
+  // The sub-searches the run will read, created first (on every rank, one
+  // thread per channel: a channel's are its own), in box order.
+  parallel_for(int(n), o.threads, [&](int j) {
+    for (std::size_t i = 0; i < count; ++i)
+      if (checked(i, std::size_t(j))) create_entries(o, o.channels[std::size_t(j)], *tasks[i].box, cache);
+  });
+
+  struct Ahead {
+    Speculation s;
+    long refinements = 0;  // the channel's, when it was made
+    ChannelPart part;
+  };
+  std::vector<std::vector<Ahead>> ahead(count, std::vector<Ahead>(n));
+  std::vector<std::vector<char>> wanted(count, std::vector<char>(n, 1));  // to check ahead (again)
+  std::vector<std::vector<std::optional<ChannelPart>>> done(count, std::vector<std::optional<ChannelPart>>(n));
+  BoxRun run;
+  std::size_t complete = count;  // boxes before it were checked ahead on every rank
+  // Without `stop` (one box: the nominal point's) the run is not stopped:
+  // an interrupt only cuts its refinements short.
+  const std::atomic<bool>* interrupt = stop ? o.interrupt : nullptr;
+
+  // Checks ahead the wanted channels of boxes [from, complete). An item's
+  // bytes: 'S' and the stop bits (not checked), else per wanted channel
+  // whether the check is valid, the refinement count it was made at, the
+  // check and the entries it read.
+  const auto check_ahead = [&](std::size_t from) {
+    std::vector<int> items;
+    for (std::size_t i = from; i < complete; ++i)
+      if (std::find(wanted[i].begin(), wanted[i].end(), char(1)) != wanted[i].end()) items.push_back(int(i));
+    std::vector<char> got(items.size(), 0);
+    std::vector<unsigned> stop_bits(items.size(), 0u);
+    if (distributed_size() == 1) {
+      // One process: the checks are written in place (no bytes to pass on).
+      std::atomic<bool> halted{false};
+      parallel_for(int(items.size()), o.threads, [&](int k) {
+        const std::size_t i = std::size_t(items[std::size_t(k)]);
+        if (interrupt && interrupt->load()) return;  // 0: interrupted
+        if (halted.load()) {
+          got[std::size_t(k)] = 'H';  // not checked: a box before it was stopped
+          return;
+        }
+        if (const unsigned bits = stop ? stop() : 0u) {
+          halted.store(true);
+          got[std::size_t(k)] = 'S';
+          stop_bits[std::size_t(k)] = bits;
+          return;
+        }
+        for (std::size_t j = 0; j < n; ++j) {
+          if (!wanted[i][j]) continue;
+          const Channel ch = o.channels[j];
+          Ahead& a = ahead[i][j];
+          a.s = Speculation{};
+          a.refinements = cache.refinements[std::size_t(ch)];
+          a.part = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, &a.s);
+          wanted[i][j] = 0;
+        }
+        got[std::size_t(k)] = 'R';
+      });
+      for (std::size_t k = 0; k < items.size(); ++k)
+        if (got[k] == 'S') {
+          run.interrupted = run.interrupted || (stop_bits[k] & kStopInterrupt);
+          run.timed_out = run.timed_out || (stop_bits[k] & kStopTimeLimit);
+        }
+    } else {
+      distributed_for(
+          int(items.size()), o.threads, interrupt,
+          [&](int k) -> std::optional<std::string> {
+            const std::size_t i = std::size_t(items[std::size_t(k)]);
+            ByteWriter w;
+            if (const unsigned bits = stop ? stop() : 0u) {
+              w.put('S').put(bits);
+              return w.take();
+            }
+            w.put('R');
+            for (std::size_t j = 0; j < n; ++j) {
+              if (!wanted[i][j]) continue;
+              const Channel ch = o.channels[j];
+              Speculation sp;
+              const long at = cache.refinements[std::size_t(ch)];
+              const ChannelPart part = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, &sp);
+              w.put(char(sp.valid)).put(at);
+              if (sp.valid) {
+                put_part(w, part);
+                w.put(sp.entries);
+              }
+            }
+            return w.take();
+          },
+          [&](int k, const std::string& bytes) {
+            const std::size_t i = std::size_t(items[std::size_t(k)]);
+            ByteReader r(bytes);
+            got[std::size_t(k)] = r.get<char>();
+            if (got[std::size_t(k)] == 'S') {
+              const unsigned bits = r.get<unsigned>();
+              run.interrupted = run.interrupted || (bits & kStopInterrupt);
+              run.timed_out = run.timed_out || (bits & kStopTimeLimit);
+              return;
+            }
+            for (std::size_t j = 0; j < n; ++j) {
+              if (!wanted[i][j]) continue;
+              Ahead& a = ahead[i][j];
+              a.s.valid = r.get<char>();
+              r.get(a.refinements);
+              a.s.entries.clear();
+              if (a.s.valid) {
+                a.part = get_part(r);
+                r.get(a.s.entries);
+              }
+              wanted[i][j] = 0;
+            }
+          });
+    }
+    // The run ends at the first box not checked (interrupted, or its stop bits).
+    for (std::size_t k = 0; k < items.size(); ++k)
+      if (got[k] != 'R') {
+        if (got[k] == 0) run.interrupted = true;  // 'S' and 'H': the stop bits are in run
+        complete = std::min(complete, std::size_t(items[k]));
+        break;
+      }
+  };
+
+  for (std::size_t i = 0; i < count; ++i)
+    for (std::size_t j = 0; j < n; ++j) wanted[i][j] = checked(i, j) ? 1 : 0;
+  check_ahead(0);
+  // In turn.
+  for (std::size_t i = 0; i < complete;) {
+    bool again = false;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!checked(i, j) || done[i][j]) continue;
+      const Channel ch = o.channels[j];
+      Ahead& a = ahead[i][j];
+      if (still_holds(cache, ch, a.s, a.refinements)) {
+        ++cache.checks[std::size_t(ch)];  // as check_channel would count it, made now
+        done[i][j] = std::move(a.part);
+      } else if (a.refinements == cache.refinements[std::size_t(ch)]) {
+        // It needs a refinement of the sub-searches as they are now: made in turn.
+        done[i][j] = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, nullptr);
+      } else {
+        again = true;  // made against sub-searches refined since
+      }
+    }
+    if (again) {
+      // Every later check that no longer holds, again, against the sub-searches as they are now.
+      for (std::size_t k = i; k < complete; ++k)
+        for (std::size_t j = 0; j < n; ++j)
+          if (checked(k, j) && !done[k][j] &&
+              !still_holds(cache, o.channels[j], ahead[k][j].s, ahead[k][j].refinements))
+            wanted[k][j] = 1;
+      check_ahead(i);
+      continue;
+    }
+    ++i;
+  }
+  if (run.interrupted && o.interrupt) const_cast<std::atomic<bool>*>(o.interrupt)->store(true);
+  run.boxes.resize(complete);
+  parallel_for(int(complete), o.threads, [&](int i) {
+    const std::size_t b = std::size_t(i);
+    if (tasks[b].skip) return;
+    std::vector<ChannelPart> parts(n);
+    for (std::size_t j = 0; j < n; ++j)
+      parts[j] = done[b][j] ? std::move(*done[b][j])
+                            : check_channel(o, *tasks[b].box, (*tasks[b].proved)[j], cache, mode, o.channels[j], nullptr);
+    run.boxes[b] = assemble(o, *tasks[b].box, std::move(parts));
+  });
+  return run;
+}
+
+CertBox check_box(const CertifyOptions& o, const ParamBox& box, const std::vector<std::array<bool, 2>>& proved,
+                  DplusCache& cache, DplusMode mode) {
+  BoxRun run = check_boxes(o, {BoxTask{&box, &proved, false}}, cache_impl(cache), mode, nullptr);
+  if (run.boxes.size() != 1) throw std::logic_error("check_box: the box was not checked");
+  return std::move(run.boxes.front());
 }
 
 }  // namespace qcd::verify

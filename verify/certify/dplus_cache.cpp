@@ -57,9 +57,9 @@ DplusCache::DplusCache() : impl_(std::make_unique<Impl>()) {}
 
 DplusCache::Impl& cache_impl(DplusCache& cache) { return *cache.impl_; }
 DplusCache::~DplusCache() = default;
-long DplusCache::entries() const { return long(impl_->entries.size()); }
+long DplusCache::entries() const { return impl_->total_entries(); }
 long DplusCache::boxes() const { return impl_->total_boxes(); }
-long DplusCache::checks() const { return impl_->checks; }
+long DplusCache::checks() const { return impl_->total_checks(); }
 
 
 namespace detail {
@@ -72,7 +72,9 @@ struct ChannelTerms {
   std::array<std::array<std::vector<Entry*>, kTermCount>, 2> groups;  // [sign +, −][term]
 };
 
-ChannelTerms channel_terms(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache::Impl& c) {
+/// With `ahead`: only entries that exist (else ahead->valid = false), their ids recorded.
+ChannelTerms channel_terms(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache::Impl& c,
+                           Speculation* ahead) {
   ChannelTerms t;
   for (int k = 0; k < kTermCount; ++k) {
     // The term's vertex parameters that d_i depends on and that are free in B.
@@ -90,8 +92,15 @@ ChannelTerms channel_terms(const CertifyOptions& o, Channel ch, const ParamBox& 
       for (std::size_t q = 0; q < free.size(); ++q)
         duplicate = duplicate || (((mask >> q) & 1) && box.upper[free[q]] == box.lower[free[q]]);
       if (duplicate) continue;
-      for (int s = 0; s < 2; ++s) t.groups[std::size_t(s)][std::size_t(k)].push_back(
-          c.entry(o, ch, LumpedTerm(k), s == 0 ? 1 : -1, box, values));
+      for (int s = 0; s < 2; ++s) {
+        Entry* e = c.entry(o, ch, LumpedTerm(k), s == 0 ? 1 : -1, box, values, !ahead);
+        if (!e) {
+          ahead->valid = false;
+          return t;
+        }
+        if (ahead) ahead->entries.push_back(e->id);
+        t.groups[std::size_t(s)][std::size_t(k)].push_back(e);
+      }
     }
   }
   return t;
@@ -150,13 +159,14 @@ std::pair<double, double> k_beta(const CertGains& g, Channel ch, const ParamPoin
 }
 
 KDecision refine_k(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache::Impl& cache, DplusMode mode,
-                   double threshold) {
-  ++cache.checks;
-  const ChannelTerms t = channel_terms(o, ch, box, cache);
+                   double threshold, Speculation* ahead) {
+  KDecision out;
+  if (!ahead) ++cache.checks[std::size_t(ch)];
+  const ChannelTerms t = channel_terms(o, ch, box, cache, ahead);
+  if (ahead && !ahead->valid) return out;
   const CertGains& g = o.gains[ch];
   const long cap = o.bound.max_boxes;
   constexpr long kBatch = 32;
-  KDecision out;
   for (;;) {
     const double up[2] = {sign_upper(t.groups[0]), sign_upper(t.groups[1])};
     out.upper = std::max(up[0], up[1]);
@@ -192,7 +202,9 @@ KDecision refine_k(const CertifyOptions& o, Channel ch, const ParamBox& box, Dpl
       }
     }
     if (relative_gap(out.lower, out.upper) <= o.bound.relative_gap) return out;
-    if ((o.interrupt && o.interrupt->load()) || Clock::now() > cache.deadline) {
+    // (Under MPI a refinement runs on every rank and must end alike: there
+    // the run of box checks stops between boxes instead.)
+    if (!ahead && cache.responsive && ((o.interrupt && o.interrupt->load()) || Clock::now() > cache.deadline)) {
       cache.cut_short = true;
       return out;
     }
@@ -223,13 +235,22 @@ KDecision refine_k(const CertifyOptions& o, Channel ch, const ParamBox& box, Dpl
       if (next) break;
     }
     if (!next) return out;  // every sub-search final or at its box budget
+    if (ahead) {
+      ahead->valid = false;
+      return out;
+    }
     next->bnb->run(kBatch);
+    next->refined_at = ++cache.refinements[std::size_t(ch)];
   }
 }
 
 
 }  // namespace detail
 
+
+void detail::create_entries(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache::Impl& cache) {
+  channel_terms(o, ch, box, cache, nullptr);
+}
 
 DplusBracket dplus_on_box(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache& cache) {
   cache_impl(cache).check_envelope(o);

@@ -3,7 +3,10 @@
 // (verify/certify.hpp is). The d⁺ cache's implementation, the box↔bound
 // coordinate helpers, and the k-inequality refinement check_box calls.
 #include <algorithm>
+#include <atomic>
+#include <functional>
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -70,12 +73,19 @@ struct DplusCache::Impl {
     std::vector<std::pair<int, double>> vertex;  // (CertParam, value) of the term's vertex parameters
     std::unique_ptr<BoxObjective> objective;
     std::unique_ptr<BranchAndBound> bnb;
+    std::uint32_t id = 0;   // its place in by_id (creation order: the same on every rank)
+    long refined_at = 0;    // the channel's refinement count (Impl::refinements) after its last refinement
     double upper() const { return bnb->upper(); }
     double lower() const { return bnb->witness_value(); }
   };
   using Key = std::tuple<int, int, int, std::vector<double>>;
-  std::map<Key, std::unique_ptr<Entry>> entries;
-  long checks = 0;
+  /// Per channel, numbered in creation order (by_id), so that a check made
+  /// ahead of its turn can name the entries it read.
+  std::array<std::map<Key, std::unique_ptr<Entry>>, kChannelCount> entries;
+  std::array<std::vector<Entry*>, kChannelCount> by_id;
+  std::array<long, kChannelCount> checks{};
+  std::array<long, kChannelCount> refinements{};  // per channel: refinements of any of its entries so far
+  bool responsive = true;  // a refinement stops at an interrupt or the deadline (one process only)
 
   bool has_envelope = false;
   std::array<double, kVarCount> env_lower{}, env_upper{};
@@ -91,11 +101,22 @@ struct DplusCache::Impl {
 
   // Per certify() call.
   Clock::time_point deadline = Clock::time_point::max();
-  bool cut_short = false;  // a refinement stopped by interrupt or the deadline
+  std::atomic<bool> cut_short{false};  // a refinement stopped by interrupt or the deadline
 
+  long total_entries() const {
+    long n = 0;
+    for (const auto& m : entries) n += long(m.size());
+    return n;
+  }
   long total_boxes() const {
     long n = 0;
-    for (const auto& [k, e] : entries) n += e->bnb->boxes();
+    for (const auto& m : entries)
+      for (const auto& [k, e] : m) n += e->bnb->boxes();
+    return n;
+  }
+  long total_checks() const {
+    long n = 0;
+    for (long c : checks) n += c;
     return n;
   }
 
@@ -133,8 +154,9 @@ struct DplusCache::Impl {
   /// `values` (CertParam → value) and its range parameters' upper ends from
   /// `box`; the term's parameters that d_i does not depend on sit at the
   /// root box's values, so that the key fixes the sub-problem completely.
+  /// Without `create`, nullptr when the entry does not exist yet.
   Entry* entry(const CertifyOptions& o, Channel ch, LumpedTerm term, int sign, const ParamBox& box,
-               const std::vector<std::pair<int, double>>& values) {
+               const std::vector<std::pair<int, double>>& values, bool create = true) {
     ParamBox vb;
     vb.lower = o.box.lower;
     vb.upper = o.box.lower;
@@ -154,8 +176,10 @@ struct DplusCache::Impl {
       key.push_back(v);
     }
     Key k{int(ch), int(term), sign, key};
-    auto it = entries.find(k);
-    if (it != entries.end()) return it->second.get();
+    auto& channel_entries = entries[std::size_t(ch)];
+    auto it = channel_entries.find(k);
+    if (it != channel_entries.end()) return it->second.get();
+    if (!create) return nullptr;
     auto e = std::make_unique<Entry>();
     e->model = o.envelope.model;
     e->vertex = values;
@@ -168,7 +192,9 @@ struct DplusCache::Impl {
     for (int v : e->active) root.emplace_back(p.lower[v], p.upper[v]);
     e->bnb = std::make_unique<BranchAndBound>(*e->objective, std::move(root));
     Entry* out = e.get();
-    entries.emplace(std::move(k), std::move(e));
+    out->id = std::uint32_t(by_id[std::size_t(ch)].size());
+    by_id[std::size_t(ch)].push_back(out);
+    channel_entries.emplace(std::move(k), std::move(e));
     return out;
   }
 };
@@ -200,13 +226,73 @@ struct KDecision {
 /// k·β(p) in double and its rigorous upper bound.
 std::pair<double, double> k_beta(const CertGains& g, Channel ch, const ParamPoint& p);
 
+/// A check made ahead of its turn, against the sub-searches as they stand
+/// (read only, so many run at once): `valid` when it needed no sub-search
+/// that does not exist yet and no refinement, with the entries it read.
+struct Speculation {
+  bool valid = true;
+  std::vector<std::uint32_t> entries;
+};
+
+/// Whether a check made ahead against the channel's sub-searches as they
+/// were after `refinements` refinements still holds: it was valid and none
+/// of the entries it read has been refined since.
+inline bool still_holds(const DplusCache::Impl& cache, Channel ch, const Speculation& s, long refinements) {
+  if (!s.valid) return false;
+  for (std::uint32_t id : s.entries)
+    if (cache.by_id[std::size_t(ch)][id]->refined_at > refinements) return false;
+  return true;
+}
+
+/// Creates the sub-searches refine_k(ch, box) reads that do not exist yet.
+/// A sub-search starts from its root whenever it is created, so creating it
+/// early changes no result; it only lets checks made ahead find it.
+void create_entries(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache::Impl& cache);
+
 /// Refines d⁺_i(B) until the k inequality k·β > d⁺ is decided against
 /// `threshold` (DplusMode::decide) or the bracket is tight (DplusMode::tight).
+/// With `ahead`, changes nothing and gives up (ahead->valid = false) where
+/// it would create or refine a sub-search.
 KDecision refine_k(const CertifyOptions& o, Channel ch, const ParamBox& box, DplusCache::Impl& cache, DplusMode mode,
-                   double threshold);
+                   double threshold, Speculation* ahead = nullptr);
 
 /// A box's label over the selected forms together.
 Label selected_label(const CertifyOptions& o, const std::array<Label, kFormCount>& form_label);
+
+/// Why a run of box checks stopped (bits, OR-ed over the ranks).
+inline constexpr unsigned kStopInterrupt = 1u, kStopTimeLimit = 2u;
+
+/// A box to check: `skip` for one that is not checked (no vehicle in it).
+struct BoxTask {
+  const ParamBox* box;
+  const std::vector<std::array<bool, 2>>* proved;
+  bool skip = false;
+};
+
+/// The checks of the first boxes of `tasks` (all of them unless stopped):
+/// a skipped task's box is a default CertBox.
+struct BoxRun {
+  std::vector<CertBox> boxes;
+  bool interrupted = false, timed_out = false;  ///< on some rank
+};
+
+/// Checks a run of boxes as if one after the other, in order, sharing the
+/// sub-searches: box i sees them as boxes 0..i−1 left them. Every box's
+/// channels are checked ahead of their turn against the sub-searches as they
+/// stand — shared out over o.threads threads and the MPI ranks
+/// (distributed_for: every rank receives every result). Then, in order, a
+/// channel's check made ahead is kept when it still holds (still_holds);
+/// one that needed a refinement against the sub-searches as they are now is
+/// made in turn (it refines them, on every rank alike); and when one was
+/// made against sub-searches refined since, the boxes from there on whose
+/// checks no longer hold are checked ahead again. So the result has the
+/// same bits as checking box after box, for any threads and ranks, and only
+/// the checks that refine run one at a time. `stop` is asked before each
+/// box is checked ahead and returns kStop* bits; the run ends at the first
+/// box that some rank did not check (an interrupt ends it too). Without
+/// `stop` every box is checked (an interrupt only cuts refinements short).
+BoxRun check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache, DplusMode mode,
+                   const std::function<unsigned()>& stop);
 
 }  // namespace detail
 }  // namespace qcd::verify

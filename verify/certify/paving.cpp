@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "core/distributed.hpp"
 #include "core/timing.hpp"
 
 namespace qcd::verify {
@@ -59,17 +60,23 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   }
   DplusCache local;
   DplusCache& cache = shared ? *shared : local;
-  cache_impl(cache).check_envelope(o);
-  const long entries0 = cache.entries(), boxes0 = cache.boxes(), checks0 = cache.checks();
-  cache_impl(cache).deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.time_limit));
-  cache_impl(cache).cut_short = false;
+  DplusCache::Impl& impl = cache_impl(cache);
+  impl.check_envelope(o);
+  const long entries0 = impl.total_entries(), boxes0 = impl.total_boxes(), checks0 = impl.total_checks();
+  impl.deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.time_limit));
+  impl.cut_short = false;
   struct Pending {
     ParamBox box;
     std::vector<std::array<bool, 2>> proved;
     int depth;
   };
-  std::deque<Pending> queue;
-  queue.push_back({o.box, std::vector<std::array<bool, 2>>(o.channels.size(), {false, false}), 0});
+  // The paving visits boxes breadth first (a box's children go behind every
+  // box already waiting), so each level's boxes are all known when it
+  // starts: a level is checked as one run of boxes (check_boxes shares it
+  // out over threads and ranks, with the result of checking box after box),
+  // then split.
+  std::vector<Pending> level, next;
+  level.push_back({o.box, std::vector<std::array<bool, 2>>(o.channels.size(), {false, false}), 0});
   auto last_report = Clock::now();
   auto decided = [&](Label l) {
     double v = 0.0;
@@ -77,81 +84,112 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
       if (b.label == l) v += b.box.volume_fraction(o.box);
     return v;
   };
+  const auto stop_reason = [&]() -> unsigned {
+    unsigned r = stop_requested(o) || distributed_local_stop().load() ? kStopInterrupt : 0u;
+    if (seconds_since(t0) > o.time_limit) r |= kStopTimeLimit;
+    return r;
+  };
+  std::size_t left = 0;  // the first box of `level` not examined when the paving stopped
   bool stopped = false;
-  while (!queue.empty()) {
-    if (stop_requested(o) || cert.boxes_examined >= o.max_boxes) {
+  while (!level.empty()) {
+    const long room = o.max_boxes - cert.boxes_examined;
+    if (room <= 0) {
       stopped = true;
       break;
     }
-    if (seconds_since(t0) > o.time_limit) {
-      stopped = cert.timed_out = true;
+    const std::size_t take = std::min(level.size(), std::size_t(room));
+    std::vector<Feasibility> feasibility(take);
+    std::vector<BoxTask> tasks(take);
+    for (std::size_t i = 0; i < take; ++i) {
+      feasibility[i] = inertia_feasibility(level[i].box);
+      tasks[i] = {&level[i].box, &level[i].proved, feasibility[i] == Feasibility::none};
+    }
+    BoxRun run = check_boxes(o, tasks, impl, DplusMode::decide, stop_reason);
+    for (std::size_t i = 0; i < run.boxes.size(); ++i) {
+      Pending& item = level[i];
+      ++cert.boxes_examined;
+      if (feasibility[i] == Feasibility::none) {  // no vehicle here: no check, no split
+        CertBox b;
+        b.box = item.box;
+        b.depth = item.depth;
+        b.label = Label::infeasible;
+        b.form_label = {Label::infeasible, Label::infeasible};
+        cert.boxes.push_back(std::move(b));
+        continue;
+      }
+      CertBox b = std::move(run.boxes[i]);
+      b.depth = item.depth;
+      if (feasibility[i] == Feasibility::partial) drop_infeasible_witnesses(o, &b);
+      // Split when a selected form is unresolved and the box is wider than the limit.
+      int split = -1;
+      double widest = 0.0;
+      for (int j = 0; j < kParamCount; ++j) {
+        if (!enters(j) || !(o.box.upper[j] > o.box.lower[j])) continue;
+        const double w = (item.box.upper[j] - item.box.lower[j]) / (o.box.upper[j] - o.box.lower[j]);
+        if (w > widest) {
+          widest = w;
+          split = j;
+        }
+      }
+      // A partly physical leaf is not split for that alone (the paper vehicle
+      // lies 6 % from Jxx + Jyy = Jzz: a box of inertias would be paved along
+      // that surface): it counts as physical, its proof covers its physical
+      // part and its witnesses are physical (drop_infeasible_witnesses).
+      const bool undecided = b.unresolved(o.seed_form, o.energy_form);
+      // The slack keeps a box of exactly the limit's width (up to rounding of
+      // the quotient) from being split once more.
+      if (undecided && split >= 0 && widest > o.width_limit * (1.0 + 1e-9)) {
+        std::vector<std::array<bool, 2>> proved = item.proved;
+        for (std::size_t j = 0; j < b.channels.size(); ++j) {
+          proved[j][0] = b.channels[j].lambda.label == Label::holds;
+          proved[j][1] = b.channels[j].k.label == Label::holds;
+        }
+        const double mid = 0.5 * (item.box.lower[split] + item.box.upper[split]);
+        Pending lo{item.box, proved, item.depth + 1}, hi{item.box, proved, item.depth + 1};
+        lo.box.upper[split] = mid;
+        hi.box.lower[split] = mid;
+        next.push_back(std::move(lo));
+        next.push_back(std::move(hi));
+      } else {
+        cert.boxes.push_back(std::move(b));
+      }
+      if (o.progress && seconds_since(last_report) > 1.0) {
+        last_report = Clock::now();
+        o.progress({cert.boxes_examined, decided(Label::holds), decided(Label::violated), decided(Label::undecided),
+                    seconds_since(t0)});
+      }
+    }
+    if (run.interrupted || run.timed_out || run.boxes.size() < take) {
+      stopped = true;
+      cert.timed_out = run.timed_out && !run.interrupted;
+      left = run.boxes.size();
       break;
     }
-    Pending item = std::move(queue.front());
-    queue.pop_front();
-    const Feasibility feasibility = inertia_feasibility(item.box);
-    if (feasibility == Feasibility::none) {  // no vehicle here: no check, no split
-      CertBox b;
-      b.box = item.box;
-      b.depth = item.depth;
-      b.label = Label::infeasible;
-      b.form_label = {Label::infeasible, Label::infeasible};
-      cert.boxes.push_back(std::move(b));
-      ++cert.boxes_examined;
-      continue;
+    if (take < level.size()) {  // the box budget ends inside this level
+      stopped = true;
+      left = take;
+      break;
     }
-    CertBox b = check_box(o, item.box, item.proved, cache);
-    b.depth = item.depth;
-    ++cert.boxes_examined;
-    if (feasibility == Feasibility::partial) drop_infeasible_witnesses(o, &b);
-    // Split when a selected form is unresolved and the box is wider than the limit.
-    int split = -1;
-    double widest = 0.0;
-    for (int j = 0; j < kParamCount; ++j) {
-      if (!enters(j) || !(o.box.upper[j] > o.box.lower[j])) continue;
-      const double w = (item.box.upper[j] - item.box.lower[j]) / (o.box.upper[j] - o.box.lower[j]);
-      if (w > widest) {
-        widest = w;
-        split = j;
-      }
-    }
-    // A partly physical leaf is not split for that alone (the paper vehicle
-    // lies 6 % from Jxx + Jyy = Jzz: a box of inertias would be paved along
-    // that surface): it counts as physical, its proof covers its physical
-    // part and its witnesses are physical (drop_infeasible_witnesses).
-    const bool undecided = b.unresolved(o.seed_form, o.energy_form);
-    // The slack keeps a box of exactly the limit's width (up to rounding of
-    // the quotient) from being split once more.
-    if (undecided && split >= 0 && widest > o.width_limit * (1.0 + 1e-9)) {
-      std::vector<std::array<bool, 2>> proved = item.proved;
-      for (std::size_t j = 0; j < b.channels.size(); ++j) {
-        proved[j][0] = b.channels[j].lambda.label == Label::holds;
-        proved[j][1] = b.channels[j].k.label == Label::holds;
-      }
-      const double mid = 0.5 * (item.box.lower[split] + item.box.upper[split]);
-      Pending lo{item.box, proved, item.depth + 1}, hi{item.box, proved, item.depth + 1};
-      lo.box.upper[split] = mid;
-      hi.box.lower[split] = mid;
-      queue.push_back(std::move(lo));
-      queue.push_back(std::move(hi));
-    } else {
-      cert.boxes.push_back(std::move(b));
-    }
-    if (o.progress && seconds_since(last_report) > 1.0) {
-      last_report = Clock::now();
-      o.progress({cert.boxes_examined, decided(Label::holds), decided(Label::violated), decided(Label::undecided),
-                  seconds_since(t0)});
-    }
+    level = std::move(next);
+    next.clear();
   }
-  // Boxes left when stopping: undecided leaves, unexamined.
-  for (Pending& item : queue) {
+  // Boxes left when stopping: undecided leaves, unexamined (in the order they were waiting).
+  std::size_t waiting = 0;
+  const auto leave = [&](Pending& item) {
     CertBox b;
     b.box = item.box;
     b.depth = item.depth;
     cert.boxes.push_back(std::move(b));
-  }
-  if (cache_impl(cache).cut_short && !stop_requested(o)) cert.timed_out = true;
-  cert.partial = (stopped && !queue.empty()) || cache_impl(cache).cut_short;
+    ++waiting;
+  };
+  for (std::size_t i = left; i < level.size(); ++i) leave(level[i]);
+  for (Pending& item : next) leave(item);
+  // The sub-searches are the same on every rank: so are the counters.
+  cert.bound_entries = impl.total_entries() - entries0;
+  cert.bound_boxes = impl.total_boxes() - boxes0;
+  cert.bound_calls = impl.total_checks() - checks0;
+  if (impl.cut_short && !stop_requested(o)) cert.timed_out = true;
+  cert.partial = (stopped && waiting > 0) || impl.cut_short;
   for (const CertBox& b : cert.boxes)
     if (b.label == Label::infeasible) cert.volume_infeasible += b.box.volume_fraction(o.box);
   // Fractions of the physical part of P (all of it when no leaf is infeasible).
@@ -172,9 +210,6 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   };
   cert.form_verdict = {verdict_of(0), verdict_of(1)};
   cert.verdict = verdict_of(2);
-  cert.bound_calls = cache.checks() - checks0;
-  cert.bound_entries = cache.entries() - entries0;
-  cert.bound_boxes = cache.boxes() - boxes0;
   cert.seconds = seconds_since(t0);
   cert.message = stop_requested(o)   ? "interrupted: boxes left are undecided"
                  : cert.timed_out    ? "stopped by the time_limit safety net: boxes left are undecided"
