@@ -29,12 +29,14 @@
 /// parameters); a vertex is shared by the neighbouring boxes of a paving and
 /// its search resumes where it stopped, so no sub-result is computed twice.
 /// Ipopt is not used: the branch-and-bound's box centres are the witnesses,
-/// which keeps the paving deterministic. The paving goes breadth first and
-/// checks a level's boxes ahead of their turn side by side (`threads`, and
-/// the MPI ranks), then keeps, in order, each check whose sub-searches have
-/// not been refined since (most: a level refines few of them) and makes the
-/// others again: the result has the same bits as checking box after box,
-/// for any number of threads and ranks. An inequality
+/// which keeps the paving deterministic. The paving goes breadth first, a
+/// level of boxes at a time. In one process a channel's sub-searches are
+/// its own, so the channels are checked side by side (`threads`), each
+/// channel's boxes in turn. Under MPI a level's boxes are checked ahead of
+/// their turn on all ranks, then each check whose sub-searches have not
+/// been refined since is kept, in order (most: a level refines few), and the
+/// others are made again. Either way the result has the same bits as
+/// checking box after box, for any number of threads and ranks. An inequality
 /// proved on a box holds on its children (β_i's minimum and d⁺_i are
 /// monotone in the box), so children skip it.
 ///
@@ -215,9 +217,13 @@ struct CertifyOptions {
   /// not used by the certifier.
   BoundOptions bound;
   double time_limit = 600.0; ///< seconds: a safety net only (the result is then partial)
-  /// Threads of the paving: a box's channels are checked side by side (the
-  /// result has the same bits for any count).
+  /// Threads of the paving (the result has the same bits for any count):
+  /// in one process the channels are checked side by side, each channel's
+  /// boxes in turn; under MPI the boxes are checked ahead of their turn.
   int threads = 1;
+  /// Check boxes ahead of their turn in one process too (what the MPI
+  /// ranks do; for tests and benchmarks: the same result, more work).
+  bool check_ahead = false;
   const std::atomic<bool>* interrupt = nullptr;
   std::function<void(const CertifyProgress&)> progress;
 

@@ -375,14 +375,18 @@ TEST(Certify, BoxBudgetIsDeterministicAndTheTimeLimitOnlyMarksPartial) {
   EXPECT_NE(t.message.find("time_limit"), std::string::npos) << t.message;
 }
 
-// The paving checks a level of boxes at a time, each channel's boxes on its
-// own thread (and MPI rank), in breadth-first order. Against the paving as a
-// queue of single boxes (check_box one box after the other, children at the
-// back, one cache), written out here: the same leaves in the same order with
-// the same brackets, bit for bit, and the same counters, for 1 and 3 threads
-// — with six channels, a box budget that ends inside a level, and a box with
-// no inertia range (every leaf physical, so the reference needs no
-// feasibility rule).
+// The paving checks a level of boxes at a time in breadth-first order: in
+// one process each channel's boxes in turn on its own thread, under MPI (and
+// with check_ahead) every box ahead of its turn, then kept or made again.
+// Against the paving as a queue of single boxes (check_box one box after the
+// other, children at the back, one cache), written out here: the same leaves
+// in the same order with the same brackets, bit for bit, and the same
+// counters, for 1 and 3 threads both ways — with six channels, a box budget
+// that ends inside a level, a box with no inertia range (every leaf
+// physical, so the reference needs no feasibility rule), and k_x, k_y = 30,
+// for which a check refines a sub-search in the middle of a level (box 256,
+// z) and makes the next box's check made ahead stale (found by printing
+// them once).
 TEST(Certify, ChannelsSideBySideGiveTheOneBoxAtATimePaving) {
   CertifyOptions o = paper_box_options();
   const ParamPoint nom = o.nominal();
@@ -392,10 +396,10 @@ TEST(Certify, ChannelsSideBySideGiveTheOneBoxAtATimePaving) {
   o.gains[kChTheta] = {1.0, 19.0, 0.33};
   o.gains[kChPsi] = {3.0, 20.0, 0.13};
   o.gains[kChZ] = {2.0, 20.0, 0.11};
-  o.gains[kChX] = {2.0, 5.0, 0.66};
-  o.gains[kChY] = {2.0, 5.0, 0.66};
-  o.width_limit = 1.0 / 8;
-  o.max_boxes = 150;
+  o.gains[kChX] = {2.0, 30.0, 0.66};
+  o.gains[kChY] = {2.0, 30.0, 0.66};
+  o.width_limit = 1.0 / 32;
+  o.max_boxes = 1000;
 
   // The reference: one queue, one box at a time.
   struct Item {
@@ -441,8 +445,10 @@ TEST(Certify, ChannelsSideBySideGiveTheOneBoxAtATimePaving) {
     b.box = item.box;
     leaves.push_back(b);
   }
-  for (int threads : {1, 3}) {
+  for (const auto& [threads, ahead] : {std::pair{1, false}, {3, false}, {1, true}, {3, true}}) {
+    SCOPED_TRACE(std::to_string(threads) + (ahead ? " threads, checked ahead" : " threads, in turn"));
     o.threads = threads;
+    o.check_ahead = ahead;
     const Certificate c = certify(o);
     EXPECT_EQ(c.boxes_examined, o.max_boxes);
     EXPECT_TRUE(c.partial);

@@ -204,19 +204,64 @@ ChannelPart get_part(ByteReader& r) {
   return p;
 }
 
-}  // namespace
+/// Each box's channels all assembled: the checks in o.channels' order (the
+/// skipped channels' made now: they read no sub-search).
+void assemble_all(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache, DplusMode mode,
+                  std::vector<std::vector<std::optional<ChannelPart>>>& done, BoxRun* run, std::size_t complete) {
+  const std::size_t n = o.channels.size();
+  run->boxes.resize(complete);
+  parallel_for(int(complete), o.threads, [&](int i) {
+    const std::size_t b = std::size_t(i);
+    if (tasks[b].skip) return;
+    std::vector<ChannelPart> parts(n);
+    for (std::size_t j = 0; j < n; ++j)
+      parts[j] = done[b][j] ? std::move(*done[b][j])
+                            : check_channel(o, *tasks[b].box, (*tasks[b].proved)[j], cache, mode, o.channels[j], nullptr);
+    run->boxes[b] = assemble(o, *tasks[b].box, std::move(parts));
+  });
+}
 
-BoxRun detail::check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache,
+/// In one process: each channel's boxes in order on one of o.threads
+/// threads (a channel's sub-searches are its own, so this is checking box
+/// after box). Nothing is made twice.
+BoxRun check_in_turn(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache,
+                     DplusMode mode, const std::function<unsigned()>& stop) {
+  const std::size_t n = o.channels.size(), count = tasks.size();
+  std::vector<std::vector<std::optional<ChannelPart>>> done(count, std::vector<std::optional<ChannelPart>>(n));
+  std::vector<std::size_t> reached(n, count);
+  std::vector<unsigned> why(n, 0u);
+  parallel_for(int(n), o.threads, [&](int q) {
+    const std::size_t j = std::size_t(q);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (stop && (why[j] = stop())) {
+        reached[j] = i;
+        return;
+      }
+      if (tasks[i].skip || ((*tasks[i].proved)[j][1] && mode == DplusMode::decide)) continue;
+      done[i][j] = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, o.channels[j], nullptr);
+    }
+  });
+  BoxRun run;
+  std::size_t complete = count;
+  for (std::size_t j = 0; j < n; ++j) {
+    complete = std::min(complete, reached[j]);
+    run.interrupted = run.interrupted || (why[j] & kStopInterrupt);
+    run.timed_out = run.timed_out || (why[j] & kStopTimeLimit);
+  }
+  assemble_all(o, tasks, cache, mode, done, &run, complete);
+  return run;
+}
+
+/// Under MPI (or with o.check_ahead): see check_boxes.
+BoxRun check_ahead_of_turn(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache,
                            DplusMode mode, const std::function<unsigned()>& stop) {
-  cache.check_envelope(o);
-  cache.ensure_relevance(o);
-  cache.responsive = distributed_size() == 1;
   const std::size_t n = o.channels.size(), count = tasks.size();
   const auto checked = [&](std::size_t i, std::size_t j) {
     return !tasks[i].skip && !((*tasks[i].proved)[j][1] && mode == DplusMode::decide);
   };
-  // The sub-searches the run will read, created first (on every rank, one
-  // thread per channel: a channel's are its own), in box order.
+  // The sub-searches the run will read, created first, in box order (on
+  // every rank; one thread per channel: a channel's are its own), so that
+  // the checks made ahead find them.
   parallel_for(int(n), o.threads, [&](int j) {
     for (std::size_t i = 0; i < count; ++i)
       if (checked(i, std::size_t(j))) create_entries(o, o.channels[std::size_t(j)], *tasks[i].box, cache);
@@ -236,13 +281,13 @@ BoxRun detail::check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& 
   // an interrupt only cuts its refinements short.
   const std::atomic<bool>* interrupt = stop ? o.interrupt : nullptr;
 
-  // Checks ahead the wanted channels of boxes [from, complete). An item's
+  // Checks ahead the wanted channels of boxes [from, to). An item's
   // bytes: 'S' and the stop bits (not checked), else per wanted channel
   // whether the check is valid, the refinement count it was made at, the
   // check and the entries it read.
-  const auto check_ahead = [&](std::size_t from) {
+  const auto check_ahead = [&](std::size_t from, std::size_t to) {
     std::vector<int> items;
-    for (std::size_t i = from; i < complete; ++i)
+    for (std::size_t i = from; i < std::min(to, complete); ++i)
       if (std::find(wanted[i].begin(), wanted[i].end(), char(1)) != wanted[i].end()) items.push_back(int(i));
     std::vector<char> got(items.size(), 0);
     std::vector<unsigned> stop_bits(items.size(), 0u);
@@ -338,47 +383,59 @@ BoxRun detail::check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& 
 
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t j = 0; j < n; ++j) wanted[i][j] = checked(i, j) ? 1 : 0;
-  check_ahead(0);
-  // In turn.
+  check_ahead(0, count);
+  // In turn. A check made ahead is stale when a sub-search it read has been
+  // refined since (valid or not, it read the entries it names).
+  const auto stale = [&](std::size_t k, std::size_t j) {
+    const Ahead& a = ahead[k][j];
+    for (std::uint32_t id : a.s.entries)
+      if (cache.by_id[std::size_t(o.channels[j])][id]->refined_at > a.refinements) return true;
+    return false;
+  };
   for (std::size_t i = 0; i < complete;) {
     bool again = false;
     for (std::size_t j = 0; j < n; ++j) {
       if (!checked(i, j) || done[i][j]) continue;
       const Channel ch = o.channels[j];
       Ahead& a = ahead[i][j];
-      if (still_holds(cache, ch, a.s, a.refinements)) {
+      if (stale(i, j)) {
+        again = true;  // made against sub-searches refined since
+      } else if (a.s.valid) {
         ++cache.checks[std::size_t(ch)];  // as check_channel would count it, made now
         done[i][j] = std::move(a.part);
-      } else if (a.refinements == cache.refinements[std::size_t(ch)]) {
-        // It needs a refinement of the sub-searches as they are now: made in turn.
-        done[i][j] = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, nullptr);
       } else {
-        again = true;  // made against sub-searches refined since
+        // It gave up where it would refine, against what it would read now: made in turn.
+        done[i][j] = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, nullptr);
       }
     }
     if (again) {
-      // Every later check that no longer holds, again, against the sub-searches as they are now.
+      // Every later check that no longer holds, again, against the
+      // sub-searches as they are now. (Up to the next check that will
+      // refine only would check fewer boxes again, but in many more rounds:
+      // under MPI each round is a distributed_for, and that was slower.)
       for (std::size_t k = i; k < complete; ++k)
         for (std::size_t j = 0; j < n; ++j)
-          if (checked(k, j) && !done[k][j] &&
-              !still_holds(cache, o.channels[j], ahead[k][j].s, ahead[k][j].refinements))
-            wanted[k][j] = 1;
-      check_ahead(i);
+          if (checked(k, j) && !done[k][j] && stale(k, j)) wanted[k][j] = 1;
+      check_ahead(i, complete);
       continue;
     }
     ++i;
   }
+  assemble_all(o, tasks, cache, mode, done, &run, complete);
+  return run;
+}
+
+}  // namespace
+
+BoxRun detail::check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache,
+                           DplusMode mode, const std::function<unsigned()>& stop) {
+  cache.check_envelope(o);
+  cache.ensure_relevance(o);
+  const bool alone = distributed_size() == 1;
+  cache.responsive = alone;
+  BoxRun run = alone && !o.check_ahead ? check_in_turn(o, tasks, cache, mode, stop)
+                                       : check_ahead_of_turn(o, tasks, cache, mode, stop);
   if (run.interrupted && o.interrupt) const_cast<std::atomic<bool>*>(o.interrupt)->store(true);
-  run.boxes.resize(complete);
-  parallel_for(int(complete), o.threads, [&](int i) {
-    const std::size_t b = std::size_t(i);
-    if (tasks[b].skip) return;
-    std::vector<ChannelPart> parts(n);
-    for (std::size_t j = 0; j < n; ++j)
-      parts[j] = done[b][j] ? std::move(*done[b][j])
-                            : check_channel(o, *tasks[b].box, (*tasks[b].proved)[j], cache, mode, o.channels[j], nullptr);
-    run.boxes[b] = assemble(o, *tasks[b].box, std::move(parts));
-  });
   return run;
 }
 

@@ -234,16 +234,6 @@ struct Speculation {
   std::vector<std::uint32_t> entries;
 };
 
-/// Whether a check made ahead against the channel's sub-searches as they
-/// were after `refinements` refinements still holds: it was valid and none
-/// of the entries it read has been refined since.
-inline bool still_holds(const DplusCache::Impl& cache, Channel ch, const Speculation& s, long refinements) {
-  if (!s.valid) return false;
-  for (std::uint32_t id : s.entries)
-    if (cache.by_id[std::size_t(ch)][id]->refined_at > refinements) return false;
-  return true;
-}
-
 /// Creates the sub-searches refine_k(ch, box) reads that do not exist yet.
 /// A sub-search starts from its root whenever it is created, so creating it
 /// early changes no result; it only lets checks made ahead find it.
@@ -277,20 +267,21 @@ struct BoxRun {
 };
 
 /// Checks a run of boxes as if one after the other, in order, sharing the
-/// sub-searches: box i sees them as boxes 0..i−1 left them. Every box's
+/// sub-searches: box i sees them as boxes 0..i−1 left them. In one process
+/// (unless o.check_ahead) each channel's boxes run in turn on one of
+/// o.threads threads. Otherwise every box's
 /// channels are checked ahead of their turn against the sub-searches as they
 /// stand — shared out over o.threads threads and the MPI ranks
 /// (distributed_for: every rank receives every result). Then, in order, a
-/// channel's check made ahead is kept when it still holds (still_holds);
-/// one that needed a refinement against the sub-searches as they are now is
-/// made in turn (it refines them, on every rank alike); and when one was
-/// made against sub-searches refined since, the boxes from there on whose
-/// checks no longer hold are checked ahead again. So the result has the
-/// same bits as checking box after box, for any threads and ranks, and only
-/// the checks that refine run one at a time. `stop` is asked before each
-/// box is checked ahead and returns kStop* bits; the run ends at the first
-/// box that some rank did not check (an interrupt ends it too). Without
-/// `stop` every box is checked (an interrupt only cuts refinements short).
+/// check made ahead is stale when a sub-search it read has been refined
+/// since; one that is not is kept, or, if it gave up where it would refine,
+/// made in turn (it refines, on every rank alike); a stale one is checked
+/// ahead again, with every later stale one. So the result has the same bits as checking box after box, for
+/// any threads and ranks, and only the checks that refine run one at a
+/// time. `stop` is asked before each box is checked ahead and returns
+/// kStop* bits; the run ends at the first box that some rank did not check
+/// (an interrupt ends it too). Without `stop` every box is checked (an
+/// interrupt only cuts refinements short).
 BoxRun check_boxes(const CertifyOptions& o, const std::vector<BoxTask>& tasks, DplusCache::Impl& cache, DplusMode mode,
                    const std::function<unsigned()>& stop);
 
