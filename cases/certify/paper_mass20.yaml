@@ -75,5 +75,6 @@ certify:
   width_limit: 0.03125
   max_boxes: 20000
   time_limit: 600
+  threads: 2   # the paving's (the certificate is the same for any count)
   margin: {tolerance: 0.05, max: 0.5, parameters: [m]}
   falsification: {points: 4, seed: 1}
