@@ -28,7 +28,7 @@ bool g_mpi = false;      // MPI_Init was called
 bool g_stopped = false;  // distributed_stop ran
 std::string g_fingerprint;
 long g_loop = 0;         // distributed_for calls so far, the same count on every rank
-long g_exchange = 0;     // distributed_allgather calls so far, likewise
+long g_agreement = 0;    // distributed_agree_stop calls so far, likewise
 
 // One rank's part of a chunk [b, e): every item on the local threads, none
 // started once `stop` says so. The first failure (lowest index) is kept.
@@ -86,7 +86,7 @@ void local_for(int n, int threads, const std::atomic<bool>* interrupt,
 
 #if QCD_WITH_MPI
 
-enum Tag : int { kRequest = 1, kResults = 2, kAssign = 3, kFinal = 4, kFinish = 5, kGather = 6, kScatter = 7 };
+enum Tag : int { kRequest = 1, kResults = 2, kAssign = 3, kFinal = 4, kFinish = 5, kAgree = 6, kAgreed = 7 };
 
 struct Message {
   int source = 0, tag = 0;
@@ -318,79 +318,53 @@ void root_for(int n, int threads, const std::atomic<bool>* interrupt,
     if (slots[std::size_t(i)]) accept(i, *slots[std::size_t(i)]);
 }
 
-// distributed_allgather under MPI: every rank sends rank 0 a header (the
-// exchange's number and name, the job's fingerprint, its flags and its
-// part's size); rank 0 checks that all are at the same exchange and answers
-// every rank with the failure, or the flags and every part's size. Then,
-// when all is well, MPI_Allgatherv moves the parts (each rank receives the
-// others' parts once, by the library's own algorithm). A failure is sent
-// instead of the sizes, so that a rank that is elsewhere (in another
+// distributed_agree_stop under MPI: every rank sends rank 0 its stop flag
+// with the agreement's number and the job's fingerprint; rank 0 checks that
+// all are at the same agreement and answers every rank with the OR of the
+// flags, or with the failure — so that a rank that is elsewhere (in another
 // collective) is told, not waited for.
-std::vector<std::string> mpi_allgather(const std::string& mine, unsigned* flags, const std::string& what) {
-  if (mine.size() > std::size_t(0x7fffffff)) throw std::runtime_error("distributed: a part of over 2 GB");
-  const unsigned own = flags ? *flags : 0u;
+unsigned mpi_agree(unsigned own) {
   unsigned combined = own;
-  std::vector<std::int64_t> sizes(static_cast<std::size_t>(g_size), 0);
   std::string failure;
   if (g_rank != 0) {
     {
       ByteWriter w;
-      w.put(std::int64_t(g_exchange)).put(what).put(g_fingerprint).put(own).put(std::int64_t(mine.size()));
-      send(0, kGather, w.take());
+      w.put(std::int64_t(g_agreement)).put(g_fingerprint).put(own);
+      send(0, kAgree, w.take());
     }
     Message m = receive(0);
     if (m.tag == kFinish) finish_quietly();
-    if (m.tag != kScatter)
-      throw RankFailure("rank " + std::to_string(g_rank) + " was at " + what + " when rank 0 sent a message of another step");
+    if (m.tag != kAgreed)
+      throw RankFailure("rank " + std::to_string(g_rank) + " was at a stop agreement when rank 0 sent a message of another step");
     ByteReader r(m.bytes);
     r.get(failure);
     if (!failure.empty()) throw RankFailure(failure);
     r.get(combined);
-    r.get(sizes);
-  } else {
-    sizes[0] = std::int64_t(mine.size());
-    for (int q = 1; q < g_size; ++q) {
-      Message m = receive(q);
-      const std::string rank = "rank " + std::to_string(q);
-      if (m.tag != kGather) {
-        if (failure.empty()) failure = rank + " is not at " + what + " where rank 0 is (it sent a message of another step)";
-        continue;
-      }
-      ByteReader r(m.bytes);
-      const auto seq = r.get<std::int64_t>();
-      const std::string its_what = r.get<std::string>(), fingerprint = r.get<std::string>();
-      const auto its_flags = r.get<unsigned>();
-      if (fingerprint != g_fingerprint && failure.empty())
-        failure = rank + " runs a different job: its command line or the files it names differ from rank 0's";
-      else if ((seq != g_exchange || its_what != what) && failure.empty())
-        failure = rank + " reached exchange " + std::to_string(seq) + " (" + its_what + ") where rank 0 has exchange " +
-                  std::to_string(g_exchange) + " (" + what + ")";
-      combined |= its_flags;
-      r.get(sizes[std::size_t(q)]);
+    return combined;
+  }
+  for (int q = 1; q < g_size; ++q) {
+    Message m = receive(q);
+    const std::string rank = "rank " + std::to_string(q);
+    if (m.tag != kAgree) {
+      if (failure.empty()) failure = rank + " is not at a stop agreement where rank 0 is (it sent a message of another step)";
+      continue;
     }
-    ByteWriter h;
-    h.put(failure);
-    if (failure.empty()) h.put(combined).put(sizes);
-    const std::string header = h.take();
-    for (int q = 1; q < g_size; ++q) send(q, kScatter, header);
-    if (!failure.empty()) throw RankFailure(failure);
+    ByteReader r(m.bytes);
+    const auto seq = r.get<std::int64_t>();
+    const std::string fingerprint = r.get<std::string>();
+    const auto its = r.get<unsigned>();
+    if (fingerprint != g_fingerprint && failure.empty())
+      failure = rank + " runs a different job: its command line or the files it names differ from rank 0's";
+    else if (seq != g_agreement && failure.empty())
+      failure = rank + " reached stop agreement " + std::to_string(seq) + " where rank 0 has " + std::to_string(g_agreement);
+    combined |= its;
   }
-  std::vector<int> counts(static_cast<std::size_t>(g_size)), displs(static_cast<std::size_t>(g_size));
-  std::int64_t total = 0;
-  for (int q = 0; q < g_size; ++q) {
-    counts[std::size_t(q)] = int(sizes[std::size_t(q)]);
-    displs[std::size_t(q)] = int(total);
-    total += sizes[std::size_t(q)];
-  }
-  if (total > std::int64_t(0x7fffffff)) throw RankFailure("distributed: an exchange (" + what + ") of over 2 GB");
-  std::string all(static_cast<std::size_t>(total), '\0');
-  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
-                 MPI_COMM_WORLD);
-  std::vector<std::string> parts(static_cast<std::size_t>(g_size));
-  for (int q = 0; q < g_size; ++q)
-    parts[std::size_t(q)] = q == g_rank ? mine : all.substr(std::size_t(displs[std::size_t(q)]), std::size_t(counts[std::size_t(q)]));
-  if (flags) *flags = combined;
-  return parts;
+  ByteWriter w;
+  w.put(failure).put(combined);
+  const std::string answer = w.take();
+  for (int q = 1; q < g_size; ++q) send(q, kAgreed, answer);
+  if (!failure.empty()) throw RankFailure(failure);
+  return combined;
 }
 
 bool launched_by_mpi() {
@@ -408,8 +382,11 @@ int g_error_fd = STDERR_FILENO;
 std::atomic<bool>& distributed_local_stop() { return g_local_stop; }
 
 bool distributed_agree_stop(const std::atomic<bool>* interrupt) {
+  ++g_agreement;
   unsigned stop = (interrupt && interrupt->load()) || g_local_stop.load() ? 1u : 0u;
-  if (g_size > 1) distributed_allgather(std::string(), &stop, "a stop agreement");
+#if QCD_WITH_MPI
+  if (g_mpi && g_size > 1) stop = mpi_agree(stop);
+#endif
   if (stop && interrupt) const_cast<std::atomic<bool>*>(interrupt)->store(true);
   return stop != 0;
 }
@@ -471,12 +448,6 @@ void distributed_for(int n, int threads, const std::atomic<bool>* interrupt,
   worker_for(std::max(0, n), threads, interrupt, work, accept);
 }
 
-std::vector<std::string> distributed_allgather(const std::string& mine, unsigned* flags, const std::string& what) {
-  ++g_exchange;
-  if (!g_mpi || g_size == 1) return {mine};
-  return mpi_allgather(mine, flags, what);
-}
-
 void distributed_print_error(const std::string& line) {
   std::string text = g_rank > 0 ? "qcd (rank " + std::to_string(g_rank) + "): " + line + "\n" : line + "\n";
   const ssize_t written = write(g_error_fd, text.data(), text.size());
@@ -496,11 +467,6 @@ void distributed_for(int n, int threads, const std::atomic<bool>* interrupt,
                      const std::function<void(long)>& progress) {
   ++g_loop;
   local_for(n, threads, interrupt, work, accept, progress);
-}
-
-std::vector<std::string> distributed_allgather(const std::string& mine, unsigned*, const std::string&) {
-  ++g_exchange;
-  return {mine};
 }
 
 void distributed_quiet() {}

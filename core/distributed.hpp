@@ -19,7 +19,6 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
-#include <vector>
 
 namespace qcd {
 
@@ -81,15 +80,6 @@ void distributed_for(int n, int threads, const std::atomic<bool>* interrupt,
                      const std::function<std::optional<std::string>(int)>& work,
                      const std::function<void(int, const std::string&)>& accept,
                      const std::function<void(long)>& progress = nullptr);
-
-/// Every rank's `mine`, in rank order, on every rank: for work shared out by
-/// a fixed rule rather than by distributed_for (the paving gives each rank
-/// its channels, whose sub-searches it keeps). A collective: every rank calls
-/// it at the same point of the command, with the same `what` (a few words
-/// naming that point, for the error when they do not). *flags (may be null)
-/// is OR-ed over the ranks. Throws RankFailure, on every rank, naming the
-/// rank that is elsewhere. Without MPI (or alone): {mine}.
-std::vector<std::string> distributed_allgather(const std::string& mine, unsigned* flags, const std::string& what);
 
 /// Whether some rank was asked to stop (its *interrupt, or on a rank other
 /// than 0 distributed_local_stop()); when one was, *interrupt is set on

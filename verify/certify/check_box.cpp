@@ -273,7 +273,9 @@ BoxRun check_ahead_of_turn(const CertifyOptions& o, const std::vector<BoxTask>& 
     ChannelPart part;
   };
   std::vector<std::vector<Ahead>> ahead(count, std::vector<Ahead>(n));
-  std::vector<std::vector<char>> wanted(count, std::vector<char>(n, 1));  // to check ahead (again)
+  std::vector<std::vector<char>> wanted(count, std::vector<char>(n));  // to check ahead (again)
+  for (std::size_t i = 0; i < count; ++i)
+    for (std::size_t j = 0; j < n; ++j) wanted[i][j] = checked(i, j);
   std::vector<std::vector<std::optional<ChannelPart>>> done(count, std::vector<std::optional<ChannelPart>>(n));
   BoxRun run;
   std::size_t complete = count;  // boxes before it were checked ahead on every rank
@@ -281,108 +283,72 @@ BoxRun check_ahead_of_turn(const CertifyOptions& o, const std::vector<BoxTask>& 
   // an interrupt only cuts its refinements short.
   const std::atomic<bool>* interrupt = stop ? o.interrupt : nullptr;
 
-  // Checks ahead the wanted channels of boxes [from, to). An item's
-  // bytes: 'S' and the stop bits (not checked), else per wanted channel
-  // whether the check is valid, the refinement count it was made at, the
-  // check and the entries it read.
+  // Checks ahead the wanted channels of boxes [from, to), with
+  // distributed_for (in one process too: CertifyOptions::check_ahead). An
+  // item's bytes: 'S' and the stop bits (not checked), else per wanted
+  // channel whether the check is valid, the refinement count it was made at,
+  // the check and the entries it read.
   const auto check_ahead = [&](std::size_t from, std::size_t to) {
     std::vector<int> items;
     for (std::size_t i = from; i < std::min(to, complete); ++i)
       if (std::find(wanted[i].begin(), wanted[i].end(), char(1)) != wanted[i].end()) items.push_back(int(i));
     std::vector<char> got(items.size(), 0);
-    std::vector<unsigned> stop_bits(items.size(), 0u);
-    if (distributed_size() == 1) {
-      // One process: the checks are written in place (no bytes to pass on).
-      std::atomic<bool> halted{false};
-      parallel_for(int(items.size()), o.threads, [&](int k) {
-        const std::size_t i = std::size_t(items[std::size_t(k)]);
-        if (interrupt && interrupt->load()) return;  // 0: interrupted
-        if (halted.load()) {
-          got[std::size_t(k)] = 'H';  // not checked: a box before it was stopped
-          return;
-        }
-        if (const unsigned bits = stop ? stop() : 0u) {
-          halted.store(true);
-          got[std::size_t(k)] = 'S';
-          stop_bits[std::size_t(k)] = bits;
-          return;
-        }
-        for (std::size_t j = 0; j < n; ++j) {
-          if (!wanted[i][j]) continue;
-          const Channel ch = o.channels[j];
-          Ahead& a = ahead[i][j];
-          a.s = Speculation{};
-          a.refinements = cache.refinements[std::size_t(ch)];
-          a.part = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, &a.s);
-          wanted[i][j] = 0;
-        }
-        got[std::size_t(k)] = 'R';
-      });
-      for (std::size_t k = 0; k < items.size(); ++k)
-        if (got[k] == 'S') {
-          run.interrupted = run.interrupted || (stop_bits[k] & kStopInterrupt);
-          run.timed_out = run.timed_out || (stop_bits[k] & kStopTimeLimit);
-        }
-    } else {
-      distributed_for(
-          int(items.size()), o.threads, interrupt,
-          [&](int k) -> std::optional<std::string> {
-            const std::size_t i = std::size_t(items[std::size_t(k)]);
-            ByteWriter w;
-            if (const unsigned bits = stop ? stop() : 0u) {
-              w.put('S').put(bits);
-              return w.take();
-            }
-            w.put('R');
-            for (std::size_t j = 0; j < n; ++j) {
-              if (!wanted[i][j]) continue;
-              const Channel ch = o.channels[j];
-              Speculation sp;
-              const long at = cache.refinements[std::size_t(ch)];
-              const ChannelPart part = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, &sp);
-              w.put(char(sp.valid)).put(at);
-              if (sp.valid) {
-                put_part(w, part);
-                w.put(sp.entries);
-              }
-            }
+    distributed_for(
+        int(items.size()), o.threads, interrupt,
+        [&](int k) -> std::optional<std::string> {
+          const std::size_t i = std::size_t(items[std::size_t(k)]);
+          ByteWriter w;
+          if (const unsigned bits = stop ? stop() : 0u) {
+            w.put('S').put(bits);
             return w.take();
-          },
-          [&](int k, const std::string& bytes) {
-            const std::size_t i = std::size_t(items[std::size_t(k)]);
-            ByteReader r(bytes);
-            got[std::size_t(k)] = r.get<char>();
-            if (got[std::size_t(k)] == 'S') {
-              const unsigned bits = r.get<unsigned>();
-              run.interrupted = run.interrupted || (bits & kStopInterrupt);
-              run.timed_out = run.timed_out || (bits & kStopTimeLimit);
-              return;
+          }
+          w.put('R');
+          for (std::size_t j = 0; j < n; ++j) {
+            if (!wanted[i][j]) continue;
+            const Channel ch = o.channels[j];
+            Speculation sp;
+            const long at = cache.refinements[std::size_t(ch)];
+            const ChannelPart part = check_channel(o, *tasks[i].box, (*tasks[i].proved)[j], cache, mode, ch, &sp);
+            w.put(char(sp.valid)).put(at);
+            if (sp.valid) {
+              put_part(w, part);
+              w.put(sp.entries);
             }
-            for (std::size_t j = 0; j < n; ++j) {
-              if (!wanted[i][j]) continue;
-              Ahead& a = ahead[i][j];
-              a.s.valid = r.get<char>();
-              r.get(a.refinements);
-              a.s.entries.clear();
-              if (a.s.valid) {
-                a.part = get_part(r);
-                r.get(a.s.entries);
-              }
-              wanted[i][j] = 0;
+          }
+          return w.take();
+        },
+        [&](int k, const std::string& bytes) {
+          const std::size_t i = std::size_t(items[std::size_t(k)]);
+          ByteReader r(bytes);
+          got[std::size_t(k)] = r.get<char>();
+          if (got[std::size_t(k)] == 'S') {
+            const unsigned bits = r.get<unsigned>();
+            run.interrupted = run.interrupted || (bits & kStopInterrupt);
+            run.timed_out = run.timed_out || (bits & kStopTimeLimit);
+            return;
+          }
+          for (std::size_t j = 0; j < n; ++j) {
+            if (!wanted[i][j]) continue;
+            Ahead& a = ahead[i][j];
+            a.s.valid = r.get<char>();
+            r.get(a.refinements);
+            a.s.entries.clear();
+            if (a.s.valid) {
+              a.part = get_part(r);
+              r.get(a.s.entries);
             }
-          });
-    }
+            wanted[i][j] = 0;
+          }
+        });
     // The run ends at the first box not checked (interrupted, or its stop bits).
     for (std::size_t k = 0; k < items.size(); ++k)
       if (got[k] != 'R') {
-        if (got[k] == 0) run.interrupted = true;  // 'S' and 'H': the stop bits are in run
+        if (got[k] == 0) run.interrupted = true;  // 'S': its stop bits are in run
         complete = std::min(complete, std::size_t(items[k]));
         break;
       }
   };
 
-  for (std::size_t i = 0; i < count; ++i)
-    for (std::size_t j = 0; j < n; ++j) wanted[i][j] = checked(i, j) ? 1 : 0;
   check_ahead(0, count);
   // In turn. A check made ahead is stale when a sub-search it read has been
   // refined since (valid or not, it read the entries it names).

@@ -4,10 +4,10 @@
 // coordinate helpers, and the k-inequality refinement check_box calls.
 #include <algorithm>
 #include <atomic>
-#include <functional>
 #include <chrono>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -269,16 +269,16 @@ struct BoxRun {
 /// Checks a run of boxes as if one after the other, in order, sharing the
 /// sub-searches: box i sees them as boxes 0..i−1 left them. In one process
 /// (unless o.check_ahead) each channel's boxes run in turn on one of
-/// o.threads threads. Otherwise every box's
-/// channels are checked ahead of their turn against the sub-searches as they
-/// stand — shared out over o.threads threads and the MPI ranks
-/// (distributed_for: every rank receives every result). Then, in order, a
-/// check made ahead is stale when a sub-search it read has been refined
-/// since; one that is not is kept, or, if it gave up where it would refine,
-/// made in turn (it refines, on every rank alike); a stale one is checked
-/// ahead again, with every later stale one. So the result has the same bits as checking box after box, for
-/// any threads and ranks, and only the checks that refine run one at a
-/// time. `stop` is asked before each box is checked ahead and returns
+/// o.threads threads. Otherwise every box's channels are checked ahead of
+/// their turn against the sub-searches as they stand — shared out over
+/// o.threads threads and the MPI ranks (distributed_for: every rank receives
+/// every result). Then, in order, a check made ahead is stale when a
+/// sub-search it read has been refined since; one that is not is kept, or,
+/// if it gave up where it would refine, made in turn (it refines, on every
+/// rank alike); a stale one is checked ahead again, with every later stale
+/// one. So the result has the same bits as checking box after box, for any
+/// threads and ranks, and only the checks that refine run one at a time.
+/// `stop` is asked before each box is checked ahead and returns
 /// kStop* bits; the run ends at the first box that some rank did not check
 /// (an interrupt ends it too). Without `stop` every box is checked (an
 /// interrupt only cuts refinements short).

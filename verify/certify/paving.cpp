@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -90,13 +89,9 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
     return r;
   };
   std::size_t left = 0;  // the first box of `level` not examined when the paving stopped
-  bool stopped = false;
   while (!level.empty()) {
     const long room = o.max_boxes - cert.boxes_examined;
-    if (room <= 0) {
-      stopped = true;
-      break;
-    }
+    if (room <= 0) break;
     const std::size_t take = std::min(level.size(), std::size_t(room));
     std::vector<Feasibility> feasibility(take);
     std::vector<BoxTask> tasks(take);
@@ -160,13 +155,11 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
       }
     }
     if (run.interrupted || run.timed_out || run.boxes.size() < take) {
-      stopped = true;
       cert.timed_out = run.timed_out && !run.interrupted;
       left = run.boxes.size();
       break;
     }
     if (take < level.size()) {  // the box budget ends inside this level
-      stopped = true;
       left = take;
       break;
     }
@@ -189,7 +182,7 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   cert.bound_boxes = impl.total_boxes() - boxes0;
   cert.bound_calls = impl.total_checks() - checks0;
   if (impl.cut_short && !stop_requested(o)) cert.timed_out = true;
-  cert.partial = (stopped && waiting > 0) || impl.cut_short;
+  cert.partial = waiting > 0 || impl.cut_short;
   for (const CertBox& b : cert.boxes)
     if (b.label == Label::infeasible) cert.volume_infeasible += b.box.volume_fraction(o.box);
   // Fractions of the physical part of P (all of it when no leaf is infeasible).
