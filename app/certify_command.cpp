@@ -46,6 +46,35 @@ json point_json(const ParamPoint& p, const ParamBox& root) {
 
 std::string g(double v) { return format_number(v, 6); }
 
+/// A falsification point: P's free parameters (box order), then the
+/// dimensions searched beyond P that range (T_m, gust heading, offsets).
+json run_point_json(const FalsifyOptions& fo, const std::vector<double>& x, const ParamBox& root) {
+  json j = point_json(box_point(x), root);
+  for (std::size_t k = std::size_t(kParamCount); k < fo.space.size() && k < x.size(); ++k)
+    if (fo.space[k].lower < fo.space[k].upper) j[fo.space[k].name()] = x[k];
+  return j;
+}
+
+/// One violated inequality at its point p (SPEC §8), with both sides; a k
+/// witness also with the (t, x, u) where |d_i| reaches its right side, and
+/// every coordinate of d_i there (bounds.json's names), so that it can be
+/// evaluated again.
+json witness_json(const Witness& w, const ParamBox& root) {
+  json j = {{"point", point_json(w.point, root)}, {"channel", kChannelNames[w.channel]},
+            {"inequality", w.inequality},        {"form", kFormNames[w.form]},
+            {"lhs", w.lhs},                      {"rhs", w.rhs}};
+  if (w.inequality != "k") return j;
+  json x = json::object(), u = json::object(), all = json::object();
+  for (int st = 0; st < kStateSize; ++st) x[std::string(kStateNames[std::size_t(st)])] = w.coordinates[std::size_t(state_var(st))];
+  for (int in = 0; in < kInputSize; ++in) u[std::string(kInputNames[std::size_t(in)])] = w.coordinates[std::size_t(input_var(in))];
+  for (int v = 0; v < kVarCount; ++v) all[std::string(kVarNames[std::size_t(v)])] = w.coordinates[std::size_t(v)];
+  j["t"] = w.coordinates[kVarT];
+  j["x"] = x;
+  j["u"] = u;
+  j["coordinates"] = all;
+  return j;
+}
+
 /// A robustness for the report ("−∞" for a run that diverged first).
 std::string rho_text(double v) { return std::isinf(v) ? (v < 0 ? "−∞ (diverged)" : "+∞") : g(v); }
 
@@ -152,7 +181,9 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
         {"k_bound_nominal", {{"lower", num(c.dplus_lower / n.beta)}, {"upper", num(c.dplus_upper / n.beta)}}},
         {"seed_form_nominal", label_name(n.seed_form)},
         {"energy_form_nominal", label_name(n.energy_form)},
-        {"ultimate_bound_nominal", num(c.ultimate_bound)}};
+        {"ultimate_bound_nominal", n.ultimate_bound_stated() ? num(c.ultimate_bound) : json(nullptr)}};
+    if (!n.ultimate_bound_stated())
+      channels[std::string(kChannelNames[c.channel])]["ultimate_bound_note"] = n.ultimate_bound_note();
   }
   json boxes = json::array();
   for (const CertBox& b : cert.boxes) {
@@ -163,9 +194,10 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
               {"energy", label_name(b.form_label[1])},
               {"wholly_violated", b.wholly_violated}};
     if (!b.witnesses.empty()) {
-      const Witness& w = b.witnesses.front();
-      j["witness"] = {{"point", point_json(w.point, o.box)}, {"channel", kChannelNames[w.channel]},
-                      {"inequality", w.inequality}, {"form", kFormNames[w.form]}, {"lhs", w.lhs}, {"rhs", w.rhs}};
+      json all = json::array();
+      for (const Witness& w : b.witnesses) all.push_back(witness_json(w, o.box));
+      j["witness"] = all.front();
+      j["witnesses"] = all;
     }
     boxes.push_back(j);
   }
@@ -192,7 +224,7 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
     json rho = json::object();
     for (std::size_t r = 0; r < fo.requirements.size(); ++r) rho[fo.requirements[r].name] = num(p.robustness[r]);
     runs.push_back({{"source", p.source},
-                    {"point", point_json(box_point(p.x), o.box)},
+                    {"point", run_point_json(fo, p.x, o.box)},
                     {"diverged", p.status != SimStatus::ok},
                     {"diverged_at", p.status != SimStatus::ok ? json(p.diverged_at) : json(nullptr)},
                     {"robustness", rho},
@@ -204,7 +236,7 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
     json j = {{"formula", q.formula}, {"worst_robustness", num(q.worst)}, {"counterexample", q.counterexample}};
     if (!std::isfinite(q.worst)) j["worst_robustness_text"] = q.worst < 0 ? "-inf" : "+inf";
     if (!fs_sum.points.empty()) {
-      j["point"] = point_json(box_point(fs_sum.points[q.point].x), o.box);
+      j["point"] = run_point_json(fo, fs_sum.points[q.point].x, o.box);
       j["found_by"] = fs_sum.points[q.point].source;
     }
     worst[q.name] = j;
@@ -219,6 +251,8 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
                               ? json(nullptr)
                               : json({{"state", sum.first_exit_state}, {"t", sum.first_exit_time}});
   // SPEC §8's tilt feasibility over P (null when x and y are not certified).
+    // Every failing inequality's witness, per form and channel (SPEC §10's
+    // `witness` is the first of them).
   json tilt = nullptr;
   if (sum.tilt && sum.tilt->is_valid()) {
     const TiltFeasibility& t = *sum.tilt;
@@ -371,7 +405,8 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
       const ChannelCheck& c = n.check;
       rows.push_back({std::string(kChannelNames[c.channel]), g(n.gains.lambda), g(n.lambda_bound),
                       std::string(label_name(c.lambda.label)), g(n.gains.k), "[" + g(c.dplus_lower / n.beta) + ", " + g(c.dplus_upper / n.beta) + "]",
-                      std::string(label_name(c.k.label)), g(c.ultimate_bound)});
+                      std::string(label_name(c.k.label)),
+                      n.ultimate_bound_stated() ? g(c.ultimate_bound) : n.ultimate_bound_note()});
     }
     rep.table({"channel", "λ", "1/(β kd)", "seed λ form", "k", "d⁺/β", "k form (seed k, energy)", "|s| ultimate bound"}, rows);
   }

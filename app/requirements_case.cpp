@@ -66,7 +66,7 @@ SignalTable<double> requirement_table(const ClosedLoopRecord& record, const std:
     const Vec12<double>& x = record.state[k];
     s.columns[base][k] = tilt_of(x(kPhi), x(kTheta));
     s.columns[base + 1][k] = norm_of(record.err[kChX][k], record.err[kChY][k], record.err[kChZ][k]);
-    if (envelope) s.columns[base + 2][k] = envelope_distance(x, record.inputs[k], *envelope);
+    if (envelope) s.columns[base + 2][k] = envelope_distance(x, record.inputs[k], record.command[k], *envelope);
   }
   return s;
 }

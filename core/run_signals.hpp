@@ -2,9 +2,10 @@
 /// The signals a requirement (SPEC §11) is evaluated on, read off a
 /// closed-loop run as it flies: the trajectory.csv columns of SPEC §10 and
 /// the derived `tilt` = acos(cφ·cθ), `pos_err` = |p − p_ref| and `envelope`
-/// (the signed distance to the boundary of the state envelope X, in units
-/// of each range's half-width: 1 at the centre, 0 on the boundary, negative
-/// outside; only states whose range has lower < upper count).
+/// (the signed distance to the boundary of X × U, in units of each range's
+/// half-width: 1 at the centre, 0 on the boundary, negative outside; only
+/// ranges with lower < upper count; the inputs both as applied and as
+/// commanded).
 ///
 /// Templated on the scalar: a Jet run gives the smooth robustness's
 /// gradient. Where a derived signal is not differentiable (tilt and pos_err
@@ -77,10 +78,13 @@ T norm_of(const T& ex, const T& ey, const T& ez) {
   return sqrt(e2);
 }
 
-/// The signed, half-width-scaled distance of (x, u) to the boundary of X × U
-/// (u: the applied inputs [u_z, u_φ, u_θ, u_ψ]).
+/// The signed, half-width-scaled distance of (x, u, u_cmd) to the boundary of
+/// X × U: u the applied inputs [u_z, u_φ, u_θ, u_ψ] (after motor lag and
+/// clamping), u_cmd the controller's commands (trajectory.csv's u_*_cmd),
+/// both measured against U — a command outside U with the applied input
+/// inside (saturation, lag) leaves the envelope too.
 template <class T>
-T envelope_distance(const Vec12<T>& x, const Vec4<T>& u, const StateEnvelope& env) {
+T envelope_distance(const Vec12<T>& x, const Vec4<T>& u, const Vec4<T>& u_cmd, const StateEnvelope& env) {
   using std::abs;
   T d = T(std::numeric_limits<double>::infinity());
   const auto side = [&](const T& v, double lo, double hi) {
@@ -91,6 +95,7 @@ T envelope_distance(const Vec12<T>& x, const Vec4<T>& u, const StateEnvelope& en
   };
   for (std::size_t i = 0; i < 12; ++i) side(x(long(i)), env.lower[i], env.upper[i]);
   for (std::size_t i = 0; i < 4; ++i) side(u(long(i)), env.input_lower[i], env.input_upper[i]);
+  for (std::size_t i = 0; i < 4; ++i) side(u_cmd(long(i)), env.input_lower[i], env.input_upper[i]);
   return d;
 }
 
@@ -115,8 +120,7 @@ T run_signal(const ClosedLoopView<T>& v, std::size_t c, const StateEnvelope* env
   if (c == base) return tilt_of(v.step.state(kPhi), v.step.state(kTheta));
   if (c == base + 1) return norm_of(v.channels[kChX].err, v.channels[kChY].err, v.channels[kChZ].err);
   const Vec12<T> x = v.step.state.template head<12>();
-  const Vec4<T> u = v.step.rotors.inputs;
-  return envelope_distance(x, u, *env);
+  return envelope_distance(x, Vec4<T>(v.step.rotors.inputs), Vec4<T>(v.step.command), *env);
 }
 
 /// Records the columns `used` of a run (the others stay empty) as a SignalTable.

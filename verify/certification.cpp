@@ -43,7 +43,9 @@ FalsifyOptions falsification_over_box(const CertificationOptions& co, const Cert
     fo.space.push_back(d);
   }
   std::vector<double> centres;  // of the dimensions beyond P
+  std::vector<std::size_t> ranged;  // those of them with lower < upper
   for (const SearchDimension& d : co.falsification.space) {
+    if (d.lower < d.upper) ranged.push_back(centres.size());
     fo.space.push_back(d);
     centres.push_back(0.5 * (d.lower + d.upper));
   }
@@ -52,9 +54,25 @@ FalsifyOptions falsification_over_box(const CertificationOptions& co, const Cert
     x.insert(x.end(), centres.begin(), centres.end());
     return x;
   };
-  // The box's corners (free dimensions, up to 2^10), then the paving's first witnesses.
-  for (const ParamPoint& p : falsification_points(o.box, 0, co.falsification.seed))
-    fo.extra_points.push_back({"corner", point(p)});
+  // The corners of the whole search space: P's (free dimensions, up to 2^10)
+  // times both ends of every range beyond P (a motor lag T_m, …), all of
+  // them while they number at most 2^10; beyond that, each corner of P with
+  // those ranges all at their lower and all at their upper ends (so every
+  // end of every range is flown). Then the paving's first witnesses (at the
+  // centres of the ranges beyond P).
+  const std::vector<ParamPoint> box_corners = falsification_points(o.box, 0, co.falsification.seed);
+  const bool product = ranged.size() < 31 && box_corners.size() << ranged.size() <= (std::size_t(1) << 10);
+  const std::size_t masks = ranged.empty() ? 1 : product ? std::size_t(1) << ranged.size() : 2;
+  for (const ParamPoint& p : box_corners)
+    for (std::size_t mask = 0; mask < masks; ++mask) {
+      std::vector<double> x = point(p);
+      for (std::size_t k = 0; k < ranged.size(); ++k) {
+        const bool high = product ? (mask >> k) & 1 : mask == 1;
+        const SearchDimension& d = co.falsification.space[ranged[k]];
+        x[std::size_t(kParamCount) + ranged[k]] = high ? d.upper : d.lower;
+      }
+      fo.extra_points.push_back({"corner", std::move(x)});
+    }
   int witnesses = 0;
   for (const CertBox& b : cert.boxes)
     for (const Witness& w : b.witnesses)
@@ -87,6 +105,15 @@ FalsifyOptions falsification_over_box(const CertificationOptions& co, const Cert
 Label NominalChannel::seed_form_with(double lambda, double k) const {
   if (lambda <= lambda_bound || k * beta <= check.dplus_lower) return Label::violated;
   return lambda > lambda_bound && k * beta > check.dplus_upper ? Label::holds : Label::undecided;
+}
+
+std::string NominalChannel::ultimate_bound_note() const {
+  if (ultimate_bound_stated()) return "";
+  if (!(gains.lambda > kLambdaFloor * (1.0 + 1e-9)))
+    return "none stated: λ = " + g(gains.lambda) + " is at or below the floor " + g(kLambdaFloor) +
+           " of λ > 0, where (βk + d⁺)/(βλ) grows as 1/λ and bounds nothing (the energy form's k condition holds "
+           "with any λ > 0)";
+  return "none: d⁺ was not bracketed";
 }
 
 bool CertificationOptions::is_valid(std::string* error) const {
@@ -266,7 +293,7 @@ CertificationSummary run_certification(const CertificationOptions& co) {
       const FalsifyPoint& worst = sum.falsification.points[sum.falsification.requirements[env].point];
       record_at(sum.falsification_options, worst.x, &record);
       const StateEnvelope& e = *sum.falsification_options.envelope;
-      // Where the worst run first left X × U (a state or an applied input).
+      // Where the worst run first left X × U (a state, an applied or a commanded input).
       const auto outside = [](double v, double lo, double hi) { return lo < hi && (v < lo || v > hi); };
       for (std::size_t k = 0; k < record.size() && sum.first_exit_state.empty(); ++k) {
         for (int st = 0; st < kStateSize && sum.first_exit_state.empty(); ++st)
@@ -275,6 +302,9 @@ CertificationSummary run_certification(const CertificationOptions& co) {
         for (int in = 0; in < kInputSize && sum.first_exit_state.empty(); ++in)
           if (outside(record.inputs[k](in), e.input_lower[std::size_t(in)], e.input_upper[std::size_t(in)]))
             sum.first_exit_state = std::string(kInputNames[std::size_t(in)]);
+        for (int in = 0; in < kInputSize && sum.first_exit_state.empty(); ++in)
+          if (outside(record.command[k](in), e.input_lower[std::size_t(in)], e.input_upper[std::size_t(in)]))
+            sum.first_exit_state = std::string(kInputNames[std::size_t(in)]) + "_cmd";
         if (!sum.first_exit_state.empty()) sum.first_exit_time = record.t[k];
       }
     }

@@ -7,6 +7,7 @@
 /// together (SPEC §8: a `holds` whose envelope a run left reads
 /// `holds, envelope violated`).
 #include <atomic>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <string>
@@ -25,6 +26,9 @@ struct MarginSet {
   std::vector<std::pair<int, MarginResult>> per_parameter;  ///< box index, margin
 };
 
+/// The smallest λ that counts as λ > 0 (the design loop's floor for a free λ).
+inline constexpr double kLambdaFloor = 1e-6;
+
 /// One channel at the nominal point p̂.
 struct NominalChannel {
   ChannelCheck check;       ///< brackets refined to the bound's relative gap
@@ -36,6 +40,14 @@ struct NominalChannel {
   bool lambda_fails_on_P = false;        ///< λ ≤ 1/(β kd) on all of P (interval proof)
   /// The seed form with other gains (λ, k) against these bounds (e.g. the seed's Table 5 values).
   Label seed_form_with(double lambda, double k) const;
+  /// Whether the ultimate bound (βk + d⁺)/(βλ) of |s| is a number worth
+  /// stating: finite, and λ above kLambdaFloor (at the floor it grows as
+  /// 1/λ and bounds nothing; the energy form's k condition holds regardless).
+  bool ultimate_bound_stated() const {
+    return std::isfinite(check.ultimate_bound) && gains.lambda > kLambdaFloor * (1.0 + 1e-9);
+  }
+  /// Why no ultimate bound is stated ("" when it is).
+  std::string ultimate_bound_note() const;
 };
 
 /// The robustness margins to find (certify_margin).
@@ -55,7 +67,10 @@ struct FalsificationBudget {
   long simulations = 200;
   /// Dimensions searched beyond P's parameters (a motor lag T_m, the gust's
   /// heading, initial offsets): falsified, not certified — the inequalities
-  /// of SPEC §8 do not see them. The corners and witnesses take their centres.
+  /// of SPEC §8 do not see them. The corners take both ends of each (every
+  /// corner of P × these ranges while they number at most 2^10, else P's
+  /// corners with these all at their lower and all at their upper ends);
+  /// the witnesses take their centres.
   std::vector<SearchDimension> space;
 };
 
@@ -91,7 +106,7 @@ struct CertificationSummary {
   std::size_t envelope_requirement = 0;  ///< index of the envelope's requirement in the falsification
   std::size_t runs_leaving = 0;          ///< falsification runs that left X × U
   /// Where the falsification's worst run for the envelope first left X × U:
-  /// the state or applied input (u_z, u_phi, …) and the time.
+  /// the state, applied input (u_z, u_phi, …) or commanded input (u_z_cmd, …) and the time.
   std::string first_exit_state;
   double first_exit_time = 0.0;
   /// Both sides of each inequality that fails at p̂ (or at the first witnesses), and where.

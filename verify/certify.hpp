@@ -240,7 +240,9 @@ struct Certificate {
   Label verdict = Label::undecided;            ///< over the selected forms
   std::array<Label, kFormCount> form_verdict{Label::undecided, Label::undecided};
   std::vector<CertBox> boxes;   ///< leaves of the paving
-  /// Volume fraction of P's physical part per label: [seed, energy, selected][holds, violated, undecided].
+  /// Volume fraction of P's physical part per label: [seed, energy, selected][holds, violated, undecided],
+  /// summed exactly from the leaves' depths (a leaf of depth d is 2^-d of P); each triple adds to exactly 1
+  /// in double, holds + violated first (the last nonzero one is what the others leave).
   std::array<std::array<double, 3>, 3> volume{};
   /// Fraction of P in leaves that hold no physical vehicle (infeasible
   /// leaves; a lower bound on the impossible part: a leaf that is partly

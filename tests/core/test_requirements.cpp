@@ -198,7 +198,8 @@ struct BadFormula {
 };
 
 // The envelope signal of SPEC §11 over X × U: the smallest half-width-scaled
-// distance to a side, over the constrained states and applied inputs.
+// distance to a side, over the constrained states and the inputs as applied
+// and as commanded.
 TEST(Requirements, EnvelopeMeasuresStatesAndInputs) {
   StateEnvelope env;
   env.lower[kPhi] = -1.0;
@@ -209,12 +210,18 @@ TEST(Requirements, EnvelopeMeasuresStatesAndInputs) {
   x(kPhi) = 0.5;
   x(kZ) = 1e6;  // z is not constrained (lower == upper)
   Vec4<double> u(19.0, 1e3, 0.0, 0.0);  // u_phi is not constrained either
-  EXPECT_DOUBLE_EQ(envelope_distance(x, u, env), 0.2);  // u_z: (5 − |19 − 15|)/5 beats φ's (1 − 0.5)/1
+  Vec4<double> cmd(15.0, -1e3, 0.0, 0.0);  // the commands, at U's centre in u_z
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, cmd, env), 0.2);  // u_z: (5 − |19 − 15|)/5 beats φ's (1 − 0.5)/1
   u(0) = 21.0;
-  EXPECT_DOUBLE_EQ(envelope_distance(x, u, env), -0.2);  // outside U
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, cmd, env), -0.2);  // outside U
   u(0) = 15.0;
   x(kPhi) = -1.25;
-  EXPECT_DOUBLE_EQ(envelope_distance(x, u, env), -0.25);  // outside X
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, cmd, env), -0.25);  // outside X
+  // A command outside U while the applied input is inside (a saturated or
+  // lagging actuator) leaves the envelope: (5 − |22 − 15|)/5 = −0.4.
+  x(kPhi) = 0.0;
+  cmd(0) = 22.0;
+  EXPECT_DOUBLE_EQ(envelope_distance(x, u, cmd, env), -0.4);
 }
 
 TEST(Requirements, ErrorsNameTheColumn) {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <random>
 #include <regex>
@@ -19,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/certify_case.hpp"
+#include "core/params.hpp"
 #include "verify/certify.hpp"
 #include "tests/support/run_qcd.hpp"
 
@@ -224,6 +226,106 @@ TEST(CertifyCli, TooSmallGainIsViolatedWithWitnessesThatViolate) {
   EXPECT_EQ(j["margin"]["all"].get<double>(), 0.0);
 }
 
+// Seed and energy forms both fail on every box (λ_ψ = 0.001 ≤ 1/(β kd) ≥
+// 0.0178/0.13 = 0.14, and k_ψ β ≤ 0.056 against d⁺_ψ ≥ 7): each box lists a
+// witness per failing form and inequality — seed λ, seed k, energy k —
+// and each, evaluated again here at its own p (and, for k, its t, x, u)
+// with the library's β and lumped disturbance d_ψ, is a violation.
+TEST(CertifyCli, EveryFailingFormHasItsWitnessAndItViolates) {
+  const fs::path dir = scratch("witnesses"), file = dir / "w.yaml", out = dir / "out";
+  std::string text = small_case("{Jzz: {relative: 0.2}}",
+                                "    psi: {kp: 8, ki: 0.88, kd: 0.13, kf: 0.13, lambda: 0.001, k: 0.001}\n", "[psi]");
+  text.replace(text.find("  margin: {tolerance: 0.02, max: 0.5}\n"), 38, "");
+  write(file, text);
+  const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(read(out / "certificate.json"));
+  const qcd::app::CertifyCase cc = qcd::app::load_certify_case(file.string());
+  const qcd::verify::CertifyOptions& o = cc.options;
+  ASSERT_TRUE(o.seed_form && o.energy_form);
+  const double lambda = 0.001, k = 0.001, kd = 0.13;
+  ASSERT_FALSE(j["boxes"].empty());
+  for (const auto& b : j["boxes"]) {
+    ASSERT_EQ(b["label"], "violated");
+    ASSERT_TRUE(b.contains("witnesses"));
+    EXPECT_EQ(b["witness"], b["witnesses"][0]);  // SPEC §10's `witness`: the first
+    std::set<std::string> found;
+    for (const auto& w : b["witnesses"]) {
+      const std::string form = w["form"], inequality = w["inequality"];
+      found.insert(form + " " + inequality);
+      EXPECT_EQ(w["channel"], "psi");
+      qcd::verify::ParamPoint p = o.box.lower;  // the fixed coordinates, then the point's free ones
+      for (const auto& [name, value] : w["point"].items()) p[std::size_t(qcd::verify::param_index(name))] = value;
+      ASSERT_TRUE(o.box.contains(p));
+      const double jzz = p[std::size_t(qcd::verify::kPJzz)];
+      EXPECT_GE(jzz, b["lower"]["Jzz"].get<double>());
+      EXPECT_LE(jzz, b["upper"]["Jzz"].get<double>());
+      const double beta = qcd::verify::channel_beta(qcd::kChPsi, p);
+      EXPECT_DOUBLE_EQ(beta, 1.0 / jzz);
+      if (inequality == "lambda") {
+        EXPECT_EQ(form, "seed");
+        EXPECT_LE(lambda, 1.0 / (beta * kd)) << "λ ≤ 1/(β kd) at p";
+        continue;
+      }
+      ASSERT_EQ(inequality, "k");
+      // (t, x, u) and every coordinate of d_ψ, inside the case's envelope and at p.
+      qcd::verify::Coordinates<double> z{};
+      for (int v = 0; v < qcd::verify::kVarCount; ++v)
+        z[std::size_t(v)] = w["coordinates"][std::string(qcd::verify::kVarNames[std::size_t(v)])];
+      EXPECT_EQ(w["t"].get<double>(), z[qcd::verify::kVarT]);
+      EXPECT_GE(z[qcd::verify::kVarT], 0.0);
+      EXPECT_LE(z[qcd::verify::kVarT], 15.0);
+      for (int st = 0; st < qcd::kStateSize; ++st) {
+        const double xs = w["x"][std::string(qcd::kStateNames[std::size_t(st)])];
+        EXPECT_EQ(xs, z[std::size_t(qcd::verify::state_var(st))]);
+        EXPECT_GE(xs, o.envelope.lower[std::size_t(qcd::verify::state_var(st))]);
+        EXPECT_LE(xs, o.envelope.upper[std::size_t(qcd::verify::state_var(st))]);
+      }
+      for (int in = 0; in < qcd::kInputSize; ++in) {
+        const double us = w["u"][std::string(qcd::kInputNames[std::size_t(in)])];
+        EXPECT_EQ(us, z[std::size_t(qcd::verify::input_var(in))]);
+        EXPECT_GE(us, o.envelope.lower[std::size_t(qcd::verify::input_var(in))]);
+        EXPECT_LE(us, o.envelope.upper[std::size_t(qcd::verify::input_var(in))]);
+      }
+      EXPECT_EQ(z[qcd::verify::kVarJzz], jzz);
+      const double d = std::abs(qcd::verify::lumped_value(o.envelope.model, qcd::kChPsi, z));
+      EXPECT_GE(d, k * beta) << form << ": |d_ψ| ≥ k β(p) at the witness";
+      EXPECT_DOUBLE_EQ(w["lhs"].get<double>(), k * beta);
+      EXPECT_DOUBLE_EQ(w["rhs"].get<double>(), d);
+    }
+    EXPECT_EQ(found, (std::set<std::string>{"seed lambda", "seed k", "energy k"}));
+  }
+}
+
+// The falsification over P with a motor-lag range T_m ∈ [0, 0.02]: its
+// corners are P's corners (Jzz at both ends, ±5 %: both physical vehicles,
+// Jzz ≤ Jxx + Jyy) at both ends of T_m, and the certificate's runs name T_m.
+TEST(CertifyCli, FalsificationCornersTakeBothEndsOfTheMotorLag) {
+  const fs::path dir = scratch("corners"), file = dir / "c.yaml", out = dir / "out";
+  std::string text = small_case("{Jzz: {relative: 0.05}}", kPsiGains, "[psi]");
+  text.replace(text.find("  margin: {tolerance: 0.02, max: 0.5}\n"), 38, "");
+  text.replace(text.find("falsification: {points: 1, seed: 1}"), 36,
+               "falsification: {points: 1, seed: 1, space: {T_m: [0, 0.02]}}");
+  write(file, text);
+  const CommandRun r = run(std::string(QCD_EXE) + " certify " + file.string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(read(out / "certificate.json"));
+  const double jzz = qcd::paper_params().Jzz;
+  std::set<std::pair<double, double>> corners;
+  for (const auto& run : j["falsification"]["runs"]) {
+    ASSERT_TRUE(run["point"].contains("T_m")) << run.dump();
+    if (run["source"] == "corner") corners.insert({run["point"]["Jzz"].get<double>(), run["point"]["T_m"].get<double>()});
+  }
+  const std::set<std::pair<double, double>> expected = {
+      {0.95 * jzz, 0.0}, {0.95 * jzz, 0.02}, {1.05 * jzz, 0.0}, {1.05 * jzz, 0.02}};
+  ASSERT_LE(1.05 * jzz, qcd::paper_params().Jxx + qcd::paper_params().Jyy);
+  ASSERT_EQ(corners.size(), expected.size());
+  for (auto a = corners.begin(), b = expected.begin(); a != corners.end(); ++a, ++b) {
+    EXPECT_NEAR(a->first, b->first, 1e-15);
+    EXPECT_EQ(a->second, b->second);
+  }
+}
+
 /// The file without its one line holding `"wall_seconds":` (the only field
 /// allowed to differ between runs); fails when that line is missing or repeated.
 std::string without_wall_seconds(const std::string& text) {
@@ -273,6 +375,31 @@ TEST(CertifyCli, TwoRunsWriteIdenticalCertificates) {
   EXPECT_GT(j["volume_by_form"]["energy"]["violated"].get<double>(), 0.0);
   EXPECT_GE(j["falsification"]["runs"].size(), 1u + 8u + 3u);  // the centre, 2³ corners, 3 Sobol points, witnesses
   EXPECT_EQ(without_wall_seconds(certificates[0]), without_wall_seconds(certificates[1]));
+  // The volume fractions as written add to 1 exactly (holds + violated
+  // first), and each is the leaves' share of P computed here from their
+  // sides: the product over P's free dimensions of width / P's width.
+  const auto& root_lower = j["inputs"]["box_lower"];
+  const auto& root_upper = j["inputs"]["box_upper"];
+  std::map<std::string, double> share;
+  for (const auto& b : j["boxes"]) {
+    double v = 1.0;
+    for (const auto& [name, lo] : root_lower.items())
+      v *= (b["upper"][name].get<double>() - b["lower"][name].get<double>()) /
+           (root_upper[name].get<double>() - lo.get<double>());
+    share["selected " + b["label"].get<std::string>()] += v;
+    share["seed " + b["seed"].get<std::string>()] += v;
+    share["energy " + b["energy"].get<std::string>()] += v;
+  }
+  for (const auto& [name, volumes] : {std::pair{std::string("selected"), j["volume"]},
+                                      std::pair{std::string("seed"), j["volume_by_form"]["seed"]},
+                                      std::pair{std::string("energy"), j["volume_by_form"]["energy"]}}) {
+    const double h = volumes["holds"], v = volumes["violated"], u = volumes["undecided"];
+    EXPECT_EQ((h + v) + u, 1.0) << name;
+    EXPECT_NEAR(h, share[name + " holds"], 1e-12) << name;
+    EXPECT_NEAR(v, share[name + " violated"], 1e-12) << name;
+    EXPECT_NEAR(u, share[name + " undecided"], 1e-12) << name;
+  }
+  EXPECT_EQ(certificates[0].find("1.0000000000000002"), std::string::npos);
 }
 
 // Under `mpirun -np 2` (the paving's channels and the falsification's runs

@@ -12,6 +12,8 @@
 namespace qcd::verify {
 namespace {
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 DisturbanceOptions quiet() {
   DisturbanceOptions d;
   d.aero_amplitude = d.sensor_amplitude = d.external_scale = 0.0;
@@ -192,6 +194,70 @@ TEST(Falsify, FliesOnlyVehiclesThatCanExist) {
   EXPECT_GT(s.skipped_unphysical, 3);   // of 25: the centre and 24 Sobol points
   EXPECT_LT(s.skipped_unphysical, 20);
   for (const FalsifyPoint& q : s.points) EXPECT_GE(q.x[0] + q.x[1] * (1 + 1e-9), q.x[2]);
+}
+
+// SPEC §11's envelope over X × U measures the inputs as commanded too: with
+// a 20 ms motor lag the applied inputs lag the controller's commands, so
+// some command reaches past the applied input's extreme. A U with that end
+// between the two extremes (the other far off) is left by the command only:
+// the robustness of always (envelope >= 0) is negative and equals the
+// smallest half-width-scaled distance to U's sides of the recorded columns
+// u_i and u_i_cmd, computed here, while the applied column alone stays in U.
+TEST(Falsify, EnvelopeIsLeftByACommandOutsideUWhileTheAppliedInputStaysIn) {
+  FalsifyOptions o;
+  o.scenario = smooth_scenario(2.0);
+  o.scenario.trajectory = StepTrajectory(Vec3<double>(0, 0, 0), Vec3<double>(1, 1, 1), 0.0);
+  o.scenario.plant.actuator.motor_lag = 0.02;
+  ensure_envelope_requirement(&o.requirements);
+  StateEnvelope unconstrained;  // every range lower == upper: nothing constrained
+  o.envelope = unconstrained;
+  ClosedLoopRecord rec;
+  ASSERT_EQ(record_at(o, {}, &rec).status, SimStatus::ok);
+  ASSERT_GT(rec.size(), 100u);
+  // The input and side where the command reaches furthest past the applied input.
+  int input = -1, side = 0;
+  double gap = 0.0;
+  double applied_end = 0.0, command_end = 0.0, far_end = 0.0;
+  for (int i = 0; i < 4; ++i)
+    for (int sgn : {1, -1}) {
+      double a = -kInf, c = -kInf, other = kInf;
+      for (std::size_t k = 0; k < rec.size(); ++k) {
+        a = std::max(a, sgn * rec.inputs[k](i));
+        c = std::max(c, sgn * rec.command[k](i));
+        other = std::min({other, sgn * rec.inputs[k](i), sgn * rec.command[k](i)});
+      }
+      if (c - a > gap) {
+        gap = c - a;
+        input = i;
+        side = sgn;
+        applied_end = a;
+        command_end = c;
+        far_end = other;
+      }
+    }
+  ASSERT_GE(input, 0) << "no command reaches past its applied input";
+  ASSERT_GT(gap, 1e-3);
+  // In the sign-flipped coordinate: U's near end between the extremes, its far end 1 below everything.
+  const double near = 0.5 * (applied_end + command_end), far = far_end - 1.0;
+  const double lo = side > 0 ? far : -near, hi = side > 0 ? near : -far;
+  o.envelope->input_lower[std::size_t(input)] = lo;
+  o.envelope->input_upper[std::size_t(input)] = hi;
+  const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+  double applied_only = kInf, both = kInf;
+  for (std::size_t k = 0; k < rec.size(); ++k) {
+    const double a = (half - std::abs(rec.inputs[k](input) - mid)) / half;
+    const double c = (half - std::abs(rec.command[k](input) - mid)) / half;
+    applied_only = std::min(applied_only, a);
+    both = std::min({both, a, c});
+  }
+  EXPECT_GT(applied_only, 0.0) << kInputNames[std::size_t(input)] << ": the applied input stays in U";
+  EXPECT_LT(both, 0.0);
+  const FalsifyPoint p = evaluate_at(o, {});
+  ASSERT_EQ(p.robustness.size(), 1u);
+  EXPECT_LT(p.robustness[0], 0.0);
+  EXPECT_NEAR(p.robustness[0], both, 1e-12);
+  std::printf("%s: U = [%.6g, %.6g], applied-only distance %.6g, with the command %.6g, robustness %.6g\n",
+              std::string(kInputNames[std::size_t(input)]).c_str(), lo, hi, applied_only, both, p.robustness[0]);
 }
 
 TEST(Falsify, InvalidOptionsAreReportedNotThrown) {

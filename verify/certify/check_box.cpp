@@ -53,8 +53,21 @@ ChannelPart check_channel(const CertifyOptions& o, const ParamBox& box, std::arr
   } else if (g.lambda > rhs.upper()) {
     c.lambda.label = Label::holds;
   } else {
-    const ParamPoint pw = beta_minimiser(ch, box);
-    const double r = 1.0 / (channel_beta(ch, pw) * g.kd);
+    // The witness where β is smallest, or, when no vehicle exists there (the
+    // inertia triangle, SPEC §8), the first physical one of the box's centre
+    // and corners that still fails: a witness at a vehicle that cannot exist
+    // is dropped by the paving.
+    ParamPoint pw = beta_minimiser(ch, box);
+    double r = 1.0 / (channel_beta(ch, pw) * g.kd);
+    if (g.lambda <= r && !inertia_feasible(pw))
+      for (const ParamPoint& q : {box.midpoint(), box.lower, box.upper}) {
+        const double rq = 1.0 / (channel_beta(ch, q) * g.kd);
+        if (inertia_feasible(q) && g.lambda <= rq) {
+          pw = q;
+          r = rq;
+          break;
+        }
+      }
     if (g.lambda <= r) {
       c.lambda.label = Label::violated;
       c.lambda_fails_everywhere = g.lambda <= rhs.lower();

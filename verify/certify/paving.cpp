@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <sstream>
@@ -35,6 +36,54 @@ void drop_infeasible_witnesses(const CertifyOptions& o, CertBox* b) {
     if (!witnessed) b->form_label[std::size_t(f)] = Label::undecided;
   }
   b->label = selected_label(o, b->form_label);
+}
+
+/// A sum of leaf volumes, each 2^-depth of P (a split halves one dimension
+/// of its box), counted exactly: per depth, carried into binary digits.
+class DyadicSum {
+ public:
+  void add(int depth) {
+    if (count_.size() <= std::size_t(depth)) count_.resize(std::size_t(depth) + 1, 0);
+    ++count_[std::size_t(depth)];
+  }
+  /// The sum as a double: exact while the leaves' depths span at most 53
+  /// levels, else rounded once per binary digit.
+  double value() const {
+    std::vector<std::uint64_t> c = count_;
+    for (std::size_t d = c.size(); d-- > 1;) {
+      c[d - 1] += c[d] >> 1;
+      c[d] &= 1;
+    }
+    double v = 0.0;
+    for (std::size_t d = c.size(); d-- > 0;) v += std::ldexp(double(c[d]), -int(d));
+    return v;
+  }
+
+ private:
+  std::vector<std::uint64_t> count_;
+};
+
+/// parts / total per label (holds, violated, undecided), so that the three
+/// add to exactly 1 in double arithmetic in that order: each is the rounded
+/// quotient except the last nonzero one, which is what the others leave.
+/// With total = 1 and exact parts (the usual paving) nothing is rounded.
+std::array<double, 3> label_fractions(const std::array<double, 3>& parts, double total) {
+  std::array<double, 3> f{};
+  if (!(total > 0.0)) return f;
+  int last = -1;
+  for (int l = 0; l < 3; ++l) {
+    f[std::size_t(l)] = parts[std::size_t(l)] / total;
+    if (parts[std::size_t(l)] > 0.0) last = l;
+  }
+  if (last < 0) return f;
+  double others = 0.0;
+  for (int l = 0; l < 3; ++l)
+    if (l != last) others += f[std::size_t(l)];
+  double& x = f[std::size_t(last)];
+  x = std::max(0.0, 1.0 - others);
+  const auto sum = [&] { return (f[0] + f[1]) + f[2]; };
+  for (int k = 0; k < 8 && sum() != 1.0; ++k) x = std::nextafter(x, sum() < 1.0 ? 2.0 : 0.0);
+  return f;
 }
 
 }  // namespace
@@ -183,18 +232,31 @@ Certificate certify(const CertifyOptions& o, DplusCache* shared) {
   cert.bound_calls = impl.total_checks() - checks0;
   if (impl.cut_short && !stop_requested(o)) cert.timed_out = true;
   cert.partial = waiting > 0 || impl.cut_short;
-  for (const CertBox& b : cert.boxes)
-    if (b.label == Label::infeasible) cert.volume_infeasible += b.box.volume_fraction(o.box);
-  // Fractions of the physical part of P (all of it when no leaf is infeasible).
-  const double physical = 1.0 - cert.volume_infeasible;
+  // Fractions of the physical part of P (all of it when no leaf is
+  // infeasible), summed exactly from the leaves' depths, so that each
+  // triple (holds, violated, undecided) adds to 1 as written.
+  DyadicSum infeasible, unresolved;
+  std::array<std::array<DyadicSum, 3>, 3> by_label;  // [seed, energy, selected][label]
   for (const CertBox& b : cert.boxes) {
-    if (b.label == Label::infeasible) continue;
-    const double v = cert.volume_infeasible > 0.0 ? b.box.volume_fraction(o.box) / physical : b.box.volume_fraction(o.box);
-    cert.volume[0][int(b.form_label[0])] += v;
-    cert.volume[1][int(b.form_label[1])] += v;
-    cert.volume[2][int(b.label)] += v;
-    if (b.unresolved(o.seed_form, o.energy_form)) cert.volume_unresolved += v;
+    if (b.label == Label::infeasible) {
+      infeasible.add(b.depth);
+      continue;
+    }
+    by_label[0][std::size_t(b.form_label[0])].add(b.depth);
+    by_label[1][std::size_t(b.form_label[1])].add(b.depth);
+    by_label[2][std::size_t(b.label)].add(b.depth);
+    if (b.unresolved(o.seed_form, o.energy_form)) unresolved.add(b.depth);
   }
+  cert.volume_infeasible = infeasible.value();
+  std::array<double, 3> selected{};
+  for (int l = 0; l < 3; ++l) selected[std::size_t(l)] = by_label[2][std::size_t(l)].value();
+  const double physical = (selected[0] + selected[1]) + selected[2];
+  for (int f = 0; f < 3; ++f) {
+    std::array<double, 3> parts{};
+    for (int l = 0; l < 3; ++l) parts[std::size_t(l)] = by_label[std::size_t(f)][std::size_t(l)].value();
+    cert.volume[std::size_t(f)] = label_fractions(parts, physical);
+  }
+  cert.volume_unresolved = physical > 0.0 ? std::min(1.0, unresolved.value() / physical) : 0.0;
   auto verdict_of = [&](int f) {
     Label l = Label::holds;
     for (const CertBox& b : cert.boxes)
