@@ -67,11 +67,11 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin, con
   c.path = origin;
   c.name = root.text("name", std::filesystem::path(origin).stem().string());
   root.text("description", "");
-  if (!root.has("vehicle")) throw InputError(root.where() + ": missing required key 'vehicle'");
+  if (!root.has("vehicle")) root.fail_missing("vehicle");
   if (vehicle) root.node("vehicle");
   const QuadParams nominal = vehicle ? *vehicle : read_vehicle(root, "vehicle");
   const double duration = root.has("duration") ? root.number("duration") : std::nan("");
-  if (!root.has("bound")) throw InputError(root.where() + ": missing required section 'bound'");
+  if (!root.has("bound")) root.fail_missing("bound", "section");
   const YamlReader b = root.map("bound");
   double horizon = duration;
   if (b.has("horizon")) horizon = b.number("horizon");
@@ -106,7 +106,14 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin, con
     u.finish();
   }
   if (b.has("omega_bar")) read_range(b, "omega_bar", &p, verify::kVarOmegaBar);
-  if (b.has("parameters")) {
+  if (b.is_scalar("parameters") && b.text("parameters") == "nominal") {
+    // The nominal vehicle alone, asked for by name.
+  } else if (b.has("parameters")) {
+    if (b.is_map("parameters") && b.node("parameters").size() == 0)
+      b.fail("parameters",
+             "at least one parameter range (e.g. {m: {relative: 0.2}}); to bound the nominal vehicle alone write "
+             "'parameters: nominal'",
+             "an empty mapping {}");
     const YamlReader q = b.map("parameters");
     for (Param par : verify::kBoundVehicleParams) {
       const std::string key(param_name(par));
@@ -125,6 +132,17 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin, con
                       " does not enter the Euler model's channel dynamics (inputs are thrust and torques and the "
                       "mixer inverts the plant's own rotor model); remove it");
     q.finish();
+    const auto range = [&](int v) {
+      const std::string name(verify::kVarNames[v]);
+      return p.lower[v] == p.upper[v] ? name + " = " + exact_text(p.lower[v])
+                                      : name + " in [" + exact_text(p.lower[v]) + ", " + exact_text(p.upper[v]) + "]";
+    };
+    using verify::kVarJxx, verify::kVarJyy, verify::kVarJzz;
+    if (inertia_box_feasibility({p.lower[kVarJxx], p.lower[kVarJyy], p.lower[kVarJzz]},
+                                {p.upper[kVarJxx], p.upper[kVarJyy], p.upper[kVarJzz]}) == Feasibility::none)
+      b.fail("parameters",
+             "a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy)",
+             range(kVarJxx) + ", " + range(kVarJyy) + ", " + range(kVarJzz) + ", where every point breaks one");
   }
   if (b.has("options")) read_options(b.map("options"), &c.options);
   b.finish();

@@ -174,9 +174,7 @@ InputSchedule read_inputs(const YamlReader& root, const std::filesystem::path& b
     s.times = {0.0};
     s.inputs = {u};
   } else {
-    std::filesystem::path file = in.text("csv");
-    if (file.is_relative()) file = base / file;
-    s = read_input_csv(file.string());
+    s = read_input_csv(read_existing_file(in, "csv", base));
   }
   in.finish();
   return s;
@@ -187,7 +185,7 @@ Case read_case(const YamlReader& root, const std::string& origin, const std::fil
   c.path = origin;
   c.name = root.text("name", std::filesystem::path(origin).stem().string());
   c.description = root.text("description", "");
-  if (!root.has("vehicle")) throw InputError(root.where() + ": missing required key 'vehicle'");
+  if (!root.has("vehicle")) root.fail_missing("vehicle");
   c.vehicle = read_vehicle(root, "vehicle");
   c.sim.duration = root.positive_number("duration");
   c.sim.dt_ctrl = root.positive_number("dt_ctrl", 1e-3);

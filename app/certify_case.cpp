@@ -18,6 +18,13 @@ using verify::kParamCount;
 
 std::string param_list() { return param_names(verify::kBoxParams); }
 
+/// "Jxx in [lower, upper]" for parameter j of the box, "Jxx = value" when fixed.
+std::string range_text(const verify::ParamBox& b, int j) {
+  const std::string name(verify::kParamNames[j]);
+  if (b.lower[j] == b.upper[j]) return name + " = " + exact_text(b.lower[j]);
+  return name + " in [" + exact_text(b.lower[j]) + ", " + exact_text(b.upper[j]) + "]";
+}
+
 }  // namespace
 
 CertifyCase load_certify_case(const std::string& path) {
@@ -52,7 +59,18 @@ CertifyCase load_certify_case(const std::string& path) {
   // The box: nominal everywhere, then the listed ranges.
   const verify::ParamPoint nominal = o.nominal();
   o.box.lower = o.box.upper = nominal;
-  if (s.has("parameters")) {
+  if (s.is_scalar("parameters") && s.text("parameters") == "nominal") {
+    // The nominal point alone, asked for by name.
+  } else if (s.has("parameters")) {
+    if (s.is_map("parameters") && s.node("parameters").size() == 0)
+      s.fail("parameters",
+             "at least one parameter range (e.g. {m: {relative: 0.2}}); to certify the nominal point alone write "
+             "'parameters: nominal'",
+             "an empty mapping {}");
+    if (!s.is_map("parameters"))
+      s.fail("parameters", "a mapping of parameter ranges (e.g. {m: {relative: 0.2}}) or 'nominal'",
+             s.is_scalar("parameters") ? "'" + s.text("parameters") + "'"
+                                       : (s.is_sequence("parameters") ? "a list" : "nothing (null)"));
     const YamlReader q = s.map("parameters");
     for (const auto& kv : q.yaml()) {
       const std::string key = kv.first.as<std::string>();
@@ -61,6 +79,11 @@ CertifyCase load_certify_case(const std::string& path) {
       std::tie(o.box.lower[j], o.box.upper[j]) = read_interval(q, key, &nominal[j]);
     }
     q.finish();
+    if (verify::inertia_feasibility(o.box) == Feasibility::none)
+      s.fail("parameters",
+             "a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy)",
+             range_text(o.box, verify::kPJxx) + ", " + range_text(o.box, verify::kPJyy) + ", " +
+                 range_text(o.box, verify::kPJzz) + ", where every point breaks one");
   }
   if (s.has("inequalities")) {
     const YAML::Node n = s.node("inequalities");

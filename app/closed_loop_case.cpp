@@ -162,8 +162,7 @@ ReferenceTrajectory read_trajectory(const YamlReader& root, const std::string& b
     return HelixTrajectory(r, w, vz, psi);
   }
   if (type == "spline") {
-    std::filesystem::path file = t.text("csv");
-    if (file.is_relative()) file = std::filesystem::path(base_dir) / file;
+    const std::string file = read_existing_file(t, "csv", base_dir);
     SplineEnd end = SplineEnd::natural;
     const std::string e = t.text("end", "natural");
     if (e == "natural") end = SplineEnd::natural;
@@ -171,7 +170,7 @@ ReferenceTrajectory read_trajectory(const YamlReader& root, const std::string& b
     else if (e == "clamped") end = SplineEnd::clamped;
     else t.fail("end", "one of natural, not_a_knot, clamped", "'" + e + "'");
     t.finish();
-    const CsvTable table = read_csv(file.string(), {"t", "x", "y", "z"});
+    const CsvTable table = read_csv(file, {"t", "x", "y", "z"});
     std::vector<Vec3<double>> pos;
     std::vector<double> psi;
     const auto tx = table.column("x"), ty = table.column("y"), tz = table.column("z");
@@ -182,7 +181,7 @@ ReferenceTrajectory read_trajectory(const YamlReader& root, const std::string& b
     try {
       return SplineTrajectory(table.column("t"), pos, psi, end);
     } catch (const std::invalid_argument& ex) {
-      throw InputError(file.string() + ": " + ex.what());
+      throw InputError(file + ": " + ex.what());
     }
   }
   t.fail("type", "one of step, helix, spline", "'" + type + "'");

@@ -163,9 +163,7 @@ std::vector<ReferenceCurve> read_reference_curves(const YamlReader& s) {
 }
 
 std::string resolve_file(const YamlReader& r, const std::string& key, const std::string& case_path) {
-  const std::string f = r.text(key);
-  const std::filesystem::path p(f);
-  return p.is_absolute() ? f : (std::filesystem::path(case_path).parent_path() / p).lexically_normal().string();
+  return read_existing_file(r, key, std::filesystem::path(case_path).parent_path(), "CSV flight log");
 }
 
 void read_logs(const YamlReader& s, IdentifyCase* c) {
@@ -259,7 +257,7 @@ IdentifyCase load_identify_case(const std::string& path) {
   c.path = path;
   c.name = root.text("name", std::filesystem::path(path).stem().string());
   c.description = root.text("description", "");
-  if (!root.has("vehicle")) throw InputError(root.where() + ": missing required key 'vehicle'");
+  if (!root.has("vehicle")) root.fail_missing("vehicle");
   auto& o = c.options;
   o.vehicle = read_vehicle(root, "vehicle");
   {
@@ -270,7 +268,7 @@ IdentifyCase load_identify_case(const std::string& path) {
   if (o.vehicle.actuator.kind != ActuatorKind::command)
     root.fail("vehicle", "a vehicle with actuator kind 'command' (logged normalised motor commands)",
               "actuator kind '" + std::string(to_string(o.vehicle.actuator.kind)) + "'");
-  if (!root.has("identification")) throw InputError(root.where() + ": missing required section 'identification'");
+  if (!root.has("identification")) root.fail_missing("identification", "section");
   const YamlReader s = root.map("identification");
   if (s.has("data")) c.columns = read_columns(s.map("data"));
   o.windows = read_windows(s);

@@ -1,5 +1,6 @@
 #include "app/yaml_reader.hpp"
 
+#include <algorithm>
 #include <charconv>
 
 #include <cmath>
@@ -20,6 +21,83 @@ std::string mark_of(const std::string& file, const YAML::Node& n) {
   if (m.line < 0) return file;
   return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
 }
+std::string line_of(const YAML::Mark& m) { return std::to_string(m.line + 1); }
+
+/// Optimal-string-alignment distance: insertions, deletions, substitutions
+/// and swaps of two neighbours each cost 1.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+/// `written` reads as a misspelling of `valid`: at most 2 edits and at most a
+/// third of the valid key's length (so "k" is not taken for "kd", nor "x" for "y").
+bool misspelling_of(const std::string& written, const std::string& valid) {
+  if (written == valid) return false;
+  const std::size_t d = edit_distance(written, valid);
+  return d <= 2 && 3 * d <= valid.size();
+}
+
+/// The closest of `valid` that `written` misspells ("" when none is close);
+/// ties go to the first in order.
+std::string closest_key(const std::string& written, const std::set<std::string>& valid) {
+  std::string best;
+  std::size_t best_d = 0;
+  for (const std::string& v : valid) {
+    if (!misspelling_of(written, v)) continue;
+    const std::size_t d = edit_distance(written, v);
+    if (best.empty() || d < best_d) best = v, best_d = d;
+  }
+  return best;
+}
+
+/// Throws InputError for the first key (in the text's order) that a mapping
+/// of the document holds twice: yaml-cpp keeps both pairs and lookups see the
+/// first, so the second would be silently ignored.
+void check_duplicate_keys(const YAML::Node& root, const std::string& origin) {
+  struct Pending {
+    YAML::Node node;
+    std::string path;
+  };
+  std::vector<Pending> stack{{root, ""}};
+  std::set<int> visited;  // containers by position in the text: an alias is its anchor's node
+  std::optional<YAML::Mark> at;
+  std::string message;
+  while (!stack.empty()) {
+    const Pending p = stack.back();
+    stack.pop_back();
+    if (!p.node.IsMap() && !p.node.IsSequence()) continue;
+    if (!visited.insert(p.node.Mark().pos).second) continue;
+    if (p.node.IsSequence()) {
+      for (std::size_t i = 0; i < p.node.size(); ++i) stack.push_back({p.node[i], p.path + "[" + std::to_string(i) + "]"});
+      continue;
+    }
+    std::map<std::string, YAML::Mark> first;
+    for (auto it = p.node.begin(); it != p.node.end(); ++it) {
+      if (!it->first.IsScalar()) continue;  // finish() names keys that are not text
+      const std::string key = it->first.Scalar();
+      const std::string path = p.path.empty() ? key : p.path + "." + key;
+      const YAML::Mark m = it->first.Mark();
+      const auto [seen, fresh] = first.emplace(key, m);
+      if (!fresh && (!at || m.pos < at->pos)) {
+        at = m;
+        message = mark_of(origin, it->first) + ": duplicate key '" + path + "' (first at line " + line_of(seen->second) +
+                  (seen->second.line == m.line ? ", column " + std::to_string(seen->second.column + 1) : "") + ")";
+      }
+      stack.push_back({it->second, path});
+    }
+  }
+  if (at) throw InputError(message);
+}
+
 std::mutex g_texts_mutex;
 std::map<std::string, std::string>& case_texts() {
   static std::map<std::string, std::string> texts;
@@ -59,6 +137,7 @@ YamlReader YamlReader::parse(const std::string& text, const std::string& origin)
   if (!root.IsMap())
     throw InputError(mark_of(origin, root) + ": expected a YAML mapping of keys at the top level, found " +
                      describe(root));
+  check_duplicate_keys(root, origin);
   return YamlReader(root, origin, "");
 }
 
@@ -98,13 +177,35 @@ void YamlReader::fail(const std::string& key, const std::string& message) const 
   throw InputError(where(key) + ": " + message);
 }
 
-bool YamlReader::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+bool YamlReader::has(const std::string& key) const {
+  asked_.insert(key);
+  return static_cast<bool>(node_[key]);
+}
 
 YAML::Node YamlReader::get(const std::string& key) const {
+  asked_.insert(key);
   YAML::Node n = node_[key];
-  if (!n) throw InputError(where() + ": missing required key '" + key_path(key) + "'");
+  if (!n) fail_missing(key);
   used_.insert(key);
   return n;
+}
+
+void YamlReader::fail_missing(const std::string& key, const std::string& what) const {
+  // A key nobody read or asked about that misspells the missing one is the
+  // likelier mistake: name it, with the key it was probably meant to be.
+  std::optional<YAML::Node> best_key;
+  std::size_t best_d = 0;
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    if (!it->first.IsScalar()) continue;
+    const std::string written = it->first.Scalar();
+    if (used_.count(written) || asked_.count(written) || !misspelling_of(written, key)) continue;
+    const std::size_t d = edit_distance(written, key);
+    if (!best_key || d < best_d) best_key = it->first, best_d = d;
+  }
+  if (best_key)
+    throw InputError(mark_of(file_, *best_key) + ": unknown key '" + key_path(best_key->Scalar()) + "' (did you mean '" +
+                     key + "'?)");
+  throw InputError(where() + ": missing required " + what + " '" + key_path(key) + "'");
 }
 
 YAML::Node YamlReader::node(const std::string& key) const { return get(key); }
@@ -200,9 +301,16 @@ void YamlReader::finish() const {
       throw InputError(mark_of(file_, it->first) + ": key '" + path_ + "' has a key that is not plain text (" +
                        describe(it->first) + ")");
     const std::string key = it->first.Scalar();
-    if (!used_.count(key))
-      throw InputError(mark_of(file_, it->first) + ": unknown key '" + key_path(key) +
-                       "' (misspelt? unknown keys are errors, not ignored)");
+    if (used_.count(key)) continue;
+    // Suggest among the keys asked for that the map does not hold.
+    std::set<std::string> absent;
+    for (const std::string& k : asked_)
+      if (!node_[k]) absent.insert(k);
+    const std::string close = closest_key(key, absent);
+    throw InputError(mark_of(file_, it->first) + ": unknown key '" + key_path(key) + "' (" +
+                     (close.empty() ? std::string("misspelt? unknown keys are errors, not ignored")
+                                    : "did you mean '" + close + "'?") +
+                     ")");
   }
 }
 
@@ -228,6 +336,20 @@ std::pair<double, double> read_interval(const YamlReader& r, const std::string& 
     r.fail(key, "a range [lower, upper] with lower <= upper",
            "an empty box [" + exact_text(lo) + ", " + exact_text(hi) + "]");
   return {lo, hi};
+}
+
+std::string read_existing_file(const YamlReader& r, const std::string& key, const std::filesystem::path& base,
+                               const std::string& kind) {
+  const std::string name = r.text(key);
+  std::filesystem::path file(name);
+  if (file.is_relative()) file = base / file;
+  file = file.lexically_normal();
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(file, ec)) return file.string();
+  const bool exists = std::filesystem::exists(file, ec);
+  r.fail(key, "an existing " + kind + " (relative to the case)",
+         "'" + name + "' (" + (exists ? "not a file: " : "no such file: ") +
+             std::filesystem::absolute(file, ec).lexically_normal().string() + ")");
 }
 
 std::string exact_text(double v) {

@@ -2,6 +2,7 @@
 /// Strict access to one YAML mapping of a case file: every value is checked
 /// for type and range, every error names the file, line, key path, what was
 /// expected and what was found, and keys nobody asked for are errors.
+#include <filesystem>
 #include <set>
 #include <string>
 #include <utility>
@@ -54,8 +55,13 @@ class YamlReader {
   bool is_map(const std::string& key) const;
   bool is_sequence(const std::string& key) const;
 
-  /// Throws for the first key that was never read: unknown keys are errors.
+  /// Throws for the first key that was never read: unknown keys are errors,
+  /// named with the closest key this reader was asked for ("did you mean").
   void finish() const;
+  /// Throws "missing required key" for `key` (`what`: "key", "section"),
+  /// unless a key of this map nobody read is a likely misspelling of it:
+  /// then that key is named as unknown, with `key` as the suggestion.
+  [[noreturn]] void fail_missing(const std::string& key, const std::string& what = "key") const;
 
   /// "file:line:col: key 'a.b'" for messages about `key` of this map.
   std::string where(const std::string& key) const;
@@ -78,12 +84,19 @@ class YamlReader {
   std::string file_;
   std::string path_;
   mutable std::set<std::string> used_;
+  mutable std::set<std::string> asked_;  // every key looked up: the keys this map may hold
 };
 
 /// A range at `key`: one number (fixed), [lower, upper], or, when `nominal`
 /// is given, {relative: r} for nominal·[1 − r, 1 + r] with 0 <= r < 1.
 /// Throws InputError naming the key unless lower <= upper.
 std::pair<double, double> read_interval(const YamlReader& r, const std::string& key, const double* nominal = nullptr);
+
+/// The file named at `key`, resolved against the folder `base` unless
+/// absolute. Throws InputError naming the key unless it is an existing file:
+/// "expected an existing <kind> (relative to the case), found 'x' (no such file: /abs/x)".
+std::string read_existing_file(const YamlReader& r, const std::string& key, const std::filesystem::path& base,
+                               const std::string& kind = "CSV file");
 
 /// The shortest text that reads back as the same double (0.33, not
 /// 0.33000000000000002), for written YAML and for messages that quote a value.

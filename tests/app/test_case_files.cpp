@@ -61,7 +61,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"unknown_vehicle.yaml", "found 'boeing747'"},
                       BadCase{"short_input.yaml", "expected a list of 4 numbers"},
                       BadCase{"zero_substeps.yaml", "key 'substeps': expected an integer from 1 to 1000"},
-                      BadCase{"missing_csv.yaml", "cannot open file", "no_such_file.csv"},
+                      BadCase{"missing_csv.yaml", "key 'inputs.csv': expected an existing CSV file (relative to the case), found 'no_such_file.csv' (no such file: ", "no_such_file.csv"},
                       BadCase{"csv_with_nan.yaml", "bad_inputs.csv:3: column 'u_z': expected a finite number", "bad_inputs.csv"},
                       BadCase{"csv_missing_column.yaml", "missing column 'u_psi'", "missing_column.csv"},
                       BadCase{"fractional_periods.yaml", "whole number of control periods"},

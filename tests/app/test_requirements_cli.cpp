@@ -104,7 +104,7 @@ TEST(RequirementsCli, MalformedRequirementsExitTwoNamingKeyAndColumn) {
       {"formula: \"always (tilt <= 35 deg)\"", "formula: \"always (envelope >= 0)\"",
        "unknown signal 'envelope'"},  // no bound section, so no X
       {"name: settle_z", "name: settle_x", "key 'requirements[1].name': expected a name no other requirement has"},
-      {"formula: \"settle(z, 2 %, 8 s)\"", "formul: \"settle(z, 2 %, 8 s)\"", "missing required key 'requirements[1].formula'"},
+      {"formula: \"settle(z, 2 %, 8 s)\"", "formul: \"settle(z, 2 %, 8 s)\"", "unknown key 'requirements[1].formul' (did you mean 'formula'?)"},
   };
   for (const auto& c : cases) {
     const std::string dir = scratch("bad");
