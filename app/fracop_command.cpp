@@ -1,6 +1,7 @@
 // `qcd fracop` (SPEC §10): applies one fractional operator of SPEC §6 to a
 // uniformly sampled signal read from stdin, so users and tests can check the
 // operators against other tools.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <iterator>
@@ -11,6 +12,7 @@
 #include "app/commands.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
+#include "app/fracop.hpp"
 #include "core/fractional/fractional_operator.hpp"
 
 namespace qcd::app {
@@ -47,17 +49,43 @@ std::vector<long> data_row_lines(const std::string& text) {
 
 }  // namespace
 
-int run_fracop(double order, const std::string& kind, const std::string& method, double dt, double tol) {
-  if (kind != "rl" && kind != "caputo") throw InputError("--kind: expected rl or caputo, found '" + kind + "'");
+namespace {
+
+FractionalOptions fracop_options(double order, const std::string& kind, const std::string& method, double dt, double tol,
+                                 const std::string& prefix) {
+  if (kind != "rl" && kind != "caputo") throw InputError(prefix + "kind: expected rl or caputo, found '" + kind + "'");
   FractionalOptions options;
   if (!parse_fractional_method(method, &options.method))
-    throw InputError("--method: expected one of " + std::string(fractional_method_names()) + ", found '" + method + "'");
-  if (!(dt > 0.0) || !std::isfinite(dt)) throw InputError("--dt: expected a positive number, found " + number_text(dt));
+    throw InputError(prefix + "method: expected one of " + std::string(fractional_method_names()) + ", found '" + method + "'");
+  if (!(dt > 0.0) || !std::isfinite(dt)) throw InputError(prefix + "dt: expected a positive number, found " + number_text(dt));
   options.tolerance = tol;
   std::string error;
-  if (!options.is_valid(&error)) throw InputError("--tol: " + error);
+  if (!options.is_valid(&error)) throw InputError(prefix + "tol: " + error);
   if (!std::isfinite(order) || !fractional_order_supported(options.method, order, &error))
-    throw InputError("--order: " + error);
+    throw InputError(prefix + "order: " + error);
+  return options;
+}
+
+}  // namespace
+
+std::vector<double> apply_fracop(const std::vector<double>& f, double order, const std::string& kind,
+                                 const std::string& method, double dt, double tol, const std::string& prefix) {
+  FractionalOptions options = fracop_options(order, kind, method, dt, tol, prefix);
+  options.horizon = std::max<long>(16, long(f.size()));
+  std::vector<double> out;
+  out.reserve(f.size());
+  if (kind == "caputo") {
+    CaputoDerivative<double> op(order, dt, options, CaputoInput::value);
+    for (double v : f) out.push_back(op.step(v));
+  } else {
+    FractionalOperator<double> op(order, dt, options);
+    for (double v : f) out.push_back(op.step(v));
+  }
+  return out;
+}
+
+int run_fracop(double order, const std::string& kind, const std::string& method, double dt, double tol) {
+  (void)fracop_options(order, kind, method, dt, tol, "--");  // the arguments before stdin is read
 
   const std::string text((std::istreambuf_iterator<char>(std::cin)), std::istreambuf_iterator<char>());
   const CsvTable table = parse_csv(text, "stdin", {"t", "f"});
@@ -73,16 +101,13 @@ int run_fracop(double order, const std::string& kind, const std::string& method,
     }
   }
 
-  options.horizon = std::max<long>(16, long(table.rows.size()));
+  std::vector<double> f;
+  f.reserve(table.rows.size());
+  for (const auto& row : table.rows) f.push_back(row[jf]);
+  const std::vector<double> value = apply_fracop(f, order, kind, method, dt, tol);
   std::vector<std::vector<double>> out;
   out.reserve(table.rows.size());
-  if (kind == "caputo") {
-    CaputoDerivative<double> op(order, dt, options, CaputoInput::value);
-    for (const auto& row : table.rows) out.push_back({row[it], op.step(row[jf])});
-  } else {
-    FractionalOperator<double> op(order, dt, options);
-    for (const auto& row : table.rows) out.push_back({row[it], op.step(row[jf])});
-  }
+  for (std::size_t k = 0; k < table.rows.size(); ++k) out.push_back({table.rows[k][it], value[k]});
   std::cout << format_csv({"t", "value"}, out);
   return kExitOk;
 }

@@ -23,6 +23,7 @@
 #include "app/errors.hpp"
 #include "app/falsify_case.hpp"
 #include "app/interrupt.hpp"
+#include "app/montecarlo_json.hpp"
 #include "reports/closed_loop_plots.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
@@ -66,9 +67,8 @@ std::string cell(double v) {
 
 }  // namespace
 
-int run_montecarlo(const std::string& case_path, const std::string& out_dir, long runs, const std::string& sampling,
-                   int threads, bool plots) {
-  const FalsifyCase fc = load_falsify_case(case_path);
+verify::MonteCarloOptions montecarlo_options(const FalsifyCase& fc, const std::string& case_path, long runs,
+                                             const std::string& sampling, int threads) {
   verify::MonteCarloOptions o;
   o.base = fc.options;
   if (threads > 0) o.base.threads = threads;
@@ -77,6 +77,78 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
   o.sampling = sampling == "random" ? verify::Sampling::random : verify::Sampling::sobol;
   std::string error;
   if (!o.is_valid(&error)) throw InputError(case_path + ": " + error);
+  return o;
+}
+
+MonteCarloTables montecarlo_tables(const std::string& case_path, const std::string& sampling,
+                                   const verify::MonteCarloOptions& o, const verify::MonteCarloSummary& sum) {
+  MonteCarloTables t;
+  const std::size_t nr = o.base.requirements.size();
+  // Failure probabilities, percentiles.
+  json reqs = json::object();
+  std::vector<std::vector<std::string>>& req_rows = t.requirement_rows;
+  std::string& verdict = t.verdict;
+  for (std::size_t q = 0; q < nr; ++q) {
+    const long k = sum.failures(q), n = sum.flown;
+    const verify::ProportionInterval ci = verify::clopper_pearson(k, n);
+    std::size_t worst = sum.runs.size();
+    for (std::size_t i = 0; i < sum.runs.size(); ++i)
+      if (sum.runs[i].flown && (worst == sum.runs.size() || sum.runs[i].robustness[q] < sum.runs[worst].robustness[q]))
+        worst = i;
+    const double p = n > 0 ? double(k) / double(n) : std::numeric_limits<double>::quiet_NaN();
+    reqs[o.base.requirements[q].name] = {
+        {"formula", o.base.requirements[q].formula.text()},
+        {"failures", k},
+        {"runs", n},
+        {"probability", n > 0 ? json(p) : json(nullptr)},
+        {"ci95", {ci.lower, ci.upper}},
+        {"worst_run", worst < sum.runs.size() ? json(worst) : json(nullptr)},
+        {"worst_robustness", worst < sum.runs.size() && std::isfinite(sum.runs[worst].robustness[q])
+                                 ? json(sum.runs[worst].robustness[q]) : json(nullptr)}};
+    req_rows.push_back({o.base.requirements[q].name, o.base.requirements[q].formula.text(),
+                        std::to_string(k) + " / " + std::to_string(n), n > 0 ? g(p) : "—",
+                        "[" + g(ci.lower) + ", " + g(ci.upper) + "]",
+                        worst < sum.runs.size() ? "run " + std::to_string(worst) + ": " + g(sum.runs[worst].robustness[q]) : "—"});
+    verdict += std::string(verdict.empty() ? "" : "; ") + o.base.requirements[q].name + " fails in " +
+               std::to_string(k) + " of " + std::to_string(n) + " runs, P(fail) " + (n > 0 ? g(p) : "—") +
+               " (95 % interval " + g(ci.lower) + "–" + g(ci.upper) + ")";
+  }
+  json metrics = json::object();
+  std::vector<std::vector<std::string>>& metric_rows = t.metric_rows;
+  for (int c = 0; c < kChannelCount; ++c)
+    for (const MetricColumn& m : kMetrics) {
+      std::vector<double> v;
+      for (const auto& r : sum.runs)
+        if (r.flown && r.status == SimStatus::ok && (r.metrics[std::size_t(c)].*m.field)) v.push_back(*(r.metrics[std::size_t(c)].*m.field));
+      const std::string name = std::string(kChannelNames[std::size_t(c)]) + "." + m.name;
+      if (v.empty()) continue;
+      std::sort(v.begin(), v.end());
+      metrics[name] = {{"runs", v.size()}, {"min", v.front()}, {"p5", quantile(v, 0.05)}, {"p50", quantile(v, 0.5)},
+                       {"p95", quantile(v, 0.95)}, {"max", v.back()}};
+      metric_rows.push_back({name, std::to_string(v.size()), g(v.front()), g(quantile(v, 0.05)), g(quantile(v, 0.5)),
+                             g(quantile(v, 0.95)), g(v.back())});
+    }
+  long& diverged = t.diverged;
+  for (const auto& r : sum.runs) diverged += r.flown && r.status != SimStatus::ok ? 1 : 0;
+  t.document = {{"case", case_path},
+                {"sampling", sampling},
+                {"seed", o.base.seed},
+                {"runs_drawn", sum.runs.size()},
+                {"runs_flown", sum.flown},
+                {"unphysical", sum.unphysical},
+                {"diverged", diverged},
+                {"partial", sum.partial()},
+                {"requirements", reqs},
+                {"metrics", metrics},
+                {"interval", "Clopper-Pearson 95 % (exact binomial; assumes independent draws: with Sobol points "
+                             "it is conservative)"}};
+  return t;
+}
+
+int run_montecarlo(const std::string& case_path, const std::string& out_dir, long runs, const std::string& sampling,
+                   int threads, bool plots) {
+  const FalsifyCase fc = load_falsify_case(case_path);
+  verify::MonteCarloOptions o = montecarlo_options(fc, case_path, runs, sampling, threads);
   ensure_output_dir(out_dir);
   SigintScope sigint;
   o.base.interrupt = &interrupt_flag();
@@ -129,65 +201,13 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
     write_file_atomic(out_dir + "/runs.csv", text);
   }
 
-  // Failure probabilities, percentiles.
-  json reqs = json::object();
-  std::vector<std::vector<std::string>> req_rows;
-  std::string verdict;
-  for (std::size_t q = 0; q < nr; ++q) {
-    const long k = sum.failures(q), n = sum.flown;
-    const verify::ProportionInterval ci = verify::clopper_pearson(k, n);
-    std::size_t worst = sum.runs.size();
-    for (std::size_t i = 0; i < sum.runs.size(); ++i)
-      if (sum.runs[i].flown && (worst == sum.runs.size() || sum.runs[i].robustness[q] < sum.runs[worst].robustness[q]))
-        worst = i;
-    const double p = n > 0 ? double(k) / double(n) : std::numeric_limits<double>::quiet_NaN();
-    reqs[o.base.requirements[q].name] = {
-        {"formula", o.base.requirements[q].formula.text()},
-        {"failures", k},
-        {"runs", n},
-        {"probability", n > 0 ? json(p) : json(nullptr)},
-        {"ci95", {ci.lower, ci.upper}},
-        {"worst_run", worst < sum.runs.size() ? json(worst) : json(nullptr)},
-        {"worst_robustness", worst < sum.runs.size() && std::isfinite(sum.runs[worst].robustness[q])
-                                 ? json(sum.runs[worst].robustness[q]) : json(nullptr)}};
-    req_rows.push_back({o.base.requirements[q].name, o.base.requirements[q].formula.text(),
-                        std::to_string(k) + " / " + std::to_string(n), n > 0 ? g(p) : "—",
-                        "[" + g(ci.lower) + ", " + g(ci.upper) + "]",
-                        worst < sum.runs.size() ? "run " + std::to_string(worst) + ": " + g(sum.runs[worst].robustness[q]) : "—"});
-    verdict += std::string(verdict.empty() ? "" : "; ") + o.base.requirements[q].name + " fails in " +
-               std::to_string(k) + " of " + std::to_string(n) + " runs, P(fail) " + (n > 0 ? g(p) : "—") +
-               " (95 % interval " + g(ci.lower) + "–" + g(ci.upper) + ")";
-  }
-  json metrics = json::object();
-  std::vector<std::vector<std::string>> metric_rows;
-  for (int c = 0; c < kChannelCount; ++c)
-    for (const MetricColumn& m : kMetrics) {
-      std::vector<double> v;
-      for (const auto& r : sum.runs)
-        if (r.flown && r.status == SimStatus::ok && (r.metrics[std::size_t(c)].*m.field)) v.push_back(*(r.metrics[std::size_t(c)].*m.field));
-      const std::string name = std::string(kChannelNames[std::size_t(c)]) + "." + m.name;
-      if (v.empty()) continue;
-      std::sort(v.begin(), v.end());
-      metrics[name] = {{"runs", v.size()}, {"min", v.front()}, {"p5", quantile(v, 0.05)}, {"p50", quantile(v, 0.5)},
-                       {"p95", quantile(v, 0.95)}, {"max", v.back()}};
-      metric_rows.push_back({name, std::to_string(v.size()), g(v.front()), g(quantile(v, 0.05)), g(quantile(v, 0.5)),
-                             g(quantile(v, 0.95)), g(v.back())});
-    }
-  long diverged = 0;
-  for (const auto& r : sum.runs) diverged += r.flown && r.status != SimStatus::ok ? 1 : 0;
-  const json doc = {{"case", case_path},
-                    {"sampling", sampling},
-                    {"seed", o.base.seed},
-                    {"runs_drawn", sum.runs.size()},
-                    {"runs_flown", sum.flown},
-                    {"unphysical", sum.unphysical},
-                    {"diverged", diverged},
-                    {"partial", sum.partial()},
-                    {"requirements", reqs},
-                    {"metrics", metrics},
-                    {"interval", "Clopper-Pearson 95 % (exact binomial; assumes independent draws: with Sobol points "
-                                 "it is conservative)"}};
-  write_file_atomic(out_dir + "/montecarlo.json", doc.dump(1) + "\n");
+  const MonteCarloTables tables = montecarlo_tables(case_path, sampling, o, sum);
+  const json& reqs = tables.document["requirements"];
+  const std::vector<std::vector<std::string>>& req_rows = tables.requirement_rows;
+  const std::vector<std::vector<std::string>>& metric_rows = tables.metric_rows;
+  const std::string& verdict = tables.verdict;
+  const long diverged = tables.diverged;
+  write_file_atomic(out_dir + "/montecarlo.json", tables.document.dump(1) + "\n");
 
   // Report.
   reports::Document rep("Monte Carlo — " + fc.name);

@@ -19,6 +19,7 @@
 #include "app/interrupt.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
+#include "app/fit_json.hpp"
 #include "app/gains_file.hpp"
 #include "app/synthesize_case.hpp"
 #include "loop/synthesis_stall.hpp"
@@ -282,6 +283,26 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   return kExitOk;
 }
 
+}  // namespace
+
+nlohmann::json fit_json(const design::FitSummary& s) {
+  nlohmann::json params = nlohmann::json::object();
+  for (std::size_t i = 0; i < s.names.size(); ++i)
+    params[s.names[i]] = {{"initial", s.initial_values[i]}, {"value", s.values[i]}, {"std", jnum(s.std[i])},
+                          {"ci95", {jnum(s.values[i] - 1.96 * s.std[i]), jnum(s.values[i] + 1.96 * s.std[i])}}};
+  return {{"parameters", params},           {"covariance_ok", s.covariance_ok},
+          {"residual_scale", s.residual_scale}, {"rms_residual", s.rms_residual},
+          {"residuals", s.residuals},       {"initial_cost", s.initial_cost},
+          {"final_cost", s.final_cost},     {"partial", s.partial},
+          {"termination", s.termination},   {"iterations", iterations_json(s.iterations)},
+          {"gradient_check", {{"done", s.gradient_check.done},
+                              {"worst_relative_difference", s.gradient_check.worst_relative_difference},
+                              {"worst_parameter", s.gradient_check.worst_parameter}}},
+          {"seconds", s.seconds}};
+}
+
+namespace {
+
 int run_fit(const Case& c, const std::string& out_dir, const std::string& data) {
   design::FitOptions o = read_fit(c, data);
   ensure_output_dir(out_dir);
@@ -295,20 +316,7 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   std::snprintf(comment, sizeof comment, "qcd synthesize %s --fit (%zu free)%s\nrms residual %.4g sigma",
                 c.path.c_str(), s.names.size(), s.partial ? " PARTIAL (interrupted)" : "", s.rms_residual);
   write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), gains_yaml(s.final.gains, comment));
-  nlohmann::json params = nlohmann::json::object();
-  for (std::size_t i = 0; i < s.names.size(); ++i)
-    params[s.names[i]] = {{"initial", s.initial_values[i]}, {"value", s.values[i]}, {"std", jnum(s.std[i])},
-                          {"ci95", {jnum(s.values[i] - 1.96 * s.std[i]), jnum(s.values[i] + 1.96 * s.std[i])}}};
-  nlohmann::json j = {{"parameters", params},           {"covariance_ok", s.covariance_ok},
-                      {"residual_scale", s.residual_scale}, {"rms_residual", s.rms_residual},
-                      {"residuals", s.residuals},       {"initial_cost", s.initial_cost},
-                      {"final_cost", s.final_cost},     {"partial", s.partial},
-                      {"termination", s.termination},   {"iterations", iterations_json(s.iterations)},
-                      {"gradient_check", {{"done", s.gradient_check.done},
-                                          {"worst_relative_difference", s.gradient_check.worst_relative_difference},
-                                          {"worst_parameter", s.gradient_check.worst_parameter}}},
-                      {"seconds", s.seconds}};
-  write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), j.dump(2) + "\n");
+  write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), fit_json(s).dump(2) + "\n");
   reports::Document doc("Fit of gains and orders — " + c.name);
   doc.paragraph(std::string(s.partial ? "Verdict (PARTIAL: interrupted, the best iterate so far): " : "Verdict: ") +
                 std::to_string(s.names.size()) + " gains and orders fitted to " + std::to_string(s.residuals) +

@@ -1,6 +1,7 @@
 // The `qcd` Python module's compiled part (issue 23): the library — case
 // loading and validation, closed-loop runs, metrics, one seed scenario,
-// bound, certify, falsify, synthesize, design, identify, export — for
+// bound, certify, falsify, montecarlo, synthesize, fit, design, identify,
+// export, fracop — for
 // notebooks. python/qcd/__init__.py wraps it (dictionary cases, result
 // objects, KeyboardInterrupt). Every long call runs with the GIL released
 // on a worker thread while the calling thread checks Python's signals; a
@@ -34,8 +35,11 @@
 #include "app/errors.hpp"
 #include "app/falsification_json.hpp"
 #include "app/falsify_case.hpp"
+#include "app/fit_json.hpp"
+#include "app/fracop.hpp"
 #include "app/gains_file.hpp"
 #include "app/identify_case.hpp"
+#include "app/montecarlo_json.hpp"
 #include "app/reproduce_scenario.hpp"
 #include "app/requirements_case.hpp"
 #include "app/synthesize_case.hpp"
@@ -43,11 +47,13 @@
 #include "core/metrics.hpp"
 #include "core/open_loop.hpp"
 #include "core/simulate.hpp"
+#include "design/fit.hpp"
 #include "design/synthesize.hpp"
 #include "loop/design_loop.hpp"
 #include "verify/bound.hpp"
 #include "verify/certification.hpp"
 #include "verify/falsify.hpp"
+#include "verify/montecarlo.hpp"
 
 namespace py = pybind11;
 using nlohmann::json;
@@ -340,14 +346,15 @@ py::array run_array(const std::shared_ptr<PyRun>& run) {
 // ---------------------------------------------------------------------------
 // Metrics of arrays
 
-std::vector<double> vector_of(const py::object& o, const char* name, bool allow_none = false) {
+std::vector<double> vector_of(const py::object& o, const char* name, bool allow_none = false,
+                              const std::string& who = "qcd.metrics") {
   if (o.is_none()) {
     if (allow_none) return {};
-    throw app::InputError(std::string("qcd.metrics: argument '") + name + "': expected a 1-D array of numbers, found None");
+    throw app::InputError(who + ": argument '" + name + "': expected a 1-D array of numbers, found None");
   }
   const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(o);
   if (!a || a.ndim() != 1)
-    throw app::InputError(std::string("qcd.metrics: argument '") + name + "': expected a 1-D array of numbers");
+    throw app::InputError(who + ": argument '" + name + "': expected a 1-D array of numbers");
   return std::vector<double>(a.data(), a.data() + a.size());
 }
 
@@ -604,12 +611,78 @@ py::list export_c(const std::string& source, const std::string& out, const std::
   return files;
 }
 
+/// `qcd montecarlo`: the same campaign (app/montecarlo_json.hpp) and
+/// montecarlo.json's document; no runs.csv or report.
+py::tuple montecarlo(const std::shared_ptr<PyCase>& pc, long runs, const std::string& sampling, int threads,
+                     bool progress) {
+  if (sampling != "sobol" && sampling != "random")
+    throw app::InputError("qcd.montecarlo: sampling: expected 'sobol' or 'random', found '" + sampling + "'");
+  if (runs < 1) throw app::InputError("qcd.montecarlo: runs: expected at least 1, found " + std::to_string(runs));
+  if (threads < 0 || threads > 64)
+    throw app::InputError("qcd.montecarlo: threads: expected 1 to 64 (0: the case's), found " + std::to_string(threads));
+  const app::FalsifyCase fc = app::load_falsify_case(pc->path());
+  verify::MonteCarloOptions o = app::montecarlo_options(fc, pc->path(), runs, sampling, threads);
+  if (progress) {
+    auto last = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+    o.progress = [last](long done, long total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (done != total && std::chrono::duration<double>(now - *last).count() < 2.0) return;
+      *last = now;
+      std::fprintf(stderr, "qcd.montecarlo: %ld/%ld runs\n", done, total);
+    };
+  }
+  verify::MonteCarloSummary sum;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    o.base.interrupt = stop;
+    sum = verify::monte_carlo(o);
+  });
+  if (!sum.is_valid()) throw app::InputError(pc->path() + ": " + sum.message);
+  const app::MonteCarloTables t = app::montecarlo_tables(pc->path(), sampling, o, sum);
+  return outcome(t.document, "Verdict" + std::string(sum.partial() ? " (PARTIAL: interrupted)" : "") + ": " + t.verdict +
+                                 "; " + std::to_string(sum.flown) + " runs flown",
+                 interrupted);
+}
+
+/// `qcd synthesize CASE --fit DATA.csv`: gains and orders fitted to a
+/// recorded response (design/fit.hpp), fit.json's document and the gains.
+py::tuple fit(const std::shared_ptr<PyCase>& pc, const std::string& data, bool progress) {
+  design::FitOptions o = app::read_fit(pc->c(), data);
+  design::FitSummary s;
+  const bool interrupted = interruptible([&](std::atomic<bool>* stop) {
+    o.interrupt = stop;
+    o.progress = progress;
+    s = design::fit(o);
+  });
+  if (s.status() == Termination::invalid_options) throw app::InputError(pc->path() + ": fit: " + s.termination);
+  char text[300];
+  std::snprintf(text, sizeof text, "%zu gains and orders fitted, rms whitened residual %.4g sigma, cost %.6g -> %.6g (%s)",
+                s.names.size(), s.rms_residual, s.initial_cost, s.final_cost, s.termination.c_str());
+  return outcome(app::fit_json(s), text, interrupted, &s.final.gains);
+}
+
+/// `qcd fracop`: the operator's value at each sample of f (copied).
+py::array_t<double> fracop(const py::object& f, double order, const std::string& kind, const std::string& method,
+                           double dt, double tol) {
+  const std::vector<double> in = vector_of(f, "f", false, "qcd.fracop");
+  const std::vector<double> out = app::apply_fracop(in, order, kind, method, dt, tol, "qcd.fracop: ");
+  py::array_t<double> a(py::ssize_t(out.size()));
+  std::copy(out.begin(), out.end(), a.mutable_data());
+  return a;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_qcd, m) {
-  m.doc() = "qcd's library for Python: see python/qcd/__init__.py";
+  m.doc() =
+      "qcd's library for Python, compiled (pybind11). Use it through the qcd package (python/qcd/__init__.py), "
+      "which wraps these calls into qcd.Result and qcd.Run objects.";
+  m.attr("__version__") = QCD_VERSION;
   static py::exception<app::InputError> input_error(m, "InputError", PyExc_ValueError);
   static py::exception<app::OutputError> output_error(m, "OutputError", PyExc_OSError);
+  input_error.attr("__doc__") =
+      "Bad input (a case, a data file, an argument): the message names the file, line and key, what was expected and "
+      "what was found (the CLI's exit status 2).";
+  output_error.attr("__doc__") = "An output that cannot be written: the message names the path (the CLI's exit status 2).";
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -620,16 +693,20 @@ PYBIND11_MODULE(_qcd, m) {
     }
   });
 
-  py::class_<PyCase, std::shared_ptr<PyCase>>(m, "Case")
-      .def_property_readonly("name", &PyCase::name)
-      .def_property_readonly("description", &PyCase::description)
-      .def_property_readonly("is_identification", &PyCase::is_identification)
-      .def_property_readonly("path", &PyCase::path)
-      .def_property_readonly("text", &PyCase::text)
-      .def_property_readonly("from_dict", &PyCase::in_memory)
-      .def_property_readonly("controller", [](const PyCase& c) { return c.c().controller; })
-      .def_property_readonly("duration", [](const PyCase& c) { return c.c().sim.duration; })
-      .def_property_readonly("dt_ctrl", [](const PyCase& c) { return c.c().sim.dt_ctrl; })
+  py::class_<PyCase, std::shared_ptr<PyCase>>(m, "Case",
+                                             "A loaded and validated case (qcd.load_case): a YAML file's or a dict's. "
+                                             "Every analysis takes one.")
+      .def_property_readonly("name", &PyCase::name, "the case's name (default: the file's stem)")
+      .def_property_readonly("description", &PyCase::description, "the case's description, or ''")
+      .def_property_readonly("is_identification", &PyCase::is_identification,
+                             "True for an identification case (qcd.identify; it has no run to simulate)")
+      .def_property_readonly("path", &PyCase::path, "the file's path, or '<dict N>' under base_dir for a dict")
+      .def_property_readonly("text", &PyCase::text, "a dict case's YAML text (what its messages' lines refer to)")
+      .def_property_readonly("from_dict", &PyCase::in_memory, "True when the case was given as a dict")
+      .def_property_readonly("controller", [](const PyCase& c) { return c.c().controller; },
+                             "the controller's type, or 'open_loop'")
+      .def_property_readonly("duration", [](const PyCase& c) { return c.c().sim.duration; }, "the run's duration (s)")
+      .def_property_readonly("dt_ctrl", [](const PyCase& c) { return c.c().sim.dt_ctrl; }, "the controller period (s)")
       .def_property_readonly("sections",
                              [](const PyCase& pc) {
                                std::vector<std::string> s;
@@ -637,36 +714,52 @@ PYBIND11_MODULE(_qcd, m) {
                                for (const auto& k : app::kSectionKeys)
                                  if (pc.c().has_section(k)) s.push_back(k);
                                return s;
-                             })
+                             },
+                             "the optional sections the case has (bound, certify, requirements, …)")
       .def_property_readonly("warnings",
                              [](const PyCase& c) {
                                return !c.is_identification() && c.c().closed_loop ? c.c().closed_loop->warnings
                                                                                   : std::vector<std::string>{};
-                             })
+                             },
+                             "the case loader's warnings (a closed-loop case's)")
       .def(
           "to_dict", [](const PyCase& pc) { return yaml_to_python(app::YamlReader::open(pc.path()).yaml()); },
           "the case's keys as Python values (edit and give back to qcd.load_case)")
-      .def("__repr__", &case_repr);
+      .def("__repr__", &case_repr, "name, controller, duration, sections and source");
 
-  py::class_<PyRun, std::shared_ptr<PyRun>>(m, "RunData")
-      .def_property_readonly("columns", [](const PyRun& r) { return r.columns; })
-      .def_property_readonly("array", &run_array)
-      .def_property_readonly("summary", [](const PyRun& r) { return to_python(r.summary); })
-      .def_property_readonly("text", [](const PyRun& r) { return r.text; });
+  py::class_<PyRun, std::shared_ptr<PyRun>>(m, "RunData", "A run's rows and summary (wrapped by qcd.Run)")
+      .def_property_readonly("columns", [](const PyRun& r) { return r.columns; }, "trajectory.csv's column names")
+      .def_property_readonly("array", &run_array, "rows x columns float64, a writable view of the run's buffer")
+      .def_property_readonly("summary", [](const PyRun& r) { return to_python(r.summary); }, "summary.json's document")
+      .def_property_readonly("text", [](const PyRun& r) { return r.text; }, "a one-paragraph account of the run");
 
-  m.def("case_from_path", &case_from_path, py::arg("path"));
-  m.def("case_from_text", &case_from_text, py::arg("text"), py::arg("base_dir"));
-  m.def("simulate", &simulate_case, py::arg("case"));
+  m.def("case_from_path", &case_from_path, py::arg("path"), "Loads and validates a case file (qcd.load_case of a path).");
+  m.def("case_from_text", &case_from_text, py::arg("text"), py::arg("base_dir"),
+        "Loads and validates a case's YAML text, registered as '<dict N>' under base_dir (qcd.load_case of a dict).");
+  m.def("simulate", &simulate_case, py::arg("case"),
+        "Runs a case as `qcd simulate`: (RunData, interrupted).");
   m.def("metrics", &metrics, py::arg("t"), py::arg("reference"), py::arg("output"), py::arg("input"),
         py::arg("kind"), py::arg("settle_band"), py::arg("steady_window"), py::arg("residual_window"),
-        py::arg("regulation_scale"));
-  m.def("reproduce", &reproduce, py::arg("case_path"));
-  m.def("bound", &bound, py::arg("case"), py::arg("progress"));
-  m.def("certify", &certify, py::arg("case"), py::arg("progress"));
-  m.def("falsify", &falsify, py::arg("case"), py::arg("progress"));
-  m.def("synthesize", &synthesize, py::arg("case"), py::arg("progress"));
-  m.def("design", &design_loop, py::arg("case"), py::arg("progress"));
-  m.def("identify", &identify, py::arg("case"), py::arg("data"), py::arg("validate"), py::arg("progress"));
+        py::arg("regulation_scale"), "SPEC 7 metrics of one channel from arrays (copied): a dict.");
+  m.def("reproduce", &reproduce, py::arg("case_path"),
+        "One seed scenario as `qcd reproduce` runs it: (document, text, interrupted).");
+  m.def("bound", &bound, py::arg("case"), py::arg("progress"), "`qcd bound`: (bounds.json's document, text, interrupted).");
+  m.def("certify", &certify, py::arg("case"), py::arg("progress"),
+        "`qcd certify`: (certificate.json's document, text, interrupted).");
+  m.def("falsify", &falsify, py::arg("case"), py::arg("progress"),
+        "`qcd falsify`: (falsification.json's document, text, interrupted).");
+  m.def("montecarlo", &montecarlo, py::arg("case"), py::arg("runs"), py::arg("sampling"), py::arg("threads"),
+        py::arg("progress"), "`qcd montecarlo`: (montecarlo.json's document, text, interrupted).");
+  m.def("synthesize", &synthesize, py::arg("case"), py::arg("progress"),
+        "`qcd synthesize`: (synthesis document with the gains, text, interrupted).");
+  m.def("fit", &fit, py::arg("case"), py::arg("data"), py::arg("progress"),
+        "`qcd synthesize --fit`: (fit.json's document with the gains, text, interrupted).");
+  m.def("design", &design_loop, py::arg("case"), py::arg("progress"),
+        "`qcd design`: (design.json's document with the gains and certificate, text, interrupted).");
+  m.def("identify", &identify, py::arg("case"), py::arg("data"), py::arg("validate"), py::arg("progress"),
+        "`qcd identify`: (identification.json's document, text, interrupted).");
   m.def("export", &export_c, py::arg("source"), py::arg("out"), py::arg("target"), py::arg("precision"),
-        py::arg("horizon"));
+        py::arg("horizon"), "`qcd export`: writes the C flight code into out; the files written.");
+  m.def("fracop", &fracop, py::arg("f"), py::arg("order"), py::arg("kind"), py::arg("method"), py::arg("dt"),
+        py::arg("tol"), "`qcd fracop`: the fractional operator's value at each sample of f (a float64 array).");
 }

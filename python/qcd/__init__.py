@@ -6,14 +6,18 @@
     run["x"], run.t, run.summary["metrics"]["x"]["rmse"]
     cert = qcd.certify(qcd.load_case("cases/certify/paper_mass20.yaml"))
     cert.verdict, cert["paving"]
+    mc = qcd.montecarlo("cases/falsify/paper_pfoid.yaml", runs=20)   # montecarlo.json
+    qcd.fracop(np.ones(1000), order=-0.5, dt=1e-3)                  # SPEC §6's operators on arrays
 
 Every analysis returns a qcd.Result: its document is the JSON the CLI's
 command writes (SPEC §10: bounds.json, certificate.json, design.json, …)
-as a dict, `result["key"]` or `result.key`, with a readable repr.
+as a dict, `result["key"]` or `result.key`, with a readable repr; it
+iterates, `len()`s and `.items()`s like that dict.
 
 Errors: bad input raises qcd.InputError (a ValueError) with the CLI's
 message, naming the file (a dictionary case is "<dict N>" under its
-base_dir), line and key; an output that cannot be written qcd.OutputError.
+base_dir), line and key; an output that cannot be written qcd.OutputError;
+a case file that does not exist FileNotFoundError.
 
 Long calls release the GIL and, like the CLI, print their progress on
 stderr (progress=False silences them). Ctrl-C (KeyboardInterrupt) stops
@@ -26,6 +30,7 @@ buffer (writable; writing changes what the Run returns next, never the
 library's state). Arrays given to the library (qcd.metrics, identify's
 data) are copied at the call.
 """
+import errno as _errno
 import json as _json
 import math as _math
 import os as _os
@@ -34,7 +39,11 @@ from . import _qcd
 from ._qcd import InputError, OutputError
 
 __all__ = ["Case", "Run", "Result", "Interrupted", "InputError", "OutputError", "load_case", "simulate",
-           "metrics", "reproduce", "bound", "certify", "falsify", "synthesize", "design", "identify", "export"]
+           "metrics", "reproduce", "bound", "certify", "falsify", "montecarlo", "synthesize", "fit", "design",
+           "identify", "export", "fracop", "__version__"]
+
+#: The project version (CMakeLists.txt's `project(qcd VERSION …)`), as `qcd version` prints it.
+__version__ = _qcd.__version__
 
 Case = _qcd.Case
 
@@ -48,7 +57,11 @@ class Interrupted(KeyboardInterrupt):
 
 
 class Result:
-    """The document of one analysis (a dict, as the CLI writes it) and its text."""
+    """The document of one analysis (a dict, as the CLI writes it) and its text.
+
+    `result["key"]`, `result.key`, `"key" in result`; iterating, `len`,
+    `keys()`, `items()`, `values()` and `get()` behave as on the dict
+    (`result.document`)."""
 
     def __init__(self, kind, document, text):
         self.kind = kind
@@ -69,11 +82,32 @@ class Result:
         except KeyError:
             raise AttributeError(f"{self.kind} result has no field '{key}'; fields: {', '.join(self.document)}")
 
+    def __iter__(self):
+        """The document's keys, as iterating the dict does."""
+        return iter(self.document)
+
+    def __len__(self):
+        return len(self.document)
+
     def keys(self):
+        """The document's keys (a dict view)."""
         return self.document.keys()
+
+    def items(self):
+        """The document's (key, value) pairs (a dict view)."""
+        return self.document.items()
+
+    def values(self):
+        """The document's values (a dict view)."""
+        return self.document.values()
+
+    def get(self, key, default=None):
+        """The document's value of `key`, or `default`."""
+        return self.document.get(key, default)
 
     @property
     def partial(self):
+        """True when Ctrl-C stopped the call: the document is what it had."""
         return bool(self.document.get("partial", False))
 
     def __repr__(self):
@@ -112,18 +146,22 @@ class Run:
 
     @property
     def t(self):
+        """The time column (s)."""
         return self["t"]
 
     @property
     def status(self):
+        """summary.json's status: "ok" or "diverged" (a flyaway is a result, with no metrics)."""
         return self.summary["status"]
 
     @property
     def metrics(self):
+        """summary.json's SPEC §7 metrics per channel."""
         return self.summary["metrics"]
 
     @property
     def partial(self):
+        """True when Ctrl-C stopped the run: the rows are those flown."""
         return bool(self.summary.get("partial", False))
 
     def __len__(self):
@@ -159,13 +197,17 @@ def load_case(source, base_dir=None):
     A dict is validated exactly as the file would be (same checks, same
     messages; they name "<dict N>" and a line of `case.text`). Relative paths
     inside it (gains files, input CSVs, logs) resolve against `base_dir`
-    (default: the working directory)."""
+    (default: the working directory). A path that is no file raises
+    FileNotFoundError; a case that is not valid qcd.InputError."""
     if isinstance(source, dict):
         return _qcd.case_from_text(_yaml_text(source), _os.fspath(base_dir) if base_dir is not None else ".")
     if isinstance(source, (str, _os.PathLike)):
         if base_dir is not None:
             raise InputError("qcd.load_case: base_dir applies to a dict case; a file's paths resolve against its folder")
-        return _qcd.case_from_path(_os.fspath(source))
+        path = _os.fspath(source)
+        if not _os.path.isfile(path):
+            raise FileNotFoundError(_errno.ENOENT, f"qcd.load_case: no case file '{path}'", path)
+        return _qcd.case_from_path(path)
     raise InputError(f"qcd.load_case: expected a path or a dict, found {type(source).__name__}")
 
 
@@ -238,6 +280,30 @@ def certify(case, progress=True):
 def falsify(case, progress=True):
     """The search for counterexamples of the case's requirements (falsification.json's fields)."""
     return _finish("falsify", _qcd.falsify(_case(case), bool(progress)))
+
+
+def montecarlo(case, runs=1000, sampling="sobol", threads=0, progress=True):
+    """Runs drawn from the case's falsification space, as `qcd montecarlo`
+    (montecarlo.json's document: failure probabilities with Clopper–Pearson
+    95 % intervals, metric percentiles; no runs.csv or report). `sampling`
+    "sobol" or "random"; `threads` 0: the case's falsification.threads."""
+    return _finish("montecarlo", _qcd.montecarlo(_case(case), int(runs), str(sampling), int(threads), bool(progress)))
+
+
+def fit(case, data=None, progress=True):
+    """Gains and fractional orders fitted to a recorded response, as `qcd
+    synthesize CASE --fit DATA.csv` (fit.json's document and `gains`). `data`:
+    the CSV's path (columns t, the states, x_ref, y_ref, z_ref); None: the
+    case's fit.data."""
+    return _finish("fit", _qcd.fit(_case(case), "" if data is None else _os.fspath(data), bool(progress)))
+
+
+def fracop(f, order, dt, kind="rl", method="gl", tol=1e-6):
+    """SPEC §6's fractional operator of `order` (< 0: the integral of order
+    −order) applied to f sampled at t = 0, dt, 2 dt, …, as `qcd fracop`:
+    kind "rl" or "caputo"; method gl, gl_short, oustaloup, oustaloup_refined
+    or soe (tolerance `tol`). Returns a float64 array of f's length (f is copied)."""
+    return _qcd.fracop(f, float(order), str(kind), str(method), float(dt), float(tol))
 
 
 def synthesize(case, progress=True):

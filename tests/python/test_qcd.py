@@ -329,3 +329,138 @@ def test_keyboard_interrupt_during_a_synthesis_returns_a_partial_result():
     assert result.partial and result["partial"] is True
     assert "PARTIAL" in repr(result)
     assert set(result["gains"]) == {"phi", "theta", "psi", "z", "x", "y"}
+
+
+# --- issue 35: version, docstrings, missing files, Result as a dict ----------
+
+def test_version_is_the_cmake_project_version():
+    with open(src("CMakeLists.txt")) as f:
+        version = re.search(r"project\(qcd\s+VERSION\s+([0-9.]+)", f.read()).group(1)
+    assert qcd.__version__ == version
+    assert cli("version").stdout.startswith("qcd " + version + " ")
+
+
+def test_every_public_name_has_a_docstring():
+    assert qcd.__doc__ and qcd._qcd.__doc__
+    missing = []
+    for name in qcd.__all__:
+        if name == "__version__":
+            continue
+        obj = getattr(qcd, name)
+        if not (obj.__doc__ or "").strip():
+            missing.append(name)
+        if isinstance(obj, type):
+            for attr, member in vars(obj).items():
+                if attr.startswith("_") or attr in ("kind", "document", "text"):
+                    continue
+                if not (getattr(member, "__doc__", None) or "").strip():
+                    missing.append(f"{name}.{attr}")
+    for attr in dir(qcd._qcd):
+        member = getattr(qcd._qcd, attr)
+        doc = (member.__doc__ or "").strip()
+        if isinstance(member, type(qcd._qcd.simulate)):
+            doc = "\n".join(doc.split("\n")[1:]).strip()  # pybind11 puts the signature first
+        if not attr.startswith("_") and callable(member) and not doc:
+            missing.append(f"_qcd.{attr}")
+    assert not missing, "no docstring: " + ", ".join(missing)
+
+
+def test_a_missing_case_file_raises_file_not_found(tmp_path):
+    missing = tmp_path / "no_such_case.yaml"
+    with pytest.raises(FileNotFoundError) as e:
+        qcd.load_case(missing)
+    assert e.value.filename == str(missing) and str(missing) in str(e.value)
+    with pytest.raises(FileNotFoundError):
+        qcd.simulate(str(missing))
+    # The CLI says the same with its exit status 2 (bad input).
+    done = subprocess.run([QCD_BIN, "simulate", str(missing), "--out", str(tmp_path / "out")], capture_output=True)
+    assert done.returncode == 2
+
+
+def test_a_result_iterates_like_its_dict():
+    res = qcd.reproduce("t1_pfoid_smc_bs_nominal_sen0p1", cases_dir=src("cases", "paper"))
+    doc = res.document
+    assert isinstance(doc, dict) and len(doc) > 3
+    assert list(res) == list(doc) == list(res.keys())
+    assert list(res.items()) == list(doc.items())
+    assert list(res.values()) == list(doc.values())
+    assert len(res) == len(doc) and dict(res.items()) == doc
+    assert {k: res[k] for k in res} == doc
+
+
+# --- issue 35: montecarlo, fit, fracop --------------------------------------
+
+MONTECARLO = "tests/app/cases/montecarlo_threshold.yaml"  # P(fail) = 0.7 in closed form
+
+
+def test_montecarlo_equals_the_cli(tmp_path):
+    cli("montecarlo", src(MONTECARLO), "--runs", "40", "--out", str(tmp_path), "--no-plots")
+    theirs = json.loads((tmp_path / "montecarlo.json").read_text())
+    mine = qcd.montecarlo(src(MONTECARLO), runs=40, progress=False)
+    assert mine.document == theirs
+    low = mine["requirements"]["low_start"]
+    assert low["runs"] == 40 and low["ci95"][0] <= 0.7 <= low["ci95"][1]
+    # Random draws are another campaign, the thread count is not.
+    assert qcd.montecarlo(src(MONTECARLO), runs=40, threads=1, progress=False).document == theirs
+    assert qcd.montecarlo(src(MONTECARLO), runs=40, sampling="random", progress=False).document != theirs
+    with pytest.raises(qcd.InputError, match="sampling"):
+        qcd.montecarlo(src(MONTECARLO), runs=4, sampling="grid")
+
+
+FIT_TRUTH = {
+    "name": "fit_truth",
+    "vehicle": {"preset": "paper", "actuator": {"kind": "ideal", "speed_lag": 0.02}},
+    "duration": 1.0,
+    "dt_ctrl": 0.001,
+    "controller": {"type": "smc_bs", "nominal_vehicle": "paper", "switching": "tanh", "boundary_layer": 1.0,
+                   "gains": {"all": {"lambda": 2, "k": 5, "eta": 1}, "z": {"lambda": 3, "k": 5, "eta": 1}}},
+    "trajectory": {"type": "step", "from": [0, 0, 0], "to": [0, 0, 1], "smoothing_time": 0, "psi": 0},
+    "disturbances": {"aero_amplitude": 0, "sensor_amplitude": 0, "external_scale": 0, "seed": 1},
+}
+
+
+def test_fit_recovers_the_gain_that_flew_the_data_as_the_cli_does(tmp_path):
+    # The data: a run with z.lambda = 3; the fit starts from 2.
+    run = qcd.simulate(FIT_TRUTH)
+    names = ["t", "phi", "phi_dot", "theta", "theta_dot", "psi", "psi_dot", "z", "z_dot", "x", "x_dot", "y", "y_dot",
+             "x_ref", "y_ref", "z_ref"]
+    data = tmp_path / "data.csv"
+    with open(data, "w") as f:
+        f.write(",".join(names) + "\n")
+        for row in np.column_stack([run[n] for n in names]):
+            f.write(",".join("%.17g" % v for v in row) + "\n")
+    start = dict(FIT_TRUTH, name="fit_start",
+                 controller=dict(FIT_TRUTH["controller"], gains={"all": {"lambda": 2, "k": 5, "eta": 1}}),
+                 fit={"free": {"z": ["lambda"]}, "states": ["z", "z_dot"], "gradient_check": False})
+    case_file = tmp_path / "fit.yaml"
+    case_file.write_text(json.dumps(start))  # JSON is YAML
+    mine = qcd.fit(str(case_file), data, progress=False)
+    assert mine["parameters"]["z.lambda"]["initial"] == 2
+    assert mine["parameters"]["z.lambda"]["value"] == pytest.approx(3.0, rel=1e-4)
+    assert mine["gains"]["z"]["lambda"] == mine["parameters"]["z.lambda"]["value"]
+    cli("synthesize", str(case_file), "--fit", str(data), "--out", str(tmp_path / "out"))
+    theirs = json.loads((tmp_path / "out" / "fit.json").read_text())
+    assert without(mine.document, "seconds", "gains") == without(theirs, "seconds")
+
+
+@pytest.mark.parametrize("order", [-0.5, -1.3])
+def test_fracop_integral_of_one_is_the_closed_form_and_the_clis(order):
+    dt, n = 1e-3, 2001
+    f = np.ones(n)
+    value = qcd.fracop(f, order=order, dt=dt, kind="rl", method="gl")
+    t = np.arange(n) * dt
+    a = -order
+    exact = t ** a / math.gamma(a + 1)  # I^a 1 = t^a / Γ(a + 1)
+    assert value.shape == (n,) and value.dtype == np.float64
+    # GL's weights of f = 1 sum to Γ(k + a + 1) / (Γ(a + 1) k!) h^a = t^a/Γ(a + 1) (1 + a(a + 1)/(2k) + …):
+    # within twice that first-order term from the 100th sample on.
+    k = np.arange(100, n)
+    assert np.all(np.abs(value[k] - exact[k]) / exact[k] <= a * (a + 1) / k)
+    assert abs(value[-1] - exact[-1]) / exact[-1] < 2e-3
+    text = "t,f\n" + "".join("%.17g,1\n" % x for x in t)
+    done = subprocess.run([QCD_BIN, "fracop", "--order", str(order), "--kind", "rl", "--method", "gl", "--dt", str(dt)],
+                          input=text, capture_output=True, text=True, check=True)
+    theirs = np.array([float(line.split(",")[1]) for line in done.stdout.splitlines()[1:]])
+    assert np.array_equal(value, theirs)
+    with pytest.raises(qcd.InputError, match="method"):
+        qcd.fracop(f, order=order, dt=dt, method="euler")
