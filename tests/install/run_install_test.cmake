@@ -35,4 +35,12 @@ if(PYTHON)
     message(FATAL_ERROR "the installed Python package printed '${out}' (exit ${rc}), expected 1.0986 = 0.5 ln 9: ${err}")
   endif()
   message(STATUS "the installed qcd Python package computed the rise time ${out} s")
+  # Installed under /usr/local, the package is where that interpreter looks
+  # without PYTHONPATH (Debian: /usr/local/lib/python3.X/dist-packages).
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=PYTHONPATH ${PYTHON} -c
+    "import sys; assert '/usr/local/${PYTHON_INSTALL_DIR}' in sys.path, sys.path"
+    ERROR_VARIABLE err RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "/usr/local/${PYTHON_INSTALL_DIR} is not on ${PYTHON}'s sys.path: ${err}")
+  endif()
 endif()

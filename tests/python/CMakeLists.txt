@@ -17,3 +17,18 @@ add_test(NAME python.example COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(python.example PROPERTIES LABELS python COST 500
                      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+# `pip install .` into a fresh venv (--system-site-packages, --no-build-isolation,
+# offline), then docs/python_example.py from the installed package (issue 35).
+# It builds the module in this build tree (QCD_BUILD_DIR): the packaging is
+# tested, not a second compile. Label pip (ctest -L pip).
+execute_process(COMMAND /usr/bin/python3 -c "import venv, ensurepip, setuptools, wheel" RESULT_VARIABLE qcd_pip_deps
+                OUTPUT_QUIET ERROR_QUIET)
+if(qcd_pip_deps EQUAL 0)
+  add_test(NAME python.pip_install
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pip_install.py ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/pip_install ${PROJECT_BINARY_DIR})
+  set_tests_properties(python.pip_install PROPERTIES LABELS "python;pip" COST 500 TIMEOUT 900)
+else()
+  message(STATUS "qcd: python.pip_install is not registered (/usr/bin/python3 lacks venv, ensurepip, setuptools or "
+                 "wheel; scripts/setup installs python3-venv, python3-setuptools, python3-wheel)")
+endif()
