@@ -201,6 +201,15 @@ int run(int argc, char** argv) {
   fracop->add_option("--dt", frac_dt, "sample step H (s); t must be 0, H, 2H, ...")->required();
   fracop->add_option("--tol", frac_tol, "soe tolerance (default 1e-6)");
 
+  // The exit status of every command (README "Exit status"), in each command's --help too.
+  const std::string exit_status =
+      "Exit status: 0 a result (files written; a diverged run, a failed certificate, a falsified requirement and a "
+      "partial result after Ctrl-C are results), 2 bad input or output path (the message names the file, line and "
+      "key; nothing written as a result), 3 no usable result (the command ran, but e.g. a synthesis or fit cannot "
+      "evaluate its start), 1 internal error.";
+  app.footer(exit_status);
+  for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) sub->footer(exit_status);
+
   // A first word that is no option and no command names itself and the list
   // (CLI11 alone would say "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
