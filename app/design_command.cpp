@@ -43,6 +43,18 @@ json per_channel(const std::array<double, kChannelCount>& v) {
 }
 
 /// SPEC §12's falsification.json of the final round's search over P, with
+std::string gain_label(const loop::GainAtBound& a) {
+  return std::string(design::kGainNames[std::size_t(a.gain)]) + "_" + std::string(kChannelNames[std::size_t(a.channel)]);
+}
+
+/// What a gain at a bound of the synthesis means for the certificate, in words.
+std::string at_bound_note(const loop::GainAtBound& a) {
+  if (a.lambda_floor)
+    return "λ at the loop's floor (λ > 0): the energy form's k condition holds with any λ > 0, but the ultimate bound "
+           "(βk + d⁺)/(βλ) of |s| grows as 1/λ and bounds nothing here, so none is stated";
+  return std::string("at the ") + (a.upper ? "upper" : "lower") + " bound of the synthesis";
+}
+
 /// each counterexample's trajectory written beside it (the entries of `qcd falsify`).
 json falsification_json(const verify::CertificationSummary& cs, const std::string& out_dir) {
   const verify::FalsifySummary& fs_sum = cs.falsification;
@@ -85,8 +97,14 @@ json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptio
                       {"diverged_runs", r.diverged}});
   }
   return {{"status", sum.status_text()},
+  // The free gains that end at a bound of their synthesis (the bound, not the cost, chose them).
+  json at_bounds = json::array();
+  for (const loop::GainAtBound& a : loop::gains_at_bounds(sum))
+    at_bounds.push_back({{"gain", gain_label(a)}, {"value", a.value}, {"bound", a.bound},
+                         {"side", a.upper ? "upper" : "lower"}, {"note", at_bound_note(a)}});
                     {"binding", sum.achieved || sum.binding.empty() ? json(nullptr) : json(sum.binding)},
                     {"rounds", rounds},
+                    {"gains_at_bounds", at_bounds},
                     {"gains", write_gains ? json("gains.yaml") : json(nullptr)},
                     {"gains_round", sum.final_round},
                     {"gains_certified", sum.final_certified},
@@ -96,8 +114,8 @@ json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptio
                     {"margin", o.margin},
                     {"inputs_checked",
                      "U is the case's input box (bound.inputs), not derived from the gains: the falsification checks "
-                     "it with X (the envelope requirement measures the applied inputs too), and a run that leaves U "
-                     "grows it"},
+                     "it with X (the envelope requirement measures the inputs as applied and as commanded), and a run that "
+                     "leaves U grows it"},
                     {"partial", sum.partial()},
                     {"inputs", {{"case", case_path}, {"max_rounds", o.max_rounds},
                                 {"envelope_growth", o.envelope_growth}}},
@@ -201,7 +219,8 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                 "over P (" + std::string(o.form == loop::LoopForm::energy ? "energy form" : "seed form, with λ") +
                 ") and, for x and y, k ≤ a_max; certification and falsification over P; a run that leaves X × U "
                 "grows it. U is the case's input box, not derived from the gains: the falsification checks it (the "
-                "envelope requirement measures the states and the applied inputs u_z, u_φ, u_θ, u_ψ).");
+                "envelope requirement measures the states and the inputs u_z, u_φ, u_θ, u_ψ both as applied and as "
+                "commanded).");
   std::vector<std::vector<std::string>> rows;
   std::vector<std::string> stalls;
   for (const loop::DesignRound& r : sum.rounds) {
@@ -288,3 +307,16 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
 }
 
 }  // namespace qcd::app
+  {
+    const std::vector<loop::GainAtBound> at_bounds = loop::gains_at_bounds(sum);
+    std::vector<std::string> lines;
+    for (const loop::GainAtBound& a : at_bounds)
+      lines.push_back(gain_label(a) + " = " + g(a.value) + ": " + at_bound_note(a) + " (" + g(a.bound) + ").");
+    if (lines.empty() && sum.final_round > 0)
+      rep.paragraph("No free gain ends at a bound of the synthesis of round " + std::to_string(sum.final_round) + ".");
+    if (!lines.empty()) {
+      rep.paragraph("Free gains at a bound of the synthesis of round " + std::to_string(sum.final_round) +
+                    " (the bound, not the cost, set them):");
+      rep.bullets(lines);
+    }
+  }

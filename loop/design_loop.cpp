@@ -76,9 +76,12 @@ std::vector<std::string> grow_envelope(verify::BoundProblem* envelope, const Clo
   for (int st = 0; st < kStateSize; ++st)  // d⁺ needs |φ|, |θ| < π/2
     grow(verify::BoundVar(verify::state_var(st)), std::string(kStateNames[std::size_t(st)]),
          [&](std::size_t k) { return record.state[k](st); }, st == kPhi || st == kTheta ? M_PI / 2 - 1e-3 : kNoCap);
-  for (int in = 0; in < kInputSize; ++in)  // U, on the applied inputs
+  for (int in = 0; in < kInputSize; ++in) {  // U, on the applied and the commanded inputs (SPEC §11's envelope)
     grow(verify::BoundVar(verify::kVarInput0 + in), std::string(kInputNames[std::size_t(in)]),
          [&](std::size_t k) { return record.inputs[k](in); }, kNoCap);
+    grow(verify::BoundVar(verify::kVarInput0 + in), std::string(kInputNames[std::size_t(in)]) + "_cmd",
+         [&](std::size_t k) { return record.command[k](in); }, kNoCap);
+  }
   return grown;
 }
 
@@ -238,8 +241,9 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
         }
       }
       ParameterBound& lambda = bound_of(&so, c, Gain::lambda);
-      if (lambda.free) lambda.lower = std::max(lambda.lower, 1e-6);  // λ > 0 (energy form)
+      if (lambda.free) lambda.lower = std::max(lambda.lower, kLambdaFloor);  // λ > 0 (energy form)
     }
+    r.bounds = so.space.gains;
     if (!stopped_by.empty()) {
       end_round();
       break;
@@ -285,6 +289,9 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
     }
     cert.scenario->controller = gains;
     CertificationSummary cs = verify::run_certification(cert);
+    // The tilt feasibility this round checked (step 1, over the same P × X × U)
+    // is the certificate's: run_certification does not check it again.
+    cs.tilt = r.tilt;
     if (cs.certificate.boxes.empty()) {
       sum.termination = stop() ? Termination::interrupted : Termination::invalid_options;
       sum.message = "certification: " + cs.message;
@@ -308,6 +315,8 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
       sum.final_round = round;
       sum.final_certified = holds;
       sum.certification_options = cert;
+      sum.certification_options.max_tilt = max_tilt;  // checked in step 1, with the loop's margin
+      sum.certification_options.tilt_margin = o.margin;
     }
     if (holds && clean && !cs.partial) {
       sum.achieved = true;
@@ -363,6 +372,29 @@ DesignLoopSummary design_loop(const DesignLoopOptions& o) {
   if (sum.achieved) sum.binding.clear();
   sum.seconds = seconds_since(t0);
   return sum;
+}
+
+std::vector<GainAtBound> gains_at_bounds(const DesignLoopSummary& sum) {
+  std::vector<GainAtBound> out;
+  if (sum.final_round < 1 || std::size_t(sum.final_round) > sum.rounds.size()) return out;
+  const DesignRound& r = sum.rounds[std::size_t(sum.final_round - 1)];
+  const auto at = [](double v, double b) {
+    return std::isfinite(b) && std::abs(v - b) <= 1e-9 * std::max(std::abs(v), std::abs(b));
+  };
+  for (int c = 0; c < kChannelCount; ++c)
+    for (int i = 0; i < design::kGainCount; ++i) {
+      const ParameterBound& b = r.bounds[std::size_t(c)][std::size_t(i)];
+      if (!b.free) continue;
+      const Gain gain = Gain(i);
+      const double v = design::gain_value(sum.final.gains[std::size_t(c)], gain);
+      GainAtBound a{Channel(c), gain, v, 0.0, false, false};
+      if (at(v, b.lower)) a.bound = b.lower;
+      else if (at(v, b.upper)) a.bound = b.upper, a.upper = true;
+      else continue;
+      a.lambda_floor = gain == Gain::lambda && !a.upper && b.lower == kLambdaFloor;
+      out.push_back(a);
+    }
+  return out;
 }
 
 }  // namespace qcd::loop

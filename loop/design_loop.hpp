@@ -20,7 +20,8 @@
 ///
 /// U, the inputs' box d⁺ is taken over, is the case's (`bound.inputs`), not
 /// derived from the gains: the falsification checks it with X (the envelope
-/// signal measures the applied inputs too), and a run that leaves U grows it.
+/// signal measures the inputs as applied and as commanded), and a run that
+/// leaves U grows it.
 #include <array>
 #include <atomic>
 #include <functional>
@@ -75,6 +76,9 @@ struct DesignRound {
   std::string synthesis_termination;
   std::string synthesis_stall;  ///< loop/synthesis_stall.hpp: why the synthesis could not move (empty: it could)
   ControllerConfig<double> gains;  ///< after this round's synthesis
+  /// The bounds this round's synthesis had on each gain: the case's, with the
+  /// loop's k ≥ (1 + margin)·d⁺/min β, k_x, k_y ≤ a_max and λ ≥ kLambdaFloor.
+  std::array<std::array<design::ParameterBound, design::kGainCount>, kChannelCount> bounds{};
   std::string verdict;             ///< the certificate's (CertificationSummary::verdict)
   double certified_fraction = 0.0; ///< volume of P where the selected forms hold
   std::vector<std::string> counterexamples;  ///< requirements falsified this round (the envelope among them)
@@ -107,5 +111,24 @@ struct DesignLoopSummary {
 };
 
 DesignLoopSummary design_loop(const DesignLoopOptions& options);
+
+/// The smallest λ the loop's synthesis allows (the energy form's λ > 0).
+inline constexpr double kLambdaFloor = verify::kLambdaFloor;
+
+/// A free gain that ends at a bound of its synthesis.
+struct GainAtBound {
+  Channel channel = kChPhi;
+  design::Gain gain = design::Gain::k;
+  double value = 0.0, bound = 0.0;
+  bool upper = false;  ///< at the upper bound (else the lower)
+  /// λ at the loop's floor kLambdaFloor: the ultimate bound (βk + d⁺)/(βλ)
+  /// of |s| (SPEC §8) is then no bound worth stating.
+  bool lambda_floor = false;
+};
+
+/// The free gains of `summary.final` within 1e-9 (relative) of a lower or
+/// upper bound of the synthesis of the round they come from (none for the
+/// starting gains, round 0), in channel and gain order.
+std::vector<GainAtBound> gains_at_bounds(const DesignLoopSummary& summary);
 
 }  // namespace qcd::loop

@@ -12,6 +12,7 @@
 #include <numbers>
 #include <random>
 #include <regex>
+#include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -151,6 +152,65 @@ TEST(DesignLoop, ACaseBeyondTheTiltLimitIsNotAchievedAndSaysWhy) {
   EXPECT_NE(binding.find("no gains can hold at s_en = 0.5"), std::string::npos) << binding;
   EXPECT_NE(r.output.find("design: not achieved — d⁺_x"), std::string::npos) << r.output;
   EXPECT_NE(slurp(dir + "/out/report.md").find("Verdict: not achieved — d⁺_x"), std::string::npos);
+}
+
+// With x certified on a box where the tilt limit leaves room (s_en = 0.05,
+// u_z ≥ 9 N), the loop checks tilt feasibility each round; the certificate
+// of the round its gains come from records that check (not null), the one
+// the round made, with a_max = a_g,min·tan(max tilt) from that round's X × U
+// (a_g,min = max(0.1 g, u_z,min·max(cos φ cos θ, 0.3)/m̂), SPEC §8).
+TEST(DesignLoop, TheCertificateRecordsTheTiltFeasibilityTheRoundChecked) {
+  const std::string dir = fresh_dir("design_tilt_recorded");
+  const std::string c = variant({{"  channels: [phi, theta, psi, z]\n  disturbances",
+                                  "  channels: [phi, theta, psi, z, x]\n  disturbances"},
+                                 {"u_z: [0.0, 20.0]", "u_z: [9.0, 20.0]"},
+                                 {"certify:\n  channels: [phi, theta, psi, z]", "certify:\n  channels: [phi, theta, psi, z, x]"},
+                                 {"free: {z: [k]}", "free: {z: [k], x: [k]}"},
+                                 {"bounds: {z: {k: [0.5, 40]}}", "bounds: {z: {k: [0.5, 40]}, x: {k: [0.5, 5]}}"},
+                                 {"max_rounds: 3", "max_rounds: 1"}},
+                                dir + "/case.yaml");
+  qcd::app::DesignCase dc = qcd::app::load_design_case(c);
+  dc.options.log = nullptr;
+  const qcd::loop::DesignLoopSummary s = qcd::loop::design_loop(dc.options);
+  std::printf("%s", s.brief_report().c_str());
+  ASSERT_TRUE(s.is_valid()) << s.message;
+  ASSERT_GE(s.final_round, 1) << s.binding;
+  const qcd::loop::DesignRound& r = s.rounds[std::size_t(s.final_round - 1)];
+  ASSERT_TRUE(r.tilt && r.tilt->is_valid());
+  ASSERT_TRUE(s.certification.tilt.has_value());
+  EXPECT_EQ(s.certification.tilt->a_max, r.tilt->a_max);
+  EXPECT_EQ(s.certification.tilt->x.dplus_upper, r.tilt->x.dplus_upper);
+  const qcd::QuadParams nominal = qcd::paper_params();
+  const auto largest = [&](int st) { return std::max(std::abs(r.envelope.lower[std::size_t(st)]), std::abs(r.envelope.upper[std::size_t(st)])); };
+  const double a_g_min = std::max(0.1 * nominal.g, std::max(r.envelope.input_lower[0], 0.0) *
+                                                       std::max(std::cos(largest(qcd::kPhi)) * std::cos(largest(qcd::kTheta)), 0.3) /
+                                                       nominal.m);
+  const double max_tilt = *dc.options.certification.max_tilt;
+  EXPECT_NEAR(r.tilt->a_max, a_g_min * std::tan(max_tilt), 1e-12 * r.tilt->a_max);
+  EXPECT_NEAR(r.tilt->a_max, 9.0 * std::cos(0.3) * std::cos(0.3) / nominal.m * std::tan(35.0 * kPi / 180.0), 1e-9);
+  // And in certificate.json as `qcd design` writes it.
+  const auto r2 = run_qcd("design " + c + " --out " + dir + "/out");
+  ASSERT_EQ(r2.status, 0) << r2.output;
+  const json cert = json::parse(slurp(dir + "/out/certificate.json"));
+  ASSERT_TRUE(cert["tilt_feasibility"].is_object()) << cert["tilt_feasibility"].dump();
+  EXPECT_EQ(cert["tilt_feasibility"]["a_max"].get<double>(), r.tilt->a_max);
+  EXPECT_EQ(cert["tilt_feasibility"]["x"]["dplus_upper"].get<double>(), r.tilt->x.dplus_upper);
+  EXPECT_EQ(cert["tilt_feasibility"]["margin"].get<double>(), dc.options.margin);
+  // design.json names every free gain that ends at a bound of the synthesis
+  // (here checked against the round's bounds and the gains in the summary).
+  const json d = json::parse(slurp(dir + "/out/design.json"));
+  ASSERT_TRUE(d["gains_at_bounds"].is_array());
+  std::set<std::string> named, expected;
+  for (const auto& a : d["gains_at_bounds"]) named.insert(a["gain"].get<std::string>());
+  for (int ch = 0; ch < qcd::kChannelCount; ++ch)
+    for (int gi = 0; gi < qcd::design::kGainCount; ++gi) {
+      const auto& b = r.bounds[std::size_t(ch)][std::size_t(gi)];
+      if (!b.free) continue;
+      const double v = qcd::design::gain_value(s.final.gains[std::size_t(ch)], qcd::design::Gain(gi));
+      if (std::abs(v - b.lower) <= 1e-9 * std::abs(b.lower) || (std::isfinite(b.upper) && std::abs(v - b.upper) <= 1e-9 * std::abs(b.upper)))
+        expected.insert(std::string(qcd::design::kGainNames[std::size_t(gi)]) + "_" + std::string(qcd::kChannelNames[std::size_t(ch)]));
+    }
+  EXPECT_EQ(named, expected);
 }
 
 json without_wall_time(const std::string& text) {
@@ -300,6 +360,24 @@ TEST(DesignLoop, DemoIsAchievedAndItsGainsSettleTrajectory1WithA20msMotorLag) {
   const double helix_start = helix_summed_rmse(s.initial), helix_designed = helix_summed_rmse(s.final);
   std::printf("helix summed RMSE: starting gains %.5f, designed %.5f\n", helix_start, helix_designed);
   EXPECT_LE(helix_designed, helix_start);
+
+  // SPEC §14: the demo's controller file (as `qcd design` writes it), flown by
+  // `qcd simulate` in the demo case (its controller section replaced by the
+  // file), gives the design's own trajectory-1 flight bit for bit.
+  const std::string dir = fresh_dir("design_demo_controller_file");
+  std::ofstream(dir + "/gains.yaml") << qcd::app::controller_file_yaml(qcd::app::designed_controller_file(s, dc), "demo");
+  std::string text = slurp(demo);
+  const std::size_t from = text.find("controller:\n"), to = text.find("trajectory:");
+  ASSERT_NE(from, std::string::npos);
+  std::ofstream(dir + "/t1.yaml") << text.substr(0, from) + "controller: gains.yaml\n" + text.substr(to);
+  const auto sim = run_qcd("simulate " + dir + "/t1.yaml --no-plots --out " + dir + "/t1");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  qcd::app::Case after = dc.certify.simulation;
+  after.closed_loop->controller = s.final;
+  const qcd::app::ClosedLoopOutcome flown = qcd::app::run_closed_loop_case(after);
+  const json summary = json::parse(slurp(dir + "/t1/summary.json"));
+  EXPECT_EQ(summary["metrics"], qcd::app::metrics_json(flown.metrics));
+  EXPECT_EQ(summary["status"], "ok");
 }
 
 TEST(DesignLoop, BadDesignSectionExitsTwoNamingTheKey) {
