@@ -80,7 +80,7 @@ std::string rho_text(double v) { return std::isinf(v) ? (v < 0 ? "−∞ (diverg
 
 }  // namespace
 
-/// 2-D projections of the paving, boxes as rectangles coloured by label.
+/// 2-D projections of the paving, each cell coloured by the share of its volume that holds.
 /// `form`: kFormSeed or kFormEnergy colours by that form's labels, −1 by the
 /// selected forms together; `tag` names the files.
 std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& root, const std::string& dir, int form,
@@ -106,54 +106,111 @@ std::vector<std::string> paving_plots(const Certificate& cert, const ParamBox& r
     };
     plot.xlabel = label(px);
     plot.ylabel = py >= 0 ? label(py) : yn;
-    std::ostringstream ex;
-    ex.precision(17);
-    int id = 1;
-    // Leaves with the same projected rectangle are drawn once, with the worst
-    // label among them (violated, then undecided, then holds); rectangles are
-    // drawn holds first, then undecided, then violated, so the projection
-    // shows the worst label wherever rectangles overlap.
-    auto rank = [](Label l) { return l == Label::violated ? 2 : l == Label::undecided ? 1 : l == Label::holds ? 0 : -1; };
-    std::map<std::array<double, 4>, Label> rects;
+    // Each cell of the grid the leaves' edges make in (px, py) (a regular
+    // grid when they make too many) is coloured by the share of its physical
+    // volume — over all the other dimensions — on which the leaves hold
+    // (issue 35: "the worst label wins" drew a box that holds on 73 % all
+    // red). A leaf's volume is spread evenly over its rectangle, so the
+    // picture's total holding share, Σ hold / Σ physical, is the
+    // certificate's holding volume (volume or volume_by_form).
+    const double ylo = py >= 0 ? root.lower[py] : 0.0, yhi = py >= 0 ? root.upper[py] : 1.0;
+    const auto grid = [&](int k, double lo, double hi) {
+      std::vector<double> edges = {lo, hi};
+      if (k >= 0)
+        for (const CertBox& b : cert.boxes) {
+          edges.push_back(b.box.lower[k]);
+          edges.push_back(b.box.upper[k]);
+        }
+      std::sort(edges.begin(), edges.end());
+      edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+      constexpr std::size_t kMaxEdges = 65, kRegular = 48;
+      if (edges.size() > kMaxEdges) {
+        edges.clear();
+        for (std::size_t i = 0; i <= kRegular; ++i) edges.push_back(lo + (hi - lo) * double(i) / double(kRegular));
+      }
+      return edges;
+    };
+    const std::vector<double> gx = grid(px, root.lower[px], root.upper[px]), gy = grid(py, ylo, yhi);
+    const std::size_t nx = gx.size() - 1, ny = gy.size() - 1;
+    std::vector<double> physical(nx * ny, 0.0), holding(nx * ny, 0.0);
+    bool any_infeasible = false;
     for (const CertBox& b : cert.boxes) {
-      const std::array<double, 4> r = {b.box.lower[px], b.box.upper[px], py >= 0 ? b.box.lower[py] : 0.0,
-                                       py >= 0 ? b.box.upper[py] : 1.0};
-      const auto [it, inserted] = rects.emplace(r, label_of(b));
-      if (!inserted && rank(label_of(b)) > rank(it->second)) it->second = label_of(b);
-    }
-    for (Label order : {Label::infeasible, Label::holds, Label::undecided, Label::violated}) {
-      for (const auto& [r, l] : rects) {
-        if (l != order) continue;
-        const char* color = l == Label::holds        ? "#2ca02c"
-                            : l == Label::violated   ? "#d62728"
-                            : l == Label::infeasible ? "#ffffff"
-                                                     : "#999999";
-        ex << "set object " << id++ << " rectangle from " << r[0] << "," << r[2] << " to " << r[1] << "," << r[3]
-           << " behind fc rgb '" << color << "' fs solid 0.6 border rgb '#333333'\n";  // under the key
+      const Label l = label_of(b);
+      if (l == Label::infeasible) {
+        any_infeasible = true;
+        continue;
+      }
+      const double v = b.box.volume_fraction(root);
+      const double x0 = b.box.lower[px], x1 = b.box.upper[px];
+      const double y0 = py >= 0 ? b.box.lower[py] : ylo, y1 = py >= 0 ? b.box.upper[py] : yhi;
+      if (!(v > 0.0) || !(x1 > x0) || !(y1 > y0)) continue;
+      // The cells the rectangle meets, and the share of it in each.
+      const std::size_t i0 = std::size_t(std::upper_bound(gx.begin(), gx.end(), x0) - gx.begin()) - 1;
+      const std::size_t j0 = std::size_t(std::upper_bound(gy.begin(), gy.end(), y0) - gy.begin()) - 1;
+      for (std::size_t i = std::min(i0, nx - 1); i < nx && gx[i] < x1; ++i) {
+        const double fx = (std::min(x1, gx[i + 1]) - std::max(x0, gx[i])) / (x1 - x0);
+        if (fx <= 0.0) continue;
+        for (std::size_t j = std::min(j0, ny - 1); j < ny && gy[j] < y1; ++j) {
+          const double fy = (std::min(y1, gy[j + 1]) - std::max(y0, gy[j])) / (y1 - y0);
+          if (fy <= 0.0) continue;
+          physical[i * ny + j] += v * fx * fy;
+          if (l == Label::holds) holding[i * ny + j] += v * fx * fy;
+        }
       }
     }
-    const double ylo = py >= 0 ? root.lower[py] : 0.0, yhi = py >= 0 ? root.upper[py] : 1.0;
+    reports::Series cells, empty;
+    cells.style = "boxxyerror fs solid 1.0 noborder fc palette";
+    cells.using_columns = "1:2:3:4:5:6:7";
+    cells.more.resize(5);
+    empty.style = "boxxyerror fs solid 1.0 noborder";
+    empty.using_columns = "1:2:3:4:5:6";
+    empty.more.resize(4);
+    empty.color = "#dddddd";
+    empty.title = "no physical vehicle";
+    std::ostringstream data;  // the drawn numbers, for a reader and the browser test
+    data.precision(10);
+    double sum_physical = 0.0, sum_holding = 0.0;
+    for (std::size_t i = 0; i < nx; ++i)
+      for (std::size_t j = 0; j < ny; ++j) {
+        const double w = physical[i * ny + j];
+        reports::Series& s = w > 0.0 ? cells : empty;
+        s.x.push_back(0.5 * (gx[i] + gx[i + 1]));
+        s.y.push_back(0.5 * (gy[j] + gy[j + 1]));
+        s.more[0].push_back(gx[i]);
+        s.more[1].push_back(gx[i + 1]);
+        s.more[2].push_back(gy[j]);
+        s.more[3].push_back(gy[j + 1]);
+        if (w > 0.0) {
+          const double share = std::clamp(holding[i * ny + j] / w, 0.0, 1.0);
+          cells.more[4].push_back(share);
+          sum_physical += w;
+          sum_holding += holding[i * ny + j];
+          data << gx[i] << ' ' << gx[i + 1] << ' ' << gy[j] << ' ' << gy[j + 1] << ' ' << w << ' ' << share << '\n';
+        }
+      }
+    const double share = sum_physical > 0.0 ? sum_holding / sum_physical : 0.0;
+    plot.title += ": holds on " + reports::format_number(100.0 * share, 3) + " %";
+    std::ostringstream meta;
+    meta.precision(10);
+    meta << "<metadata id=\"qcd-paving\" data-form=\"" << (form < 0 ? std::string("selected") : std::string(kFormNames[form]))
+         << "\" data-holding-share=\"" << share << "\" data-columns=\"x_lower x_upper y_lower y_upper "
+         << "physical_volume_fraction holding_share\">\n" << data.str() << "</metadata>";
+    plot.svg_metadata = meta.str();
+    std::ostringstream ex;
+    ex.precision(17);
     ex << "set xrange [" << root.lower[px] << ":" << root.upper[px] << "]\nset yrange [" << ylo << ":" << yhi << "]\n";
+    ex << "set palette defined (0 '#d62728', 0.5 '#f2d04b', 1 '#2ca02c')\nset cbrange [0:1]\n"
+          "set cblabel \"share of the cell's volume that holds\" noenhanced\nset colorbox\nset key outside below\n";
+    if (py < 0) ex << "unset ytics\n";
     plot.extra = ex.str();
+    if (!cells.x.empty()) plot.series.push_back(cells);
+    if (!empty.x.empty() && any_infeasible) plot.series.push_back(empty);
     reports::Series frame;
     frame.title = "box P";
     frame.x = {root.lower[px], root.upper[px], root.upper[px], root.lower[px], root.lower[px]};
     frame.y = {ylo, ylo, yhi, yhi, ylo};
     frame.color = "#000000";
     plot.series.push_back(frame);
-    // The key names each colour present (issue 19: the labels lived in the
-    // title only): one filled box per label, placed outside the ranges.
-    for (auto [l, name] : {std::pair{Label::holds, "holds"}, std::pair{Label::violated, "violated"},
-                           std::pair{Label::undecided, "undecided"}}) {
-      if (std::none_of(rects.begin(), rects.end(), [&](const auto& r) { return r.second == l; })) continue;
-      reports::Series key;
-      key.title = name;
-      key.style = "boxes fs solid 0.6";
-      key.color = l == Label::holds ? "#2ca02c" : l == Label::violated ? "#d62728" : "#999999";
-      key.x = {root.lower[px] - 10.0 * (root.upper[px] - root.lower[px]) - 1.0};
-      key.y = {ylo};
-      plot.series.push_back(key);
-    }
     const std::string file =
         "paving_" + tag + xn + "_" + (py >= 0 ? std::string(kParamNames[py]) : std::string("line")) + ".svg";
     std::string err;
@@ -428,7 +485,10 @@ int run_certify(const std::string& case_path, const std::string& out_dir) {
   rep.paragraph(std::to_string(cert.boxes.size()) + " leaves, " + std::to_string(cert.boxes_examined) +
                 " boxes examined, " + std::to_string(cert.bound_calls) + " d⁺ computations, " + g(cert.seconds) +
                 " s; width limit " + g(o.width_limit) + " of P per dimension.");
-  for (const auto& f : plots) rep.image(f, "2-D projection of the paving (" + f + ")");
+  for (const auto& f : plots)
+    rep.image(f, "2-D projection of the paving (" + f + "): each cell coloured by the share of its volume, over the "
+                 "other parameters, on which the leaves hold (red 0, green 1; the colour bar); the title gives the "
+                 "share of all of P, the certificate's holding volume");
   for (const auto& n : notes) rep.paragraph("Projection: " + n + ".");
   rep.heading(1, "Witnesses");
   {

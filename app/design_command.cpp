@@ -22,6 +22,7 @@
 #include "app/motor_lag_sweep.hpp"
 #include "reports/closed_loop_plots.hpp"
 #include "reports/document.hpp"
+#include "reports/gnuplot.hpp"
 
 namespace qcd::app {
 
@@ -243,6 +244,81 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
              "X × U grown"},
             rows);
   if (!stalls.empty()) rep.bullets(stalls);
+  {
+    // The rounds in figures, whatever the outcome (issue 35: a design not
+    // achieved showed none): d⁺ of x and y and the k they require against
+    // the tilt limit a_max, and the largest s_en at which d⁺ < a_max is proved.
+    fs::create_directories(out_dir + "/figures");
+    reports::Plot dp, se;
+    dp.title = "d⁺ per channel and the k_x, k_y it requires against a_max, per round";
+    dp.xlabel = "design round (count)";
+    dp.ylabel = "d⁺, k, a_max (rad/s² or m/s²)";
+    dp.logy = true;
+    se.title = "s_en up to which d⁺ < a_max is proved, per round";
+    se.xlabel = "design round (count)";
+    se.ylabel = "s_en limit (dimensionless)";
+    const char* colours[kChannelCount] = {"#9467bd", "#8c564b", "#e377c2", "#2ca02c", "#1f77b4", "#d62728"};
+    reports::Series amax, limit;
+    amax.title = "a_max (tilt limit)";
+    amax.style = "linespoints pt 5 dashtype 2";
+    amax.color = "#000000";
+    limit.title = "s_en limit";
+    limit.style = "linespoints pt 7";
+    limit.color = "#2ca02c";
+    for (int c = 0; c < kChannelCount; ++c) {
+      reports::Series d, k;
+      d.title = "d⁺_" + std::string(kChannelNames[std::size_t(c)]) + " (upper)";
+      d.style = "linespoints pt 7";
+      d.color = colours[c];
+      k.title = "k_" + std::string(kChannelNames[std::size_t(c)]) + " required";
+      k.style = "linespoints pt 6 dashtype 3";
+      k.color = colours[c];
+      for (const loop::DesignRound& r : sum.rounds) {
+        if (std::isfinite(r.d_plus_upper[std::size_t(c)])) {
+          d.x.push_back(r.index);
+          d.y.push_back(r.d_plus_upper[std::size_t(c)]);
+        }
+        if (std::isfinite(r.k_required[std::size_t(c)])) {
+          k.x.push_back(r.index);
+          k.y.push_back(r.k_required[std::size_t(c)]);
+        }
+      }
+      if (!d.x.empty()) dp.series.push_back(d);
+      if (!k.x.empty() && (c == kChX || c == kChY)) dp.series.push_back(k);  // the gains a_max bounds
+    }
+    for (const loop::DesignRound& r : sum.rounds)
+      if (r.tilt && r.tilt->is_valid()) {
+        amax.x.push_back(r.index);
+        amax.y.push_back(r.tilt->a_max);
+        if (std::isfinite(r.tilt->s_en_limit)) {
+          limit.x.push_back(r.index);
+          limit.y.push_back(r.tilt->s_en_limit);
+        }
+      }
+    if (!amax.x.empty()) dp.series.push_back(amax);
+    if (!limit.x.empty()) se.series.push_back(limit);
+    std::string extra = "set xtics 1\nset offsets 0.2, 0.2, 0, 0\n";
+    dp.extra = extra;
+    se.extra = extra + "set yrange [0:*]\n";
+    std::string err;
+    if (!dp.series.empty()) {
+      if (reports::render_svg(dp, out_dir + "/figures/rounds_dplus.svg", &err))
+        rep.image("figures/rounds_dplus.svg",
+                  "d⁺ of each certified channel over P × X × U per round (solid, dots; log scale), and for x and y "
+                  "the switching gain k = (1 + margin)·d⁺/min β it requires (dotted, circles) against the tilt "
+                  "limit a_max (black, dashed, when x and y are certified): no gains can hold where d⁺ reaches a_max");
+      else
+        rep.paragraph("Plot not drawn: " + err);
+    }
+    if (!se.series.empty()) {
+      if (reports::render_svg(se, out_dir + "/figures/rounds_sen_limit.svg", &err))
+        rep.image("figures/rounds_sen_limit.svg",
+                  "The largest external-disturbance scale s_en for which d⁺ < a_max is proved on x and y, per round "
+                  "(green): the case's disturbances fit under the tilt limit when its s_en is below it");
+      else
+        rep.paragraph("Plot not drawn: " + err);
+    }
+  }
   rep.heading(1, "Gains");
   std::vector<std::vector<std::string>> grows;
   for (int c = 0; c < kChannelCount; ++c) {
@@ -262,8 +338,9 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     fs::create_directories(out_dir + "/figures");
     for (const auto& f : paving_plots(cert, sum.certification_options.paving.box, out_dir + "/figures", -1, "final_",
                                       &notes))
-      rep.image("figures/" + f, "the final paving projected on two of P's parameters (green: the selected forms "
-                                "hold on the leaf)");
+      rep.image("figures/" + f, "the final paving projected on two of P's parameters: each cell coloured by the "
+                                "share of its volume, over the other parameters, on which the selected forms hold "
+                                "(red 0, green 1; the colour bar)");
     for (const auto& n : notes) rep.paragraph("Plot not drawn: " + n);
   }
   if (flown) {
@@ -276,9 +353,16 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     };
     for (const Flight& f : flights) {
       rmse_rows.push_back({f.name, summed(f.starting), summed(f.designed)});
+      // The reference from the trajectory on the whole horizon (not from a run that may have diverged).
+      const Case flown_case = f.prefix == "helix" ? helix(before) : before;
+      const reports::RunSignals reference =
+          reports::sampled_reference(flown_case.sim.duration, 2001, [&](double t) {
+            const Reference r = qcd::evaluate(flown_case.closed_loop->trajectory, t);
+            return std::array<double, 3>{r.pos(2), r.pos(0), r.pos(1)};
+          });
       const auto files = reports::plot_comparison({run_signals(f.starting.record, "starting gains"),
                                                    run_signals(f.designed.record, "designed gains")},
-                                                  out_dir + "/figures", f.prefix, f.name, &notes);
+                                                  out_dir + "/figures", f.prefix, f.name, &notes, &reference);
       for (const auto& file : files)
         rep.image("figures/" + file, f.name + ", starting and designed gains. " + reports::figure_caption(file) + ".");
     }
@@ -297,8 +381,14 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     report_motor_lag_sweep(sweep, out_dir, true, &rep, &lag_notes, "with the starting and the designed gains");
     for (const auto& n : lag_notes) rep.paragraph(n);
   }
-  rep.paragraph("Files: design.json (SPEC §12), gains.yaml, certificate.json and falsification.json of the final "
-                "round. Command: qcd design " + case_path + " --out " + out_dir + ".");
+  {
+    // Only the files this run wrote (issue 35: a design not achieved listed
+    // certificate.json and falsification.json that were not written).
+    std::string files = "design.json (SPEC §12)";
+    if (write_gains) files += ", gains.yaml";
+    if (certified_round) files += ", certificate.json and falsification.json of the final round";
+    rep.paragraph("Files: " + files + ". Command: qcd design " + case_path + " --out " + out_dir + ".");
+  }
   rep.navigation(reports::report_navigation(out_dir));
   write_file_atomic(out_dir + "/report.md", rep.markdown());
   write_file_atomic(out_dir + "/index.html", rep.html());

@@ -1,7 +1,9 @@
 // `qcd identify CASE.yaml --data LOG.csv --out DIR` (issue 6): parameter
 // identification from a flight log; writes DIR/identification.json (SPEC §10),
 // DIR/report.md, DIR/index.html with plots, DIR/fit.csv and DIR/vehicle.yaml.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <optional>
 #include <cstdio>
 #include <filesystem>
@@ -204,8 +206,6 @@ std::vector<PlotFile> make_plots(const design::IdentificationSummary& s, const s
       if (s.log_names.size() > 1) plot.title += " (" + s.log_names[std::size_t(s.log_of_window[std::size_t(w)])] + ")";
       plot.xlabel = "t (s)";
       plot.ylabel = labels[sig];
-      plot.width = 1000;
-      plot.height = 380;
       reports::Series meas, pred;
       meas.title = "measured";
       meas.color = "#999999";
@@ -219,23 +219,97 @@ std::vector<PlotFile> make_plots(const design::IdentificationSummary& s, const s
         pred.y.push_back(s.predicted[k](sig));
       }
       if (meas.x.empty()) continue;
+      // Beside the whole window, its 2 s around the largest measured
+      // excursion from the window's mean, every sample (issue 35): the fit's
+      // phase and amplitude show there, not at the whole window's scale.
+      double mean = 0.0;
+      for (double v : meas.y) mean += v / double(meas.y.size());
+      std::size_t peak = 0;
+      for (std::size_t k = 0; k < meas.y.size(); ++k)
+        if (std::abs(meas.y[k] - mean) > std::abs(meas.y[peak] - mean)) peak = k;
+      const double span = meas.x.back() - meas.x.front();
+      const double z0 = span <= 2.0 ? meas.x.front()
+                                    : std::clamp(meas.x[peak] - 1.0, meas.x.front(), meas.x.back() - 2.0);
+      reports::Plot zoom = plot;
+      zoom.title = std::string(names[sig]) + ": 2 s zoom, window " + std::to_string(w + 1);
+      zoom.series = {meas, pred};
+      for (reports::Series& z : zoom.series) {
+        reports::Series kept = z;
+        kept.x.clear();
+        kept.y.clear();
+        for (std::size_t k = 0; k < z.x.size(); ++k)
+          if (z.x[k] >= z0 && z.x[k] <= z0 + 2.0) {
+            kept.x.push_back(z.x[k]);
+            kept.y.push_back(z.y[k]);
+          }
+        z = kept;
+      }
       plot.series = {reports::decimate(meas, 6000), reports::decimate(pred, 6000)};
       const std::string file = std::string(names[sig]) + "_w" + std::to_string(w + 1) + ".svg";
+      const std::string zoom_file = std::string(names[sig]) + "_w" + std::to_string(w + 1) + "_zoom.svg";
       std::string err;
       if (reports::render_svg(plot, dir + "/" + file, &err)) {
-        out.push_back({file, plot.title});
+        out.push_back({file, plot.title + " (the whole window)"});
       } else {
         notes->push_back("plot " + file + " failed: " + err);
+      }
+      if (reports::render_svg(zoom, dir + "/" + zoom_file, &err)) {
+        out.push_back({zoom_file, zoom.title + ": t = " + fmt(z0, "%.2f") + " to " + fmt(z0 + 2.0, "%.2f") +
+                                      " s, around the largest measured excursion; measured grey, predicted red"});
+      } else {
+        notes->push_back("plot " + zoom_file + " failed: " + err);
       }
     }
   }
   return out;
 }
 
+/// The published Crazyflie 2.0 thrust curve per motor against the 16-bit PWM
+/// command: J. Förster, "System Identification of the Crazyflie 2.0 Nano
+/// Quadrocopter", BSc thesis, ETH Zürich, 2015, f = a·cmd² + b·cmd + c (N).
+constexpr double kForster2015A = 2.130295e-11, kForster2015B = 1.032633e-6, kForster2015C = 5.484560e-4;
+
+/// The identified per-motor thrust curve against Förster 2015's (issue 35),
+/// both over the 16-bit PWM command (cmd = u · the case's motor full scale).
+std::vector<PlotFile> thrust_curve_plot(const IdentifyCase& c, const design::IdentificationSummary& s,
+                                        const std::string& dir, std::vector<std::string>* notes) {
+  std::vector<PlotFile> out;
+  if (!reports::gnuplot_available()) return out;
+  const double full = c.columns.motor_full_scale;
+  reports::Plot plot;
+  plot.title = "thrust per motor against the PWM command";
+  plot.xlabel = "motor command cmd (16-bit PWM)";
+  plot.ylabel = "thrust per motor f (N)";
+  plot.extra = "set key inside left top\n";
+  reports::Series fit, forster;
+  fit.title = "this fit: c0 + c1 u + c2 u^2, u = cmd/" + fmt(full, "%.0f");
+  fit.color = "#d62728";
+  forster.title = "Förster 2015 (published)";
+  forster.color = "#000000";
+  forster.style = "lines dashtype 2";
+  const auto& a = s.fitted.actuator;
+  for (int k = 0; k <= 200; ++k) {
+    const double cmd = 65535.0 * k / 200.0, u = cmd / full;
+    fit.x.push_back(cmd);
+    fit.y.push_back(a.c0 + a.c1 * u + a.c2 * u * u);
+    forster.x.push_back(cmd);
+    forster.y.push_back(kForster2015A * cmd * cmd + kForster2015B * cmd + kForster2015C);
+  }
+  plot.series = {fit, forster};
+  std::string err;
+  if (reports::render_svg(plot, dir + "/thrust_curve.svg", &err))
+    out.push_back({"thrust_curve.svg", "Per-motor thrust (N) of the identified curve (red) against the published "
+                                       "Crazyflie 2.0 curve of Förster 2015 (black, dashed) over the 16-bit PWM command"});
+  else
+    notes->push_back("plot thrust_curve.svg failed: " + err);
+  return out;
+}
+
 reports::Document make_report(const IdentifyCase& c, const design::IdentificationSummary& s, const design::FlightLog& log,
                               const std::string& data_text, const std::vector<PlotFile>& plots,
                               const std::vector<design::ValidationResult>& validation,
-                              const std::vector<PlotFile>& validation_plots, const std::vector<std::string>& notes) {
+                              const std::vector<PlotFile>& validation_plots, const std::vector<std::string>& notes,
+                              const std::vector<PlotFile>& curve_plots) {
   using reports::Document;
   Document d("Identification: " + c.name);
   {
@@ -370,6 +444,7 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
   curve_row("case start", c.options.vehicle.actuator.c0, c.options.vehicle.actuator.c1, c.options.vehicle.actuator.c2);
   for (const auto& rc : c.reference_curves) curve_row(rc.name, rc.c0, rc.c1, rc.c2);
   d.table({"curve", "c0", "c1", "c2", "hover u", "f(0.5) N", "f(1) N", "RMS sf (m/s^2)"}, cr);
+  for (const auto& p : curve_plots) d.image(p.file, p.caption);
   d.paragraph("Mean motor command while the log hovers (|a_z - g| < 1 m/s^2, |omega| < 0.5 rad/s), 5th to 95th "
               "percentile: [" + fmt(range.first, "%.4f") + ", " + fmt(range.second, "%.4f") + "].");
 
@@ -417,8 +492,13 @@ reports::Document make_report(const IdentifyCase& c, const design::Identificatio
     d.bullets(notes);
   }
   d.heading(1, "Outputs");
-  d.bullets({"identification.json (SPEC section 10)", "vehicle.yaml: the fitted vehicle, `vehicle:` mapping for case files",
-             "fit.csv: per used sample, measured and predicted gyro and specific force"});
+  // Only the files the command writes (issue 35): no vehicle.yaml for a fitted vehicle that is not physical.
+  std::string unphysical;
+  std::vector<std::string> outputs = {"identification.json (SPEC section 10)"};
+  if (is_valid(s.fitted, &unphysical))
+    outputs.push_back("vehicle.yaml: the fitted vehicle, `vehicle:` mapping for case files");
+  outputs.push_back("fit.csv: per used sample, measured and predicted gyro and specific force");
+  d.bullets(outputs);
   return d;
 }
 
@@ -444,8 +524,6 @@ std::vector<PlotFile> validation_plots(const std::vector<design::ValidationResul
                  " ms horizons (first second)";
     plot.xlabel = "t (s)";
     plot.ylabel = std::string(axis_name[axis]) + " (rad/s)";
-    plot.width = 1000;
-    plot.height = 380;
     const char* colors[] = {"#999999", "#2ca02c", "#d62728", "#1f77b4", "#9467bd"};
     std::vector<reports::Series> series(r.errors.size() + 1);
     series[0].title = "measured";
@@ -633,7 +711,8 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
 
   const auto plots = make_plots(s, out_dir, &notes);
   const auto vplots = validation_plots(results, out_dir, &notes);
-  reports::Document report = make_report(c, s, joined.log, data_text, plots, results, vplots, notes);
+  const auto curve_plots = thrust_curve_plot(c, s, out_dir, &notes);
+  reports::Document report = make_report(c, s, joined.log, data_text, plots, results, vplots, notes, curve_plots);
   report.navigation(reports::report_navigation(out_dir));
 
   std::vector<std::vector<double>> rows;

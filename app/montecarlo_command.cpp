@@ -276,6 +276,67 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
       histogram("hist_rmse_" + ch + ".svg", ch + " RMSE over the runs", "RMSE of " + ch + (angle ? " (rad)" : " (m)"), v,
                 "RMSE of " + ch + " over the runs that did not diverge: the spread the uncertainty causes");
     }
+    // Robustness against each sampled parameter (issue 35), failures marked:
+    // where in the space the requirement that fails most often fails. A
+    // diverged run (robustness −∞) is drawn at the bottom of the range.
+    if (nr > 0 && !o.base.space.empty()) {
+      std::size_t q = 0;
+      long most = -1;
+      for (std::size_t r = 0; r < nr; ++r) {
+        long fails = 0;
+        for (const auto& run : sum.runs) fails += run.flown && !(run.robustness[r] >= 0.0);
+        if (fails > most) most = fails, q = r;
+      }
+      const std::string& name = o.base.requirements[q].name;
+      double lowest = 0.0, highest = 0.0;
+      for (const auto& run : sum.runs)
+        if (run.flown && std::isfinite(run.robustness[q])) {
+          lowest = std::min(lowest, run.robustness[q]);
+          highest = std::max(highest, run.robustness[q]);
+        }
+      const double floor_at = lowest - 0.05 * std::max(highest - lowest, 1e-9);
+      rep.heading(1, "Robustness of " + name + " against each sampled parameter");
+      for (std::size_t k = 0; k < o.base.space.size(); ++k) {
+        const auto& d = o.base.space[k];
+        reports::Plot p;
+        p.title = name + " robustness against " + d.name();
+        p.xlabel = d.name() + " (" + (d.unit().empty() ? std::string("-") : d.unit()) + ")";
+        p.ylabel = "robustness of " + name + " (SI units)";
+        reports::Series pass, fail, diverged, zero;
+        pass.title = "holds (robustness ≥ 0)";
+        pass.style = "points pt 7 ps 0.5";
+        pass.color = "#1f77b4";
+        fail.title = "fails (robustness < 0)";
+        fail.style = "points pt 2 ps 0.9";
+        fail.color = "#d62728";
+        diverged.title = "diverged (−∞, drawn at the bottom)";
+        diverged.style = "points pt 9 ps 0.9";
+        diverged.color = "#d62728";
+        for (const auto& run : sum.runs) {
+          if (!run.flown) continue;
+          const double rho = run.robustness[q];
+          reports::Series& to = !std::isfinite(rho) && rho < 0 ? diverged : rho >= 0.0 ? pass : fail;
+          to.x.push_back(run.x[k]);
+          to.y.push_back(std::isfinite(rho) ? rho : floor_at);
+        }
+        zero.title = "robustness 0";
+        zero.style = "lines dashtype 2";
+        zero.color = "#000000";
+        zero.x = {d.lower, d.upper};
+        zero.y = {0.0, 0.0};
+        for (reports::Series* s : {&pass, &fail, &diverged})
+          if (!s->x.empty()) p.series.push_back(*s);
+        if (p.series.empty()) continue;
+        p.series.push_back(zero);
+        const std::string file = "robustness_" + name + "_" + std::to_string(k) + ".svg";
+        std::string err;
+        if (reports::render_svg(p, out_dir + "/" + file, &err))
+          rep.image(file, "Robustness of " + name + " of every run against " + d.name() +
+                              ": blue dots hold, red crosses fail, red triangles diverged; the dashed line is 0");
+        else
+          notes.push_back(file + ": " + err);
+      }
+    }
     // The worst run of the first requirement, flown again and plotted.
     if (nr > 0 && reqs.begin().value()["worst_run"].is_number()) {
       const std::size_t w = reqs[o.base.requirements[0].name]["worst_run"].get<std::size_t>();

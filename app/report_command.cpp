@@ -40,6 +40,41 @@ std::string percent(double v) { return format_number(100.0 * v, 3) + " %"; }
 const char* const kResultFiles[] = {"design.json",      "certificate.json", "falsification.json", "reproduction.json",
                                     "bounds.json",      "identification.json", "synthesis.json", "montecarlo.json"};
 
+/// The command that writes a result file.
+std::string command_of(const std::string& file) {
+  static const std::pair<const char*, const char*> kCommands[] = {
+      {"design.json", "qcd design"},         {"certificate.json", "qcd certify"},
+      {"falsification.json", "qcd falsify"}, {"reproduction.json", "qcd reproduce"},
+      {"bounds.json", "qcd bound"},          {"identification.json", "qcd identify"},
+      {"synthesis.json", "qcd synthesize"},  {"montecarlo.json", "qcd montecarlo"}};
+  for (const auto& [f, c] : kCommands)
+    if (file == f) return c;
+  return "qcd";
+}
+
+/// The case a report is of (issue 35: two entries read "Certified design"):
+/// the stem of the case file the result names (inputs.case or case), else the name in
+/// the report page's title ("Bound — paper_box"), else the folder's name.
+std::string case_of(const json& j, const fs::path& dir) {
+  const json* c = nullptr;
+  if (j.is_object() && j.contains("inputs") && j["inputs"].is_object() && j["inputs"].contains("case"))
+    c = &j["inputs"]["case"];
+  else if (j.is_object() && j.contains("case"))
+    c = &j["case"];
+  if (c && c->is_string() && !c->get<std::string>().empty()) return fs::path(c->get<std::string>()).stem().string();
+  std::ifstream in(dir / "index.html");
+  std::string page;
+  std::getline(in, page, '\0');
+  const std::size_t open = page.find("<title>"), close = page.find("</title>");
+  if (open != std::string::npos && close != std::string::npos && close > open) {
+    const std::string title = page.substr(open + 7, close - open - 7);
+    const std::string dash = " — ";
+    const std::size_t at = title.rfind(dash);
+    if (at != std::string::npos) return title.substr(at + dash.size());
+  }
+  return dir.filename().string();
+}
+
 /// Title and verdict of a report folder from the result file it holds (read once).
 reports::IndexEntry describe(const fs::path& dir) {
   std::string file;
@@ -54,6 +89,8 @@ reports::IndexEntry describe(const fs::path& dir) {
                                     "montecarlo.json)");
   const json j = read_json(dir / file);
   reports::IndexEntry e;
+  e.command = command_of(file);
+  e.case_name = case_of(j, dir);
   if (file == "design.json") {
     e.title = "Certified design";
     e.description = j.value("status", std::string("?"));
@@ -158,7 +195,8 @@ int run_report(const std::vector<std::string>& report_dirs, const std::string& o
   ensure_output_dir(out_dir);  // after every input is read
   write_file_atomic((fs::path(out_dir) / "index.html").string(), reports::top_index_html(entries));
   std::printf("qcd report: %zu reports; wrote %s/index.html\n", entries.size(), out_dir.c_str());
-  for (const auto& e : entries) std::printf("  %s: %s\n", e.title.c_str(), e.description.c_str());
+  for (const auto& e : entries)
+    std::printf("  %s: %s (%s): %s\n", e.title.c_str(), e.case_name.c_str(), e.command.c_str(), e.description.c_str());
   return kExitOk;
 }
 

@@ -525,8 +525,16 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
     for (double s_en : kScales)
       for (const Figure& f : figures) {
         std::vector<reports::RunSignals> runs;
+        reports::RunSignals reference;  // from the trajectory on the whole horizon, not from a run
         for (const char* ctrl : {"PFOIDSMCBS", "SMCBS", "PIDSMC"}) {
           const Scenario* s = find(scenarios, f.table, ctrl, f.condition, 0, s_en);
+          if (s && reference.t.empty() && s->c.closed_loop) {
+            const ReferenceTrajectory& trajectory = s->c.closed_loop->trajectory;
+            reference = reports::sampled_reference(s->c.sim.duration, 2001, [&](double t) {
+              const Reference r = qcd::evaluate(trajectory, t);
+              return std::array<double, 3>{r.pos(2), r.pos(0), r.pos(1)};
+            });
+          }
           if (s && s->done) {
             runs.push_back(s->signals);
             if (s->result.status == SimStatus::diverged) runs.back().label += " (diverged)";
@@ -534,7 +542,7 @@ int run_reproduce(const std::string& out_dir_arg, const std::string& cases_arg, 
         }
         const std::string prefix = f.prefix + "_sen" + scale_tag(s_en);
         const auto written = reports::plot_comparison(runs, (out_dir / "figures").string(), prefix,
-                                                      f.title + ", s_en = " + fmt(s_en), &notes);
+                                                      f.title + ", s_en = " + fmt(s_en), &notes, &reference);
         for (const auto& w : written) doc.image("figures/" + w, f.title + ", s_en = " + fmt(s_en) + ". " + reports::figure_caption(w) + ".");
       }
     if (!notes.empty()) doc.bullets(notes);

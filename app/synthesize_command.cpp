@@ -23,6 +23,10 @@
 #include "app/gains_file.hpp"
 #include "app/synthesize_case.hpp"
 #include "loop/synthesis_stall.hpp"
+#include "app/closed_loop_case.hpp"
+#include "core/closed_loop.hpp"
+#include "core/disturbance_model.hpp"
+#include "reports/closed_loop_plots.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
 
@@ -58,6 +62,36 @@ std::string cost_plot(const std::vector<design::IterationRecord>& it, const std:
   }
   doc->paragraph("Cost plot skipped: " + (error.empty() ? std::string("no iterations") : error));
   return "";
+}
+
+/// The scenarios flown again with the case's and the synthesised gains
+/// (issue 35: the report showed their RMSE only), each scenario's channels
+/// side by side: DIR/response_<n>_<channel>.svg. The first three scenarios.
+void response_plots(const design::SynthesisOptions& o, const design::SynthesisSummary& s, const std::string& dir,
+                    reports::Document* doc) {
+  std::vector<std::string> notes;
+  for (std::size_t i = 0; i < o.scenarios.size() && i < 3; ++i) {
+    const design::DesignScenario& sc = o.scenarios[i];
+    const auto fly = [&](const ControllerConfig<double>& config, const std::string& label) {
+      ClosedLoopRecord rec;
+      rec.reserve(std::size_t(sc.sim.steps()) + 1);
+      DisturbanceModel<double> dist(sc.disturbances, sc.plant);
+      const auto reference = [&](double t) { return to_flight_reference<double>(qcd::evaluate(sc.trajectory, t)); };
+      const SimResult r = run_closed_loop(sc.plant, config, reference, dist, sc.sim, sc.x0,
+                                          [&](const ClosedLoopView<double>& v) { rec.add(v); });
+      return run_signals(rec, label + (r.status == SimStatus::ok ? "" : " (diverged)"));
+    };
+    const reports::RunSignals ref = reports::sampled_reference(sc.sim.duration, 2001, [&](double t) {
+      const Reference r = qcd::evaluate(sc.trajectory, t);
+      return std::array<double, 3>{r.pos(2), r.pos(0), r.pos(1)};
+    });
+    const std::string title = sc.name.empty() ? "scenario " + std::to_string(i + 1) : sc.name;
+    const auto files = reports::plot_comparison({fly(s.initial, "case gains (before)"), fly(s.final, "synthesised (after)")},
+                                                dir, "response_" + std::to_string(i + 1), title, &notes, &ref);
+    for (const auto& f : files)
+      doc->image(f, title + ", before and after the synthesis. " + reports::figure_caption(f) + ".");
+  }
+  for (const auto& n : notes) doc->paragraph("Plots: " + n + ".");
 }
 
 void iteration_table(const std::vector<design::IterationRecord>& it, reports::Document* doc) {
@@ -262,6 +296,8 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
       }
     doc.table({"scenario", "gains", "status", "RMSE phi", "theta", "psi", "z", "x", "y", "sum"}, rows);
   }
+  doc.heading(1, "Time responses before and after");
+  response_plots(o, s, out_dir, &doc);
   doc.heading(1, "Cost per iteration");
   cost_plot(s.iterations, out_dir, &doc);
   iteration_table(s.iterations, &doc);

@@ -43,11 +43,19 @@ std::vector<std::string> plot_run(const RunSignals& run, const std::string& dir,
   }
   for (int c = 0; c < 6; ++c) {
     Plot p;
-    p.title = std::string(kNames[c]) + " and its reference";
+    p.title = std::string(kNames[c]) + (c < 3 ? " and its command" : " and its reference");
     p.xlabel = "t (s)";
     p.ylabel = std::string(kNames[c]) + " (" + kUnits[c] + ")";
     p.series.push_back(series(kNames[c], run.t, run.output[c], kColors[0]));
-    p.series.push_back(series(std::string(kNames[c]) + " reference", run.t, run.reference[c], kColors[1]));
+    // Drawn as figure_caption says (issue 35): a position's reference black,
+    // an attitude's command dashed.
+    if (c < 3) {
+      Series cmd = series(std::string(kNames[c]) + " command", run.t, run.reference[c], kColors[0]);
+      cmd.style = "lines dashtype 2";
+      p.series.push_back(cmd);
+    } else {
+      p.series.push_back(series("reference", run.t, run.reference[c], "#000000"));
+    }
     render(p, dir, std::string(kNames[c]) + ".svg", &written, notes);
   }
   {
@@ -82,11 +90,32 @@ std::vector<std::string> plot_run(const RunSignals& run, const std::string& dir,
   return written;
 }
 
+RunSignals sampled_reference(double t_end, std::size_t samples,
+                             const std::function<std::array<double, 3>(double)>& position) {
+  RunSignals r;
+  r.label = "reference";
+  if (samples < 2 || !(t_end > 0.0)) return r;
+  for (std::size_t k = 0; k < samples; ++k) {
+    const double t = t_end * double(k) / double(samples - 1);
+    const std::array<double, 3> p = position(t);
+    r.t.push_back(t);
+    for (int c = 0; c < 3; ++c) r.reference[std::size_t(3 + c)].push_back(p[std::size_t(c)]);
+  }
+  return r;
+}
+
 std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, const std::string& dir,
                                          const std::string& prefix, const std::string& title,
-                                         std::vector<std::string>* notes) {
+                                         std::vector<std::string>* notes, const RunSignals* reference) {
   std::vector<std::string> written;
   if (runs.empty()) return written;
+  // The reference: the trajectory's when given, else the longest run's.
+  const RunSignals* ref = reference;
+  if (!ref || ref->t.empty()) {
+    ref = &runs.front();
+    for (const RunSignals& r : runs)
+      if (!r.t.empty() && (ref->t.empty() || r.t.back() > ref->t.back())) ref = &r;
+  }
   if (!gnuplot_available()) {
     if (notes) notes->push_back("gnuplot is not installed; plots skipped");
     return written;
@@ -100,7 +129,7 @@ std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, co
     // controller's attitude reference is its own command (issue 19: the
     // first controller's command was drawn for all), dashed in its colour.
     const bool own_command = c < 3;
-    if (!own_command) p.series.push_back(series("reference", runs.front().t, runs.front().reference[c], "#000000"));
+    if (!own_command) p.series.push_back(series("reference", ref->t, ref->reference[c], "#000000"));
     for (std::size_t r = 0; r < runs.size(); ++r) {
       p.series.push_back(series(runs[r].label, runs[r].t, runs[r].output[c], kColors[r % 4]));
       if (own_command) {
@@ -111,15 +140,15 @@ std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, co
     }
     render(p, dir, prefix + "_" + kNames[c] + ".svg", &written, notes);
   }
-  if (runs.front().t.size() > 1) {
+  if (ref->t.size() > 1) {
     Plot p;
     p.title = title + ": path";
     p.three_d = true;
     p.xlabel = "x (m)";
     p.ylabel = "y (m)";
     p.zlabel = "z (m)";
-    p.series.push_back(decimate(Series{"reference", runs.front().reference[4], runs.front().reference[5], "lines",
-                                       "#000000", runs.front().reference[3]},
+    p.series.push_back(decimate(Series{"reference", ref->reference[4], ref->reference[5], "lines",
+                                       "#000000", ref->reference[3]},
                                 3000));
     for (std::size_t r = 0; r < runs.size(); ++r)
       p.series.push_back(decimate(
@@ -145,7 +174,7 @@ std::string figure_caption(const std::string& file) {
   if (is("x.svg")) return "Position x (m)" + position;
   if (is("y.svg")) return "Position y (m)" + position;
   if (ends("path3d.svg")) return "The path in 3-D (m) against the reference: where it leaves the reference and how far";
-  if (ends("inputs.svg")) return "The inputs u_z (N), u_φ, u_θ, u_ψ (N·m) against time: saturation and chattering show here";
+  if (ends("inputs.svg")) return "The inputs u_z, u_φ, u_θ (N) and u_ψ (N·m) against time: saturation and chattering show here";
   if (ends("sliding.svg")) return "The sliding variables s of the six channels against time: they should stay near 0";
   return file;
 }

@@ -121,17 +121,30 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
         if (plot.three_d)
           std::snprintf(buf, sizeof buf, "%.10g %.10g %.10g\n", s.x[i], s.y[i], i < s.z.size() ? s.z[i] : 0.0);
         else
-          std::snprintf(buf, sizeof buf, "%.10g %.10g\n", s.x[i], s.y[i]);
+          std::snprintf(buf, sizeof buf, "%.10g %.10g", s.x[i], s.y[i]);
         data << buf;
+        if (!plot.three_d) {
+          for (const auto& col : s.more) {
+            std::snprintf(buf, sizeof buf, " %.10g", i < col.size() ? col[i] : 0.0);
+            data << buf;
+          }
+          data << '\n';
+        }
       }
       data << "\n\n";  // gnuplot data-set separator (index)
     }
   }
   {
     std::ofstream gp(script_path);
-    gp << "set terminal svg size " << plot.width << "," << plot.height << " dynamic enhanced font 'sans,11'\n";
+    // The font grows with a figure wider than kFigureWidth: the page draws
+    // every figure about kFigureWidth px wide (issue 35: text ≥ 11 px there).
+    const int font = std::max(kFontSize, (kFontSize * plot.width + kFigureWidth - 1) / kFigureWidth);
+    gp << "set terminal svg size " << plot.width << "," << plot.height << " dynamic enhanced font 'sans," << font
+       << "'\n";
     gp << "set output " << quote(svg_path) << "\n";
-    gp << "set encoding utf8\nset grid\nset key outside right top\n";
+    // The key below the plot: beside it, it took half of a kFigureWidth
+    // canvas, and in 3-D pushed the z label off the left edge (gnuplot drops it).
+    gp << "set encoding utf8\nset grid\nset key outside below\n";
     if (!plot.title.empty()) gp << "set title " << quote(plot.title) << " noenhanced\n";
     gp << "set xlabel " << quote(plot.xlabel) << " noenhanced\nset ylabel " << quote(plot.ylabel) << " noenhanced\n";
     if (plot.three_d) gp << "set zlabel " << quote(plot.zlabel) << " noenhanced\nset ticslevel 0\n";
@@ -141,7 +154,7 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
     gp << (plot.three_d ? "splot " : "plot ");
     for (std::size_t k = 0; k < plot.series.size(); ++k) {
       const Series& s = plot.series[k];
-      gp << (k ? ", " : "") << quote(data_path) << " index " << k << (plot.three_d ? " using 1:2:3" : " using 1:2")
+      gp << (k ? ", " : "") << quote(data_path) << " index " << k << (plot.three_d ? " using 1:2:3" : " using " + (s.using_columns.empty() ? std::string("1:2") : s.using_columns))
          << " with " << s.style;
       // Line properties (the style's dashtype, the colour) before the title:
       // gnuplot rejects a colour after it when the style carries a dashtype.
@@ -167,6 +180,19 @@ bool render_svg(const Plot& plot, const std::string& svg_path, std::string* erro
       *error = WIFSIGNALED(rc) && WTERMSIG(rc) == SIGINT ? "plot skipped: gnuplot interrupted by the user (Ctrl-C)"
                                                          : "gnuplot failed for " + svg_path + ": " + log;
     return false;
+  }
+  if (!plot.svg_metadata.empty()) {  // after the <svg …> opening tag
+    std::string text;
+    {
+      std::ifstream in(svg);
+      std::getline(in, text, '\0');
+    }
+    const std::size_t open = text.find("<svg");
+    const std::size_t close = open == std::string::npos ? open : text.find('>', open);
+    if (close != std::string::npos) {
+      text.insert(close + 1, "\n" + plot.svg_metadata + "\n");
+      std::ofstream(svg, std::ios::trunc) << text;
+    }
   }
   return true;
 }

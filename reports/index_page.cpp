@@ -9,8 +9,16 @@ std::string top_index_html(const std::vector<IndexEntry>& entries) {
                   "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;}li{margin:0.5em 0;}</style>"
                   "</head><body>\n<h1>qcd reports</h1>\n<ul>\n";
   for (const auto& e : entries)
-    h += "<li><a href=\"" + html_escape(e.target) + "\">" + html_escape(e.title) + "</a> — " +
-         html_escape(e.description) + "</li>\n";
+  {
+    // Each entry names its command and case (issue 35: two entries read
+    // "Certified design", two "Monte Carlo", with no case).
+    std::string name = e.title;
+    if (!e.case_name.empty()) name += ", case " + e.case_name;
+    std::string how = e.command;
+    h += "<li><a href=\"" + html_escape(e.target) + "\">" + html_escape(name) + "</a>" +
+         (how.empty() ? std::string() : " <code>" + html_escape(how) + "</code>") + " — " + html_escape(e.description) +
+         "</li>\n";
+  }
   if (entries.empty()) h += "<li>no reports yet</li>\n";
   h += "</ul>\n</body></html>\n";
   return h;

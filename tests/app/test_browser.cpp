@@ -9,10 +9,12 @@
 // build tree (test_scratch/browser/*.png) for a person to look at.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,54 @@ const std::string kSource = QCD_SOURCE_DIR;
 /// figures in a grid of three fit in about 12 000; one long column of them
 /// was 33 000.
 constexpr int kMaxPageHeight = 40000;
+/// The smallest figure text allowed, in CSS px as the page draws it (issue 35).
+constexpr double kMinFontPx = 11.0;
+double g_min_font_px = 1e9;  ///< the smallest measured, printed at the end
+
+/// Issue 35: each paving projection's holding share, Σ weight·share / Σ
+/// weight over the cells its <metadata id="qcd-paving"> lists (the numbers
+/// the colours are drawn from), is the holding volume of certificate.json —
+/// `volume` for the selected forms, `volume_by_form` for one form.
+void check_paving_shares(const fs::path& folder, int* checked) {
+  const nlohmann::json cert = nlohmann::json::parse(slurp((folder / "certificate.json").string()));
+  for (const auto& e : fs::recursive_directory_iterator(folder)) {
+    const std::string name = e.path().filename().string();
+    if (!name.starts_with("paving_") || e.path().extension() != ".svg") continue;
+    SCOPED_TRACE(e.path().string());
+    const std::string svg = slurp(e.path().string());
+    // Found by hand, not std::regex: its recursion overflows the stack on
+    // the thousands of rows a fine paving's metadata holds.
+    const std::size_t at = svg.find("<metadata id=\"qcd-paving\"");
+    ASSERT_NE(at, std::string::npos) << "no qcd-paving metadata";
+    const std::size_t open_end = svg.find('>', at), close = svg.find("</metadata>", at);
+    ASSERT_TRUE(open_end != std::string::npos && close != std::string::npos && close > open_end);
+    const std::string tag = svg.substr(at, open_end - at);
+    const auto attribute = [&](const std::string& key) {
+      const std::size_t k = tag.find(key + "=\"");
+      if (k == std::string::npos) return std::string();
+      const std::size_t from = k + key.size() + 2;
+      return tag.substr(from, tag.find('"', from) - from);
+    };
+    const std::string form = attribute("data-form"), stated = attribute("data-holding-share");
+    ASSERT_FALSE(stated.empty());
+    double weight = 0.0, holding = 0.0;
+    std::istringstream rows(svg.substr(open_end + 1, close - open_end - 1));
+    for (double x0, x1, y0, y1, w, share; rows >> x0 >> x1 >> y0 >> y1 >> w >> share;) {
+      EXPECT_GE(share, 0.0);
+      EXPECT_LE(share, 1.0);
+      weight += w;
+      holding += w * share;
+    }
+    ASSERT_GT(weight, 0.0);
+    const double drawn = holding / weight;
+    const double volume = form == "selected" ? cert["volume"]["holds"].get<double>()
+                                             : cert["volume_by_form"][form]["holds"].get<double>();
+    EXPECT_NEAR(drawn, volume, 0.01 * std::max(volume, 1e-3)) << form << " form: the picture holds on " << drawn;
+    EXPECT_NEAR(std::stod(stated), drawn, 1e-6);
+    std::printf("%s: drawn holding share %.6f, certificate.json %.6f\n", e.path().filename().c_str(), drawn, volume);
+    ++*checked;
+  }
+}
 
 std::string browser() {
   for (const char* b : {"chromium", "chromium-browser", "google-chrome"})
@@ -70,9 +120,40 @@ f.onload = function () {
   const links = Array.from(d.querySelectorAll('a')).map(a => a.getAttribute('href'));
   const unfolded = Array.from(d.querySelectorAll('table'))
                        .filter(t => t.tBodies.length && t.tBodies[0].rows.length > 20 && !t.closest('details')).length;
+  // Each SVG figure's text as the page draws it: the SVG placed at its
+  // <img>'s laid-out width, every <text>'s computed font size times the
+  // SVG's scale on the screen, in CSS px.
+  const fonts = {};
+  for (const i of imgs) {
+    const src = i.getAttribute('src');
+    if (!src.endsWith('.svg') || !(i.complete && i.naturalWidth > 0)) continue;
+    const x = new XMLHttpRequest();
+    try { x.open('GET', i.src, false); x.send(); } catch (e) { fonts[src] = {error: String(e)}; continue; }
+    const svg = new DOMParser().parseFromString(x.responseText, 'image/svg+xml').documentElement;
+    const host = d.createElement('div');
+    host.style.cssText = 'position:absolute;left:0;top:0;width:' + i.getBoundingClientRect().width + 'px';
+    const placed = d.importNode(svg, true);
+    placed.style.width = '100%';
+    placed.style.height = 'auto';
+    host.appendChild(placed);
+    d.body.appendChild(host);
+    const scale = placed.getScreenCTM() ? placed.getScreenCTM().a : 0;
+    let min = 1e9, count = 0;
+    for (const t of placed.querySelectorAll('text')) {
+      if (!t.textContent.trim()) continue;
+      min = Math.min(min, parseFloat(d.defaultView.getComputedStyle(t).fontSize) * scale);
+      ++count;
+    }
+    fonts[src] = {min_px: count ? min : null, texts: count, img_width: i.getBoundingClientRect().width};
+    host.remove();
+  }
+  // File names the page's text names (not after a '/': a path outside the folder).
+  const named = Array.from(new Set((d.body.innerText.match(/(?:^|[\s(,;:'"`])[A-Za-z0-9_.-]+\.(?:json|yaml|csv|svg|md|html)\b/g) || [])
+                                      .map(m => m.replace(/^[\s(,;:'"`]/, ''))));
   o.textContent = JSON.stringify({images: imgs.map(i => i.getAttribute('src')), broken: broken, figures: figs.length,
                                   uncaptioned: uncaptioned, first: p ? p.textContent.slice(0, 300) : '',
-                                  height: d.documentElement.scrollHeight, links: links, unfolded: unfolded});
+                                  height: d.documentElement.scrollHeight, links: links, unfolded: unfolded,
+                                  fonts: fonts, named: named});
 };
 </script></body></html>
 )html";
@@ -139,6 +220,24 @@ void check_page(const std::string& chromium, const fs::path& page, const std::st
     EXPECT_TRUE(to_spec) << "no link to docs/SPEC.md";
   }
   EXPECT_EQ(j["unfolded"].get<int>(), 0) << "tables of more than 20 rows outside a <details>";
+  // Figure text readable at the page's width (issue 35): every SVG's
+  // smallest text, measured as laid out, at least 11 CSS px.
+  for (const auto& [src, f] : j["fonts"].items()) {
+    ASSERT_FALSE(f.contains("error")) << src << ": " << f["error"];
+    if (f["min_px"].is_null()) continue;
+    EXPECT_GE(f["min_px"].get<double>(), kMinFontPx) << src << " drawn " << f["img_width"] << " px wide";
+    g_min_font_px = std::min(g_min_font_px, f["min_px"].get<double>());
+  }
+  EXPECT_EQ(j["fonts"].size(), std::size_t(std::count_if(j["images"].begin(), j["images"].end(), [](const auto& i) {
+              return i.template get<std::string>().ends_with(".svg");
+            })))
+      << "an SVG figure not measured";
+  // Every file the page names is in its folder (issue 35: a design not
+  // achieved listed certificate.json and falsification.json).
+  for (const auto& n : j["named"]) {
+    const std::string name = n.get<std::string>();
+    EXPECT_TRUE(fs::exists(page.parent_path() / name)) << "the page names " << name << ", which is not in its folder";
+  }
   for (const auto& src : j["images"]) {
     const fs::path file = page.parent_path() / src.get<std::string>();
     if (file.extension() == ".svg" && fs::exists(file)) expect_labelled_axes(file);
@@ -181,6 +280,22 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
   ASSERT_EQ(index.status, 0) << index.output;
   for (const Report& r : reports) check_page(chromium, dir / r.folder / "index.html", r.verdict_word, shots);
   check_page(chromium, dir / "index.html", "", shots);
+  std::printf("smallest figure text on the pages: %.2f px\n", g_min_font_px);
+  int pavings = 0;
+  check_paving_shares(dir / "certificate", &pavings);
+  EXPECT_GT(pavings, 0) << "no paving projection drawn";
+  if (fs::exists(dir / "design" / "certificate.json")) check_paving_shares(dir / "design", &pavings);
+  // The index names each report's command and case (issue 35).
+  const std::string top = slurp((dir / "index.html").string());
+  for (const Report& r : reports) {
+    const std::string command = "qcd " + r.args.substr(0, r.args.find(' '));
+    EXPECT_NE(top.find("<code>" + command + "</code>"), std::string::npos) << command;
+    const auto space = r.args.find(' ');
+    if (space != std::string::npos) {
+      const std::string case_name = fs::path(r.args.substr(space + 1, r.args.find(' ', space + 1) - space - 1)).stem().string();
+      EXPECT_NE(top.find(", case " + case_name + "<"), std::string::npos) << "the index does not name the case " << case_name;
+    }
+  }
 }
 
 }  // namespace
