@@ -9,6 +9,8 @@ builds the target qcd_python and packages the module with python/qcd.
 Environment:
   QCD_BUILD_DIR   an existing, configured build directory to build the target
                   in and take the module from (no configure, no temporary dir)
+  QCD_SKIP_BUILD  1: with QCD_BUILD_DIR, take the module as it is built there
+                  (ctest's python.pip_install: no rebuild under running tests)
   QCD_CMAKE_ARGS  extra arguments for the configure step
   QCD_JOBS        parallel build jobs (default: all cores)
 """
@@ -58,8 +60,9 @@ class CMakeBuild(build_ext):
                     env.setdefault("CCACHE_BASEDIR", ROOT)
                 args += shlex.split(os.environ.get("QCD_CMAKE_ARGS", ""))
                 run(args, env=env)
-            jobs = os.environ.get("QCD_JOBS", str(os.cpu_count() or 1))
-            run(["cmake", "--build", build_dir, "--target", "qcd_python", "-j", jobs], env=env)
+            if temporary or os.environ.get("QCD_SKIP_BUILD") != "1":
+                jobs = os.environ.get("QCD_JOBS", str(os.cpu_count() or 1))
+                run(["cmake", "--build", build_dir, "--target", "qcd_python", "-j", jobs], env=env)
             built = glob.glob(os.path.join(build_dir, "python", "qcd", "_qcd*.so"))
             if len(built) != 1:
                 raise RuntimeError(f"setup.py: expected one qcd/_qcd*.so in {build_dir}/python, found {built}")

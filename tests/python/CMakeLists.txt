@@ -19,8 +19,8 @@ set_tests_properties(python.example PROPERTIES LABELS python COST 500
                      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
 # `pip install .` into a fresh venv (--system-site-packages, --no-build-isolation,
 # offline), then docs/python_example.py from the installed package (issue 35).
-# It builds the module in this build tree (QCD_BUILD_DIR): the packaging is
-# tested, not a second compile. Label pip (ctest -L pip).
+# It packages the module built in this tree (QCD_BUILD_DIR, QCD_SKIP_BUILD):
+# the packaging is tested, not a second compile. Label pip (ctest -L pip).
 execute_process(COMMAND /usr/bin/python3 -c "import venv, ensurepip, setuptools, wheel" RESULT_VARIABLE qcd_pip_deps
                 OUTPUT_QUIET ERROR_QUIET)
 if(qcd_pip_deps EQUAL 0)

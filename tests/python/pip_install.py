@@ -5,10 +5,11 @@ from the installed package alone.
 
     pip_install.py SOURCE_DIR WORK_DIR [BUILD_DIR]
 
-BUILD_DIR (ctest passes the build's own): setup.py builds the module there
-(QCD_BUILD_DIR) instead of configuring a temporary build, so the test
-checks the packaging, not a second compile of the project. Without it the
-whole path runs (a temporary build-pip-* in the source tree).
+BUILD_DIR (ctest passes the build's own): setup.py packages the module
+built there (QCD_BUILD_DIR, QCD_SKIP_BUILD=1) instead of configuring a
+temporary build, so the test checks the packaging, not a second compile of
+the project, and never relinks a module other tests are loading. Without it
+the whole path runs (a temporary build-pip-* in the source tree).
 """
 import os
 import shutil
@@ -26,7 +27,7 @@ python = os.path.join(venv, "bin", "python")
 env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
 env.update(PIP_NO_INDEX="1", PIP_DISABLE_PIP_VERSION_CHECK="1", PIP_NO_CACHE_DIR="1", PYTHONDONTWRITEBYTECODE="1")
 if build:
-    env["QCD_BUILD_DIR"] = build
+    env.update(QCD_BUILD_DIR=build, QCD_SKIP_BUILD="1")
 
 
 def step(what, cmd, **kw):
