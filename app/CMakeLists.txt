@@ -20,7 +20,8 @@ add_library(qcd_app
   csv.cpp
   interrupt.cpp
   fracop_command.cpp
-  gains_file.cpp
+  controller_file.cpp
+  vehicle_file.cpp
   identify_case.cpp
   identify_command.cpp
   simulate_command.cpp

@@ -4,7 +4,9 @@
 #include <filesystem>
 
 #include "app/csv.hpp"
+#include "app/controller_file.hpp"
 #include "app/errors.hpp"
+#include "app/vehicle_file.hpp"
 #include "app/yaml_reader.hpp"
 
 namespace qcd::app {
@@ -71,12 +73,27 @@ void read_rotors(const YamlReader& v, QuadParams* p) {
 
 }  // namespace
 
+std::string vehicle_file_path(const YamlReader& root, const std::string& key) {
+  if (!root.is_scalar(key) || !names_a_file(root.text(key))) return "";
+  const std::string name = root.text(key);
+  std::filesystem::path file(name);
+  if (file.is_relative()) file = std::filesystem::path(root.file()).parent_path() / file;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    root.fail(key, "a named vehicle (" + join_names(named_param_sets()) +
+                       "), a mapping of values, or a vehicle file (relative to " + root.file() + ")",
+              "'" + name + "' (no such file: " + file.string() + ")");
+  return file.string();
+}
+
 QuadParams read_vehicle(const YamlReader& root, const std::string& key) {
   QuadParams p;
   if (root.is_scalar(key)) {
     const std::string name = root.text(key);
+    if (names_a_file(name)) return read_vehicle_file(vehicle_file_path(root, key)).vehicle;
     if (!named_params(name, &p))
-      root.fail(key, "a named vehicle (" + join_names(named_param_sets()) + ") or a mapping of values", "'" + name + "'");
+      root.fail(key, "a named vehicle (" + join_names(named_param_sets()) +
+                         "), a mapping of values, or a vehicle file (path ending in .yaml)", "'" + name + "'");
     return p;
   }
   const YamlReader v = root.map(key);
@@ -180,15 +197,44 @@ InputSchedule read_inputs(const YamlReader& root, const std::filesystem::path& b
   return s;
 }
 
+/// `controller: PATH` (a scalar that is no controller type): the controller
+/// file it names, relative to the case; none for a type or a mapping.
+std::optional<ControllerFile> read_case_controller_file(const YamlReader& root, const std::filesystem::path& base) {
+  if (!root.is_scalar("controller")) return std::nullopt;
+  const std::string text = root.text("controller");
+  ControllerType type{};
+  if (text == "open_loop" || parse_controller_type(text, &type) || !names_a_file(text)) return std::nullopt;
+  std::filesystem::path file(text);
+  if (file.is_relative()) file = base / file;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    root.fail("controller",
+              "one of open_loop, pfoid_smc_bs, pid_smc, smc_bs, or a controller file (DIR/gains.yaml of qcd synthesize "
+              "or qcd design, relative to the case)",
+              "'" + text + "' (no such file: " + file.string() + ")");
+  return read_controller_file(file.string());
+}
+
 Case read_case(const YamlReader& root, const std::string& origin, const std::filesystem::path& base, long max_steps) {
   Case c;
   c.path = origin;
   c.name = root.text("name", std::filesystem::path(origin).stem().string());
   c.description = root.text("description", "");
   if (!root.has("vehicle")) root.fail_missing("vehicle");
-  c.vehicle = read_vehicle(root, "vehicle");
+  if (const std::string file = vehicle_file_path(root, "vehicle"); !file.empty()) {
+    VehicleFile v = read_vehicle_file(file);  // identify's vehicle.yaml, with its uncertainty box
+    c.vehicle = v.vehicle;
+    c.vehicle_file = std::move(v);
+  } else {
+    c.vehicle = read_vehicle(root, "vehicle");
+  }
+  // `controller: PATH` flies a controller file whole (SPEC §14), at its own control period.
+  std::optional<ControllerFile> file = read_case_controller_file(root, base);
   c.sim.duration = root.positive_number("duration");
-  c.sim.dt_ctrl = root.positive_number("dt_ctrl", 1e-3);
+  c.sim.dt_ctrl = root.positive_number("dt_ctrl", file ? file->dt_ctrl : 1e-3);
+  if (file && c.sim.dt_ctrl != file->dt_ctrl)
+    root.fail("dt_ctrl", "the control period of the controller file the case flies, " + exact_text(file->dt_ctrl) +
+                             " s (or no dt_ctrl)", exact_text(c.sim.dt_ctrl) + " s");
   c.sim.substeps = int(root.integer("substeps", 1, 1, 1000));
   std::string why;
   if (!c.sim.is_valid(&why)) throw InputError(root.where("duration") + ": " + why);
@@ -203,14 +249,16 @@ Case read_case(const YamlReader& root, const std::string& origin, const std::fil
   c.initial_state = read_initial_state(root);
   if (std::abs(c.initial_state(kPhi)) >= M_PI / 2 || std::abs(c.initial_state(kTheta)) >= M_PI / 2)
     root.fail("initial_state", "|phi| and |theta| below pi/2", "a tilt at or beyond pi/2");
-  c.controller = root.is_map("controller") ? root.map("controller").text("type") : root.text("controller", "open_loop");
+  c.controller = file                       ? std::string(to_string(file->config.type))
+                 : root.is_map("controller") ? root.map("controller").text("type")
+                                             : root.text("controller", "open_loop");
   ControllerType closed_type{};
   if (c.controller == "open_loop") {
     c.inputs = read_inputs(root, base);
   } else if (parse_controller_type(c.controller, &closed_type)) {
-    c.closed_loop = read_closed_loop(root, c.vehicle, c.sim.dt_ctrl, base.string());
+    c.closed_loop = read_closed_loop(root, c.vehicle, c.sim.dt_ctrl, base.string(), file ? &*file : nullptr);
   } else {
-    root.fail("controller", "one of open_loop, pfoid_smc_bs, pid_smc, smc_bs", "'" + c.controller + "'");
+    root.fail("controller", "one of open_loop, pfoid_smc_bs, pid_smc, smc_bs, or a controller file", "'" + c.controller + "'");
   }
   for (const auto& key : kSectionKeys)
     if (root.has(key)) root.node(key);  // read by the command that uses it

@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "app/closed_loop_case.hpp"
+#include "app/vehicle_file.hpp"
 #include "core/params.hpp"
 #include "core/simulate.hpp"
 #include "core/state.hpp"
@@ -27,6 +28,9 @@ struct Case {
   std::string name;         ///< `name`, default the file's stem
   std::string description;  ///< `description`, free text
   QuadParams vehicle;
+  /// `vehicle: path` (SPEC §14): the vehicle file, with the uncertainty box it
+  /// may carry (certify and design read it as P where certify.parameters is absent).
+  std::optional<VehicleFile> vehicle_file;
   SimOptions sim;
   Vec12<double> initial_state = Vec12<double>::Zero();
   std::string controller = "open_loop";  ///< `controller` (type)
@@ -80,6 +84,9 @@ Case parse_case(const std::string& text, const std::string& origin, const std::s
 /// Reads `vehicle:` — a named set ("paper") or a mapping with an optional
 /// `preset` and explicit values (SPEC §2). Validates physical sanity.
 QuadParams read_vehicle(const YamlReader& root, const std::string& key);
+/// The path of the vehicle file `key` names (relative to root's file), "" when
+/// it names a vehicle or holds a mapping; InputError when the file is missing.
+std::string vehicle_file_path(const YamlReader& root, const std::string& key);
 /// Reads the open-loop input file (SPEC §10): columns t, u_z, u_phi, u_theta, u_psi.
 InputSchedule read_input_csv(const std::string& path);
 

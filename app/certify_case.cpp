@@ -84,6 +84,16 @@ CertifyCase load_certify_case(const std::string& path) {
              "a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy)",
              range_text(o.box, verify::kPJxx) + ", " + range_text(o.box, verify::kPJyy) + ", " +
                  range_text(o.box, verify::kPJzz) + ", where every point breaks one");
+  } else if (c.vehicle_file && !c.vehicle_file->uncertainty.empty()) {
+    // SPEC §14: the vehicle file's uncertainty box (identify's 95 % intervals) is P.
+    for (const UncertaintyRange& u : c.vehicle_file->uncertainty) {
+      const int j = verify::param_index(u.name);
+      if (j < 0)
+        throw InputError(c.vehicle_file->path + ": uncertainty: expected parameters among " + param_list() +
+                         ", found '" + u.name + "'");
+      o.box.lower[std::size_t(j)] = u.lower;
+      o.box.upper[std::size_t(j)] = u.upper;
+    }
   }
   if (s.has("inequalities")) {
     const YAML::Node n = s.node("inequalities");

@@ -6,7 +6,6 @@
 #include "app/case_file.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
-#include "app/gains_file.hpp"
 #include "app/yaml_reader.hpp"
 #include "core/metrics_stream.hpp"
 #include "core/record_metrics.hpp"
@@ -16,61 +15,8 @@ namespace qcd::app {
 
 namespace {
 
-constexpr const char* kChannelList = "phi, theta, psi, z, x, y";
-
-void read_channel_gains(const YamlReader& r, ChannelGains<double>* g) {
-  g->kp = r.positive_number("kp", g->kp, true);
-  g->ki = r.positive_number("ki", g->ki, true);
-  g->kd = r.positive_number("kd", g->kd);
-  const bool has_kf = r.has("kf");
-  if (has_kf) g->kf = r.positive_number("kf", true);
-  g->lambda = r.positive_number("lambda", g->lambda, true);
-  g->k = r.positive_number("k", g->k, true);
-  g->gamma = r.positive_number("gamma", g->gamma, true);
-  g->eta = r.positive_number("eta", g->eta, true);
-  g->a = r.number("a", g->a);
-  g->b = r.number("b", g->b);
-  if (!(g->a > 0.0 && g->a <= 1.0)) r.fail("a", "an integral order in (0, 1]", std::to_string(g->a));
-  if (!(g->b > 0.0 && g->b < 1.0)) r.fail("b", "a derivative order in (0, 1)", std::to_string(g->b));
-  if (!has_kf && r.has("kd")) g->kf = g->kd;  // SPEC §5 default kf = kd
-  r.finish();
-}
-
-void read_gains(const YamlReader& c, ControllerConfig<double>* cfg) {
-  if (!c.has("gains")) return;  // seed Table 2
-  if (c.is_scalar("gains")) {
-    const std::string name = c.text("gains");
-    if (name == "seed") return;
-    // A gains file written by `qcd synthesize` or `qcd design` (DIR/gains.yaml),
-    // relative to the case file.
-    std::filesystem::path file(name);
-    if (file.is_relative()) file = std::filesystem::path(c.file()).parent_path() / file;
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(file, ec))
-      c.fail("gains",
-             "'seed' (Table 2), a mapping of channels " + std::string(kChannelList) +
-                 ", or a gains file (DIR/gains.yaml of qcd synthesize or qcd design, relative to the case)",
-             "'" + name + "' (no such file: " + file.string() + ")");
-    cfg->gains = read_gains_file(file.string());
-    return;
-  }
-  const YamlReader g = c.map("gains");
-  // `all:` sets values for every channel first; channel entries override.
-  if (g.has("all")) {
-    const YamlReader all = g.map("all");
-    for (int ch = 0; ch < kChannelCount; ++ch) {
-      const YamlReader again(all.yaml(), all.file(), all.path());
-      read_channel_gains(again, &cfg->gains[ch]);  // each copy checks for unknown keys
-    }
-  }
-  for (int ch = 0; ch < kChannelCount; ++ch) {
-    const std::string name(kChannelNames[ch]);
-    if (g.has(name)) read_channel_gains(g.map(name), &cfg->gains[ch]);
-  }
-  g.finish();
-}
-
-ControllerConfig<double> read_controller(const YamlReader& root, const QuadParams& plant, double dt) {
+ControllerConfig<double> read_controller(const YamlReader& root, const QuadParams& plant, const ControllerFile* file) {
+  if (file) return file->config;  // `controller: PATH`: the whole law, as written (SPEC §14)
   if (root.is_scalar("controller")) {  // `controller: pfoid_smc_bs`: the seed's gains and settings
     ControllerType t{};
     if (!parse_controller_type(root.text("controller"), &t))
@@ -79,60 +25,7 @@ ControllerConfig<double> read_controller(const YamlReader& root, const QuadParam
     cfg.nominal = plant;
     return cfg;
   }
-  const YamlReader c = root.map("controller");
-  const std::string type = c.text("type");
-  ControllerType t{};
-  if (!parse_controller_type(type, &t))
-    c.fail("type", "one of open_loop, pfoid_smc_bs, pid_smc, smc_bs", "'" + type + "'");
-  ControllerConfig<double> cfg = seed_controller_config(t);
-  cfg.nominal = c.has("nominal_vehicle") ? read_vehicle(c, "nominal_vehicle") : plant;
-  read_gains(c, &cfg);
-  if (c.has("switching")) {
-    const std::string s = c.text("switching");
-    if (!parse_switching(s, &cfg.switching)) c.fail("switching", "one of sign, sat, tanh", "'" + s + "'");
-  }
-  cfg.boundary_layer = c.positive_number("boundary_layer", cfg.boundary_layer);
-  if (c.has("reaching")) {
-    const std::string s = c.text("reaching");
-    if (!parse_reaching(s, &cfg.reaching)) c.fail("reaching", "one of second_order, first_order", "'" + s + "'");
-    if (cfg.reaching == Reaching::first_order && t != ControllerType::pfoid_smc_bs)
-      c.fail("reaching", "first_order only with type pfoid_smc_bs", "type " + type);
-  }
-  if (c.has("fractional")) {
-    const YamlReader f = c.map("fractional");
-    const std::string method = f.text("method", std::string(to_string(cfg.fractional.method)));
-    if (!parse_fractional_method(method, &cfg.fractional.method))
-      f.fail("method", "one of " + std::string(fractional_method_names()), "'" + method + "'");
-    cfg.fractional.tolerance = f.positive_number("tolerance", cfg.fractional.tolerance);
-    cfg.fractional.window = int(f.integer("window", cfg.fractional.window, 1, 100000000));
-    cfg.fractional.omega_b = f.positive_number("omega_b", cfg.fractional.omega_b);
-    cfg.fractional.omega_h = f.positive_number("omega_h", cfg.fractional.omega_h);
-    cfg.fractional.oustaloup_order = int(f.integer("oustaloup_order", cfg.fractional.oustaloup_order, 1, 30));
-    cfg.fractional.tustin = f.boolean("tustin", cfg.fractional.tustin);
-    std::string why;
-    if (!cfg.fractional.is_valid(&why)) throw InputError(f.where() + ": " + why);
-    f.finish();
-  }
-  cfg.max_tilt = c.positive_number("max_tilt", cfg.max_tilt);
-  if (cfg.max_tilt >= M_PI / 2) c.fail("max_tilt", "a tilt limit in rad below pi/2", std::to_string(cfg.max_tilt));
-  cfg.anti_windup = c.boolean("anti_windup", cfg.anti_windup);
-  cfg.filter_omega = c.positive_number("filter_omega", cfg.filter_omega);
-  c.finish();
-  (void)dt;
-  if (t == ControllerType::pfoid_smc_bs) {
-    // The operators PFOID-SMC-BS builds: I^a (order −a) and its rate (1 − a) on e,
-    // I^(1−b) (order b − 1) and its rate (b) on ė.
-    for (int ch = 0; ch < kChannelCount; ++ch) {
-      const ChannelGains<double>& g = cfg.gains[ch];
-      for (double order : {-g.a, 1.0 - g.a, g.b - 1.0, g.b}) {
-        std::string why;
-        if (!fractional_order_supported(cfg.fractional.method, order, &why))
-          c.fail("gains", "orders a, b the fractional method can realise for channel " + std::string(kChannelNames[ch]),
-                 why + " (use fractional.method: gl for a = 1)");
-      }
-    }
-  }
-  return cfg;
+  return read_controller_mapping(root.map("controller"), &plant, nullptr);
 }
 
 Vec3<double> read_vec3(const YamlReader& r, const std::string& key, const Vec3<double>& fallback) {
@@ -258,9 +151,10 @@ std::optional<ReproductionTag> read_reproduction(const YamlReader& root) {
 }  // namespace
 
 ClosedLoopSpec read_closed_loop(const YamlReader& root, const QuadParams& plant, double dt_ctrl,
-                                const std::string& base_dir) {
+                                const std::string& base_dir, const ControllerFile* file) {
   ClosedLoopSpec spec;
-  spec.controller = read_controller(root, plant, dt_ctrl);
+  spec.controller = read_controller(root, plant, file);
+  if (file) spec.file = *file;
   spec.trajectory = read_trajectory(root, base_dir);
   spec.disturbances = read_disturbances(root);
   spec.reproduction = read_reproduction(root);

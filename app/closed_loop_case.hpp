@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/controller_file.hpp"
 #include "core/closed_loop.hpp"
 #include "core/controllers/controller.hpp"
 #include "core/disturbance_model.hpp"
@@ -39,14 +40,17 @@ struct ClosedLoopSpec {
   MetricOptions metrics;
   std::optional<ReproductionTag> reproduction;
   std::vector<std::string> warnings;  ///< e.g. the boundary-layer warning of SPEC §5
+  /// The controller file flown (`controller: PATH`, SPEC §14), when the case names one.
+  std::optional<ControllerFile> file;
 };
 
 /// Reads `controller` (a mapping with `type` one of pfoid_smc_bs, pid_smc,
 /// smc_bs), `trajectory`, `disturbances` and `reproduction` from the case's
 /// root mapping. `plant` is the case's vehicle (the default nominal vehicle).
 /// Throws InputError naming file, line and key.
+/// With `file` (the case's `controller: PATH`), the controller is the file's, whole.
 ClosedLoopSpec read_closed_loop(const YamlReader& root, const QuadParams& plant, double dt_ctrl,
-                                const std::string& base_dir);
+                                const std::string& base_dir, const ControllerFile* file = nullptr);
 
 /// A run of a closed-loop case: the record, its status and per-channel metrics.
 struct ClosedLoopOutcome {

@@ -6,9 +6,14 @@
 
 namespace qcd::app {
 
-/// Exit codes: 0 success (a diverged run is a reported result), 2 bad input.
+/// Exit codes: 0 a result (a diverged run is a reported result), 2 bad input
+/// or output path, 3 the command ran but has no usable result (a synthesis
+/// or fit that cannot evaluate its start or ends at a non-finite cost), 1 an
+/// internal error.
 inline constexpr int kExitOk = 0;
+inline constexpr int kExitInternal = 1;
 inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitNoResult = 3;
 
 /// `qcd simulate CASE.yaml --out DIR`: writes DIR/trajectory.csv and DIR/summary.json (SPEC §10);
 /// closed-loop cases add the metrics table on stdout and, with `plots`, DIR/plots/*.svg.
@@ -46,9 +51,11 @@ int run_montecarlo(const std::string& case_path, const std::string& out_dir, lon
 /// DIR/gains.yaml, DIR/certificate.json, DIR/falsification.json, DIR/design.json, DIR/report.md
 /// and DIR/index.html. Ctrl-C keeps the best certified gains so far, or none ("partial").
 int run_design(const std::string& case_path, const std::string& out_dir);
-/// `qcd export` (issue 22): the case's controller as C flight code, with test vectors.
+/// `qcd export` (issue 22): the case's controller, or a controller file's (SPEC §14), as C flight code,
+/// with test vectors. A check flight that diverges refuses the export (InputError, exit 2) unless
+/// `allow_diverging`, and then the header's first line says so.
 int run_export(const std::string& case_path, const std::string& target, bool single, double horizon,
-               const std::string& out_dir);
+               const std::string& out_dir, bool allow_diverging = false);
 
 /// `qcd synthesize CASE.yaml --out DIR [--fit DATA.csv]` (issue 5): gain synthesis over the
 /// case's scenarios, or (with DATA.csv) fitting gains and orders to a recorded response;

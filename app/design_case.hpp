@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/certify_case.hpp"
+#include "app/controller_file.hpp"
 #include "loop/design_loop.hpp"
 
 namespace qcd::app {
@@ -44,5 +45,10 @@ inline bool has_final_certificate(const loop::DesignLoopSummary& sum) {
 /// gains.yaml, certificate.json and falsification.json where `qcd design` writes them.
 nlohmann::json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptions& o,
                            const std::string& case_path);
+
+/// The controller file (SPEC §14) `qcd design` writes as gains.yaml: the
+/// loop's final law at the case's control period, with the certificate's box
+/// and what it covers when the final round has a certificate.
+ControllerFile designed_controller_file(const loop::DesignLoopSummary& sum, const DesignCase& dc);
 
 }  // namespace qcd::app

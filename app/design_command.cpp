@@ -17,7 +17,7 @@
 #include "app/csv.hpp"
 #include "app/design_case.hpp"
 #include "app/falsification_json.hpp"
-#include "app/gains_file.hpp"
+#include "app/controller_file.hpp"
 #include "app/interrupt.hpp"
 #include "app/motor_lag_sweep.hpp"
 #include "reports/closed_loop_plots.hpp"
@@ -43,7 +43,6 @@ json per_channel(const std::array<double, kChannelCount>& v) {
   return j;
 }
 
-/// SPEC §12's falsification.json of the final round's search over P, with
 std::string gain_label(const loop::GainAtBound& a) {
   return std::string(design::kGainNames[std::size_t(a.gain)]) + "_" + std::string(kChannelNames[std::size_t(a.channel)]);
 }
@@ -56,6 +55,7 @@ std::string at_bound_note(const loop::GainAtBound& a) {
   return std::string("at the ") + (a.upper ? "upper" : "lower") + " bound of the synthesis";
 }
 
+/// SPEC §12's falsification.json of the final round's search over P, with
 /// each counterexample's trajectory written beside it (the entries of `qcd falsify`).
 json falsification_json(const verify::CertificationSummary& cs, const std::string& out_dir) {
   const verify::FalsifySummary& fs_sum = cs.falsification;
@@ -97,15 +97,15 @@ json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptio
                       {"envelope_grown", r.grown},
                       {"diverged_runs", r.diverged}});
   }
-  return {{"status", sum.status_text()},
   // The free gains that end at a bound of their synthesis (the bound, not the cost, chose them).
   json at_bounds = json::array();
   for (const loop::GainAtBound& a : loop::gains_at_bounds(sum))
     at_bounds.push_back({{"gain", gain_label(a)}, {"value", a.value}, {"bound", a.bound},
                          {"side", a.upper ? "upper" : "lower"}, {"note", at_bound_note(a)}});
+  return {{"status", sum.status_text()},
                     {"binding", sum.achieved || sum.binding.empty() ? json(nullptr) : json(sum.binding)},
-                    {"rounds", rounds},
                     {"gains_at_bounds", at_bounds},
+                    {"rounds", rounds},
                     {"gains", write_gains ? json("gains.yaml") : json(nullptr)},
                     {"gains_round", sum.final_round},
                     {"gains_certified", sum.final_certified},
@@ -122,6 +122,25 @@ json design_json(const loop::DesignLoopSummary& sum, const loop::DesignLoopOptio
                                 {"envelope_growth", o.envelope_growth}}},
                     // The only field that differs between two runs of the same case.
                     {"wall_seconds", sum.seconds}};
+}
+
+ControllerFile designed_controller_file(const loop::DesignLoopSummary& sum, const DesignCase& dc) {
+  ControllerFile file;
+  file.config = sum.final;
+  file.dt_ctrl = dc.certify.simulation.sim.dt_ctrl;  // the period its certification and flights used
+  if (has_final_certificate(sum)) {
+    CertificateRecord r;
+    const verify::ParamBox& box = sum.certification_options.paving.box;
+    for (int j = 0; j < verify::kParamCount; ++j)
+      if (box.upper[std::size_t(j)] > box.lower[std::size_t(j)])
+        r.box.push_back({std::string(verify::kParamNames[std::size_t(j)]), box.lower[std::size_t(j)],
+                         box.upper[std::size_t(j)]});
+    r.verdict = sum.certification.verdict();
+    r.covers = "SPEC §8's reaching inequalities of the sign law over the box, for a plant without motor lag "
+               "(not the boundary-layer law with lag that flies: SPEC §13 is not yet proved)";
+    file.certificate = r;
+  }
+  return file;
 }
 
 int run_design(const std::string& case_path, const std::string& out_dir) {
@@ -147,8 +166,13 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                           std::to_string(sum.final_round) +
                           (sum.final_certified ? ", certified over P" : ", NOT certified over P");
     if (!sum.achieved && !sum.binding.empty()) comment += "\n" + sum.binding;
-    comment += "\ndrop-in for a case: put this 'gains:' mapping under 'controller:'";
-    write_file_atomic(out_dir + "/gains.yaml", gains_yaml(sum.final.gains, comment));
+    const ControllerFile file = designed_controller_file(sum, dc);
+    write_file_atomic(out_dir + "/gains.yaml", controller_file_yaml(file, comment));
+    // The flights below fly the file as written, read back: what simulate, export and Python will fly.
+    const ControllerFile back = read_controller_file(out_dir + "/gains.yaml");
+    std::string difference;
+    if (!same_controller(file, back, &difference))
+      throw std::logic_error("qcd design: gains.yaml does not read back as written (" + difference + ")");
   }
   const bool certified_round = has_final_certificate(sum);
   if (certified_round) {
@@ -156,10 +180,6 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                       certificate_json(sum.certification, sum.certification_options, case_path).dump(1) + "\n");
     write_file_atomic(out_dir + "/falsification.json", falsification_json(sum.certification, out_dir).dump(1) + "\n");
   }
-
-  // design.json (SPEC §12).
-  const json doc = design_json(sum, o, case_path);
-  write_file_atomic(out_dir + "/design.json", doc.dump(1) + "\n");
 
   // Report: the verdict in one sentence first.
   reports::Document rep("Design — " + dc.name);
@@ -183,9 +203,10 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   const bool flown = sum.final_round > 0 && !sum.partial();
   Case before = dc.certify.simulation, after = dc.certify.simulation;
   before.closed_loop->controller = sum.initial;
-  after.closed_loop->controller = sum.final;
+  after.closed_loop->controller = write_gains ? read_controller_file(out_dir + "/gains.yaml").config : sum.final;
   const auto helix = [](Case c) {
     c.closed_loop->trajectory = HelixTrajectory(1.0, 0.5, 0.1, 0.0);
+    c.closed_loop->metrics = MetricOptions{};  // a helix's metrics (SPEC §7), not the step's regulation band
     c.sim.duration = 50.0;
     return c;
   };
@@ -216,6 +237,16 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     }
     rep.paragraph(s + ".");
   }
+  // design.json (SPEC §12), with the flights' summaries (summary.json's form): `qcd simulate` of a case
+  // flying gains.yaml on the same trajectory gives the designed ones bit for bit.
+  json flights_doc = json::object();
+  for (const Flight& f : flights)
+    flights_doc[f.name] = {{"starting", summary_json(f.starting.result, metrics_json(f.starting.metrics))},
+                           {"designed", summary_json(f.designed.result, metrics_json(f.designed.metrics))}};
+  json doc = design_json(sum, o, case_path);
+  doc["flights"] = flights.empty() ? json(nullptr) : flights_doc;
+  write_file_atomic(out_dir + "/design.json", doc.dump(1) + "\n");
+
   rep.paragraph("Each round: d⁺ over P × X × U by interval branch-and-bound; synthesis with k ≥ (1 + margin)·d⁺/min β "
                 "over P (" + std::string(o.form == loop::LoopForm::energy ? "energy form" : "seed form, with λ") +
                 ") and, for x and y, k ≤ a_max; certification and falsification over P; a run that leaves X × U "
@@ -328,6 +359,19 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
                      g(a.k) + " → " + g(b.k), g(a.kd) + " → " + g(b.kd), g(a.kp) + " → " + g(b.kp)});
   }
   rep.table({"channel", "λ", "k", "kd", "kp"}, grows);
+  {
+    const std::vector<loop::GainAtBound> at_bounds = loop::gains_at_bounds(sum);
+    std::vector<std::string> lines;
+    for (const loop::GainAtBound& a : at_bounds)
+      lines.push_back(gain_label(a) + " = " + g(a.value) + ": " + at_bound_note(a) + " (" + g(a.bound) + ").");
+    if (lines.empty() && sum.final_round > 0)
+      rep.paragraph("No free gain ends at a bound of the synthesis of round " + std::to_string(sum.final_round) + ".");
+    if (!lines.empty()) {
+      rep.paragraph("Free gains at a bound of the synthesis of round " + std::to_string(sum.final_round) +
+                    " (the bound, not the cost, set them):");
+      rep.bullets(lines);
+    }
+  }
   if (certified_round) {
     rep.heading(1, "Final paving");
     const verify::Certificate& cert = sum.certification.certificate;
@@ -397,16 +441,3 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
 }
 
 }  // namespace qcd::app
-  {
-    const std::vector<loop::GainAtBound> at_bounds = loop::gains_at_bounds(sum);
-    std::vector<std::string> lines;
-    for (const loop::GainAtBound& a : at_bounds)
-      lines.push_back(gain_label(a) + " = " + g(a.value) + ": " + at_bound_note(a) + " (" + g(a.bound) + ").");
-    if (lines.empty() && sum.final_round > 0)
-      rep.paragraph("No free gain ends at a bound of the synthesis of round " + std::to_string(sum.final_round) + ".");
-    if (!lines.empty()) {
-      rep.paragraph("Free gains at a bound of the synthesis of round " + std::to_string(sum.final_round) +
-                    " (the bound, not the cost, set them):");
-      rep.bullets(lines);
-    }
-  }

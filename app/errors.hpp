@@ -19,4 +19,11 @@ class OutputError : public std::runtime_error {
   explicit OutputError(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// A command that ran but has no usable result (SPEC: exit status 3), e.g. a
+/// synthesis whose starting gains cannot be evaluated: the message says why.
+class NoResultError : public std::runtime_error {
+ public:
+  explicit NoResultError(const std::string& message) : std::runtime_error(message) {}
+};
+
 }  // namespace qcd::app

@@ -30,7 +30,7 @@ struct ReplayInput {
 };
 
 /// The controller's inputs at every control instant of a run of `c`.
-std::vector<ReplayInput> controller_inputs(const Case& c, SimStatus* status) {
+std::vector<ReplayInput> controller_inputs(const Case& c, SimStatus* status, double* diverged_at) {
   std::vector<ReplayInput> out;
   const ClosedLoopSpec& spec = *c.closed_loop;
   const auto run = stream_closed_loop_case(c, [&](const ClosedLoopView<double>& v) {
@@ -41,42 +41,41 @@ std::vector<ReplayInput> controller_inputs(const Case& c, SimStatus* status) {
     out.push_back(in);
   });
   *status = run.result.status;
+  *diverged_at = run.result.diverged_at;
   return out;
 }
 
-/// A gains file (`qcd synthesize` / `qcd design`: one top-level key, `gains`) rather than a case.
-bool is_gains_file(const std::string& path) {
+/// A controller file (SPEC §14: a top-level `controller:` mapping and no
+/// `vehicle:`) rather than a case.
+bool is_controller_file(const std::string& path) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::Exception&) {
     return false;  // load_case reports it
   }
-  return root.IsMap() && root.size() == 1 && root["gains"];
+  return root.IsMap() && root["controller"] && root["controller"].IsMap() && !root["vehicle"];
 }
 
-/// A gains file names no controller type, vehicle or period: PFOID-SMC-BS
-/// (the law gains files are written for) with the seed's settings, on the
-/// paper vehicle, at 1 ms, flying the seed's trajectory 1; said on stderr.
-Case gains_case(const std::string& path) {
-  std::fprintf(stderr, "export: %s is a gains file: exporting PFOID-SMC-BS with the seed's settings for the paper vehicle "
-               "at dt 1 ms (a case file chooses the law, vehicle and period)\n", path.c_str());
-  const std::string text =
-      "name: " + std::filesystem::path(path).stem().string() +
-      "\nvehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}\nduration: 15.0\ndt_ctrl: 0.001\n"
-      "controller:\n  type: pfoid_smc_bs\n  nominal_vehicle: {preset: paper, actuator: {kind: ideal, speed_lag: 0.02}}\n"
-      "  switching: sign\n  gains: \"" + std::filesystem::absolute(path).string() + "\"\n"
-      "trajectory: {type: step, from: [0, 0, 0], to: [1, 1, 1], smoothing_time: 0, psi: 0}\n"
-      "disturbances: {aero_amplitude: 0, sensor_amplitude: 0, external_scale: 0, seed: 1}\n";
-  return parse_case(text, path, std::filesystem::path(path).parent_path().string());
+/// A controller file's check flight: the law exactly as the file has it, on
+/// its own nominal vehicle at its own period, flying trajectory 1 (a 1 m step
+/// in x, y, z smoothed over 2 s) undisturbed for 15 s.
+Case controller_file_case(const std::string& path) {
+  const std::string text = "name: " + std::filesystem::path(path).stem().string() +
+                           "\nvehicle: paper\nduration: 15.0\ncontroller: \"" +
+                           std::filesystem::absolute(path).string() +
+                           "\"\ntrajectory: {type: step, from: [0, 0, 0], to: [1, 1, 1], smoothing_time: 2, psi: 0}\n";
+  Case c = parse_case(text, path, std::filesystem::path(path).parent_path().string());
+  c.vehicle = c.closed_loop->controller.nominal;
+  return c;
 }
 
 }  // namespace
 
 int run_export(const std::string& case_path, const std::string& target, bool single, double horizon,
-               const std::string& out_dir) {
+               const std::string& out_dir, bool allow_diverging) {
   if (target != "c") throw InputError("--target " + target + ": expected c (the only target)");
-  Case c = is_gains_file(case_path) ? gains_case(case_path) : load_case(case_path);
+  Case c = is_controller_file(case_path) ? controller_file_case(case_path) : load_case(case_path);
   require_closed_loop(c, "to export");
   codegen::ExportOptions o;
   o.config = c.closed_loop->controller;
@@ -86,8 +85,6 @@ int run_export(const std::string& case_path, const std::string& target, bool sin
   o.provenance = "from " + std::filesystem::path(case_path).filename().string() + " (" + c.name + ")";
   std::string why;
   if (!o.is_valid(&why)) throw InputError(case_path + ": cannot export its controller: " + why);
-  const codegen::ExportSummary s = codegen::export_c(o);
-  if (!s.ok) throw InputError(case_path + ": cannot export its controller: " + s.message);
 
   // Test vectors: the case's run and a 50 s helix (SPEC 4), replayed through
   // the library controller with the export's operators.
@@ -100,11 +97,16 @@ int run_export(const std::string& case_path, const std::string& target, bool sin
   FractionalOptions f = o.config.fractional;
   f.horizon = codegen::export_horizon_steps(o);
   long steps = 0;
+  std::string diverged;  // the check flights that diverged, named
   for (const Case* run : {&c, &helix}) {
     SimStatus status = SimStatus::ok;
-    const std::vector<ReplayInput> inputs = controller_inputs(*run, &status);
-    std::fprintf(stderr, "export: %s: %zu controller steps (%s)\n", run == &c ? c.name.c_str() : "helix 50 s",
-                 inputs.size(), status == SimStatus::ok ? "ok" : "diverged");
+    double diverged_at = 0.0;
+    const std::vector<ReplayInput> inputs = controller_inputs(*run, &status, &diverged_at);
+    const std::string name = run == &c ? c.name + " (" + exact_text(c.sim.duration) + " s)" : "helix 50 s";
+    std::fprintf(stderr, "export: %s: %zu controller steps (%s)\n", name.c_str(), inputs.size(),
+                 status == SimStatus::ok ? "ok" : ("diverged at t = " + exact_text(diverged_at) + " s").c_str());
+    if (status != SimStatus::ok)
+      diverged += (diverged.empty() ? "" : ", ") + name + " diverged at t = " + exact_text(diverged_at) + " s";
     FlightController<double, FractionalOperatorWithRate<double>> library(
         o.config, o.dt, [&](const double& order) { return FractionalOperatorWithRate<double>(order, o.dt, f); });
     vectors << "reset\n";
@@ -123,6 +125,15 @@ int run_export(const std::string& case_path, const std::string& target, bool sin
     }
   }
 
+  if (!diverged.empty()) {
+    if (!allow_diverging)
+      throw InputError(case_path + ": refusing to export a controller whose check flight diverges (" + diverged +
+                       " on " + plant_description(c.vehicle) + "); --allow-diverging exports it anyway, marked");
+    o.warning = "this controller DIVERGED in its check flight (" + diverged + "); exported with --allow-diverging";
+    std::fprintf(stderr, "export: WARNING: %s\n", o.warning.c_str());
+  }
+  const codegen::ExportSummary s = codegen::export_c(o);
+  if (!s.ok) throw InputError(case_path + ": cannot export its controller: " + s.message);
   ensure_output_dir(out_dir);
   std::filesystem::create_directories(out_dir);
   for (const auto& file : s.files) write_file_atomic(out_dir + "/" + file.name, file.text);

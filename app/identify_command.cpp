@@ -18,8 +18,10 @@
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "app/identify_case.hpp"
+#include "app/vehicle_file.hpp"
 #include "app/yaml_reader.hpp"
 #include "design/identify.hpp"
+#include "verify/certify.hpp"
 #include "reports/document.hpp"
 #include "reports/gnuplot.hpp"
 
@@ -156,27 +158,35 @@ nlohmann::json identification_json(const IdentifyCase& c, const design::Identifi
 
 namespace {
 
-std::string vehicle_yaml(const QuadParams& p, const design::ModelTerms& terms, const std::string& source,
-                         bool partial) {
-  std::ostringstream y;
-  // Shortest text that reads back to the same double (issue 19: not 0.33000000000000002).
+/// vehicle.yaml (SPEC §14): the fitted vehicle by value and, where the fit
+/// gives a 95 % interval for a parameter certify boxes over, the
+/// `uncertainty:` box that certify and design read as P.
+std::string vehicle_yaml(const design::IdentificationSummary& s, const std::string& source) {
   const auto x = [](double v) { return exact_text(v); };
-  if (partial)
+  std::ostringstream y;
+  if (s.partial)
     y << "# PARTIAL (interrupted): the best iterate when the identification was stopped, not a converged fit.\n";
-  y << "# Vehicle identified by `qcd identify`; load it with `vehicle:` in a case file.\n";
-  y << "vehicle:\n";
-  y << "  name: \"" << p.name << "_identified\"\n";
-  y << "  source: \"" << source << "\"\n";
-  y << "  m: " << x(p.m) << "\n  g: " << x(p.g) << "\n  l: " << x(p.l) << "\n";
-  y << "  Jxx: " << x(p.Jxx) << "\n  Jyy: " << x(p.Jyy) << "\n  Jzz: " << x(p.Jzz) << "\n  Jr: " << x(p.Jr) << "\n";
-  y << "  kf: " << x(p.kf) << "\n  km: " << x(p.km) << "\n";
-  y << "  actuator: {kind: command, motor_lag: " << x(p.actuator.motor_lag) << ", omega_max: " << x(p.actuator.omega_max)
-    << ", c0: " << x(p.actuator.c0) << ", c1: " << x(p.actuator.c1) << ", c2: " << x(p.actuator.c2) << "}\n";
-  y << "  rotors:\n";
-  for (const auto& r : p.layout.rotors)
-    y << "    - {position: [" << x(r.position(0)) << ", " << x(r.position(1)) << ", " << x(r.position(2)) << "], spin: " << r.spin
-      << "}\n";
-  y << "  yaw_per_thrust: " << x(p.layout.yaw_per_thrust) << "\n";
+  y << "# Vehicle identified by `qcd identify`; a case loads it with `vehicle: path/to/vehicle.yaml` (or pastes\n"
+       "# the mapping below under `vehicle:`).\n";
+  QuadParams p = s.fitted;
+  p.name += "_identified";
+  p.source = source;
+  p.actuator.kind = ActuatorKind::command;  // the identification model's actuator: the logged command
+  y << "vehicle:\n" << vehicle_mapping_yaml(p, "  ");
+  std::ostringstream box, held;
+  for (const design::ParameterEstimate& e : s.parameters) {
+    const bool boxable = verify::param_index(e.name) >= 0;
+    if (boxable && e.identifiable && std::isfinite(e.ci_low) && std::isfinite(e.ci_high) && e.ci_low < e.ci_high)
+      box << "  " << e.name << ": [" << x(e.ci_low) << ", " << x(e.ci_high) << "]\n";
+    else
+      held << (held.tellp() > 0 ? ", " : "") << e.name;
+  }
+  if (box.tellp() > 0)
+    y << "# The 95 % intervals of the identification (identification.json ci95) of the parameters certify boxes\n"
+         "# over: certify and design read them as P where their case has no certify.parameters.\n"
+      << "uncertainty:\n" << box.str();
+  if (held.tellp() > 0) y << "# Not in the box (no interval, or not a certify parameter): " << held.str() << "\n";
+  const design::ModelTerms& terms = s.fitted_terms;
   y << "# Identification-model terms that are not vehicle parameters (identification.json, model_terms):\n";
   y << "#   torque_bias: [" << x(terms.torque_bias(0)) << ", " << x(terms.torque_bias(1)) << ", " << x(terms.torque_bias(2))
     << "] N m (constant body torque)\n";
@@ -726,7 +736,7 @@ int run_identify(const std::string& case_path, const std::string& data_path, con
                                rows));
   if (vehicle_ok) {
     const std::string source = "qcd identify " + case_path + (data_path.empty() ? "" : " --data " + data_path);
-    write_file_atomic(out_dir + "/vehicle.yaml", vehicle_yaml(s.fitted, s.fitted_terms, source, s.partial));
+    write_file_atomic(out_dir + "/vehicle.yaml", vehicle_yaml(s, source));
   } else {
     std::error_code ec;
     fs::remove(out_dir + "/vehicle.yaml", ec);

@@ -179,15 +179,19 @@ int run(int argc, char** argv) {
   std::string export_case, export_out, export_target = "c";
   bool export_float = false, export_double = false;
   double export_horizon = 600.0;
+  bool export_allow_diverging = false;
   auto* exporter = case_command(app, "export",
                                 "the case's controller as allocation-free C99 flight code: DIR/qcd_controller.h/.c, "
                                 "DIR/qcd_vectors.txt (test vectors), DIR/qcd_replay.c and DIR/qcd_crazyflie.c (docs/export.md)",
-                                "closed-loop case file (YAML) whose controller is exported, or a gains.yaml (exported as "
-                                "PFOID-SMC-BS for the paper vehicle at 1 ms)",
+                                "closed-loop case file (YAML) whose controller is exported, or a controller file "
+                                "(DIR/gains.yaml of synthesize or design: the whole law, SPEC 14)",
                                 &export_case, &export_out);
   exporter->add_option("--target", export_target, "c (the only target)")->check(CLI::IsMember({"c"}));
   auto* as_float = exporter->add_flag("--float", export_float, "single precision (qcd_real = float)");
   exporter->add_flag("--double", export_double, "double precision (the default)")->excludes(as_float);
+  exporter->add_flag("--allow-diverging", export_allow_diverging,
+                     "export even when a check flight diverges (the header's first line then says so); without it "
+                     "such an export is refused with exit 2");
   exporter->add_option("--horizon", export_horizon, "flight time (s) the SOE operators keep their tolerance over (default 600)")
       ->check(CLI::Range(1.0, 1e7));
 
@@ -261,13 +265,17 @@ int run(int argc, char** argv) {
     if (*design) return run_design(design_case, design_out);
     if (*identify) return run_identify(ident_case, ident_data, ident_validate, ident_out);
     if (*report) return run_report(report_dirs, report_out);
-    if (*exporter) return run_export(export_case, export_target, export_float, export_horizon, export_out);
+    if (*exporter)
+      return run_export(export_case, export_target, export_float, export_horizon, export_out, export_allow_diverging);
   } catch (const InputError& e) {
     say(std::string("qcd: error: ") + e.what());
     return kExitBadInput;
   } catch (const OutputError& e) {
     say(std::string("qcd: error: cannot write the output: ") + e.what());
     return kExitBadInput;
+  } catch (const NoResultError& e) {
+    say(std::string("qcd: no usable result: ") + e.what());
+    return kExitNoResult;
   } catch (const std::filesystem::filesystem_error& e) {
     say("qcd: error: cannot write the output: " + e.path1().string() + ": " + e.code().message());
     return kExitBadInput;

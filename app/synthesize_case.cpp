@@ -128,7 +128,8 @@ ClosedLoopSpec scenario_spec(const Case& c, const YamlReader& entry) {
   view["trajectory"] = traj;
   if (entry.has("disturbances")) view["disturbances"] = entry.node("disturbances");
   else if (c.has_section("disturbances")) view["disturbances"] = c.document["disturbances"];
-  return read_closed_loop(YamlReader(view, entry.file(), entry.path()), c.vehicle, c.sim.dt_ctrl, c.base_dir);
+  const ControllerFile* file = c.closed_loop && c.closed_loop->file ? &*c.closed_loop->file : nullptr;
+  return read_closed_loop(YamlReader(view, entry.file(), entry.path()), c.vehicle, c.sim.dt_ctrl, c.base_dir, file);
 }
 
 std::vector<design::DesignScenario> read_scenarios(const Case& c) {
@@ -322,6 +323,29 @@ design::FitOptions read_fit(const Case& c, const std::string& data_path) {
   std::string why;
   if (!o.is_valid(&why)) throw InputError(file + ": " + why);
   return o;
+}
+
+namespace {
+bool evaluated(double cost) { return std::isfinite(cost) && cost >= 0.0; }
+}  // namespace
+
+std::string synthesis_no_result(const design::SynthesisSummary& s) {
+  if (s.partial) return "";
+  std::string diverged;
+  for (const auto& e : s.before)
+    if (e.result.status != SimStatus::ok)
+      diverged += (diverged.empty() ? "; scenario " : ", ") + e.name + " diverges at t = " +
+                  exact_text(e.result.diverged_at) + " s with them";
+  if (!evaluated(s.initial_cost)) return "the starting gains cannot be evaluated (" + s.termination + diverged + ")";
+  if (!evaluated(s.final_cost)) return "the synthesis ended at a non-finite cost (" + s.termination + ")";
+  return "";
+}
+
+std::string fit_no_result(const design::FitSummary& s) {
+  if (s.partial) return "";
+  if (!evaluated(s.initial_cost)) return "the starting gains cannot be evaluated (" + s.termination + ")";
+  if (!evaluated(s.final_cost)) return "the fit ended at a non-finite cost (" + s.termination + ")";
+  return "";
 }
 
 }  // namespace qcd::app

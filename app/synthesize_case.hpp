@@ -36,4 +36,13 @@ design::SynthesisOptions read_synthesis(const Case& c);
 /// `reference: case`); `data_path` empty: the `fit` section's `data`.
 design::FitOptions read_fit(const Case& c, const std::string& data_path);
 
+/// Why a synthesis that ran has no usable result (exit status 3): its start
+/// could not be evaluated (Ceres reports −1 for a cost it never computed),
+/// naming the scenarios that diverge with the starting gains, or it ended at
+/// a non-finite cost; "" when it has one, or when it was interrupted (a
+/// partial result, the start kept).
+std::string synthesis_no_result(const design::SynthesisSummary& s);
+/// The same for a fit.
+std::string fit_no_result(const design::FitSummary& s);
+
 }  // namespace qcd::app

@@ -20,7 +20,7 @@
 #include "app/csv.hpp"
 #include "app/errors.hpp"
 #include "app/fit_json.hpp"
-#include "app/gains_file.hpp"
+#include "app/controller_file.hpp"
 #include "app/synthesize_case.hpp"
 #include "loop/synthesis_stall.hpp"
 #include "app/closed_loop_case.hpp"
@@ -189,6 +189,20 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   const design::SynthesisSummary s = design::synthesize(o);
   if (s.termination.rfind("invalid options: ", 0) == 0) throw InputError(c.path + ": synthesis: " + s.termination);
   std::filesystem::create_directories(out_dir);
+  // Ran, no usable result (exit 3): a start that cannot be evaluated or a
+  // non-finite end is said on stderr and in synthesis.json, and no gains file is written.
+  const std::string no_result = synthesis_no_result(s);
+  if (!no_result.empty()) {  // ran, no usable result (exit 3); an interrupted run is a partial result
+    nlohmann::json j = {{"usable", false},          {"no_result", no_result},       {"termination", s.termination},
+                        {"initial_cost", s.initial_cost >= 0.0 ? jnum(s.initial_cost) : nlohmann::json(nullptr)},
+                        {"final_cost", s.final_cost >= 0.0 ? jnum(s.final_cost) : nlohmann::json(nullptr)},
+                        {"partial", s.partial},     {"seconds", s.seconds}};
+    write_file_atomic((std::filesystem::path(out_dir) / "synthesis.json").string(), j.dump(2) + "\n");
+    std::error_code ec;
+    std::filesystem::remove(std::filesystem::path(out_dir) / "gains.yaml", ec);  // none from an earlier run either
+    std::fprintf(stderr, "qcd synthesize: %s: no usable result: %s\n", c.path.c_str(), no_result.c_str());
+    return kExitNoResult;
+  }
 
   double before_sum = 0.0, after_sum = 0.0;
   for (std::size_t i = 0; i < s.before.size(); ++i) {
@@ -199,11 +213,17 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
 
   char comment[512];
   std::snprintf(comment, sizeof comment,
-                "qcd synthesize %s (%s)%s\ncost %.6g -> %.6g; summed RMSE over %zu scenarios %.6g -> %.6g (%.1f %% lower)\n"
-                "drop-in for a case: put this 'gains:' mapping under 'controller:'",
+                "qcd synthesize %s (%s)%s\ncost %.6g -> %.6g; summed RMSE over %zu scenarios %.6g -> %.6g (%.1f %% lower)",
                 c.path.c_str(), std::string(to_string(o.space.initial.type)).c_str(), s.partial ? " PARTIAL (interrupted)" : "",
                 s.initial_cost, s.final_cost, s.before.size(), before_sum, after_sum, reduction);
-  write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), gains_yaml(s.final.gains, comment));
+  {
+    // The law the "after" runs flew: the case's settings with the synthesised gains, at the case's period.
+    ControllerFile file;
+    file.config = s.final;
+    file.config.smooth_limits = false;
+    file.dt_ctrl = c.sim.dt_ctrl;
+    write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), controller_file_yaml(file, comment));
+  }
 
   nlohmann::json j;
   j["partial"] = s.partial;
@@ -348,10 +368,28 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   const design::FitSummary s = design::fit(o);
   if (s.termination.rfind("invalid options: ", 0) == 0) throw InputError(c.path + ": fit: " + s.termination);
   std::filesystem::create_directories(out_dir);
+  const std::string no_result = fit_no_result(s);
+  if (!no_result.empty()) {  // ran, no usable result (exit 3); an interrupted run is a partial result
+    nlohmann::json j = {{"usable", false},          {"no_result", no_result},       {"termination", s.termination},
+                        {"initial_cost", s.initial_cost >= 0.0 ? jnum(s.initial_cost) : nlohmann::json(nullptr)},
+                        {"final_cost", s.final_cost >= 0.0 ? jnum(s.final_cost) : nlohmann::json(nullptr)},
+                        {"partial", s.partial},     {"seconds", s.seconds}};
+    write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), j.dump(2) + "\n");
+    std::error_code ec;
+    std::filesystem::remove(std::filesystem::path(out_dir) / "gains.yaml", ec);
+    std::fprintf(stderr, "qcd synthesize --fit: %s: no usable result: %s\n", c.path.c_str(), no_result.c_str());
+    return kExitNoResult;
+  }
   char comment[256];
   std::snprintf(comment, sizeof comment, "qcd synthesize %s --fit (%zu free)%s\nrms residual %.4g sigma",
                 c.path.c_str(), s.names.size(), s.partial ? " PARTIAL (interrupted)" : "", s.rms_residual);
-  write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), gains_yaml(s.final.gains, comment));
+  {
+    ControllerFile file;
+    file.config = s.final;
+    file.config.smooth_limits = false;
+    file.dt_ctrl = c.sim.dt_ctrl;
+    write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), controller_file_yaml(file, comment));
+  }
   write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), fit_json(s).dump(2) + "\n");
   reports::Document doc("Fit of gains and orders — " + c.name);
   doc.paragraph(std::string(s.partial ? "Verdict (PARTIAL: interrupted, the best iterate so far): " : "Verdict: ") +

@@ -30,6 +30,9 @@ struct ExportOptions {
   /// over this much flight time (s); beyond it the oldest memory fades.
   double horizon_seconds = 600.0;
   std::string provenance;           ///< one line for the generated files' header comment
+  /// When not empty, the first line of qcd_controller.h: "/* WARNING: <warning> */" (e.g. a check flight that
+  /// diverged, exported only on request).
+  std::string warning;
 
   /// Checks the controller (valid gains, kd ≠ 0, orders in range, design-only
   /// smooth limits off), the period and the operators' realisability.

@@ -37,7 +37,7 @@
 #include "app/falsify_case.hpp"
 #include "app/fit_json.hpp"
 #include "app/fracop.hpp"
-#include "app/gains_file.hpp"
+#include "app/controller_file.hpp"
 #include "app/identify_case.hpp"
 #include "app/montecarlo_json.hpp"
 #include "app/reproduce_scenario.hpp"
@@ -247,10 +247,10 @@ py::object yaml_to_python(const YAML::Node& n) {
   return py::str(v);
 }
 
-/// The gains as the mapping gains.yaml holds (app/gains_file.hpp's format,
+/// The gains as the `gains:` mapping of a controller file holds (app/controller_file.hpp's format,
 /// read back: the same doubles, the same keys).
 py::object gains_dict(const std::array<ChannelGains<double>, kChannelCount>& gains) {
-  return yaml_to_python(YAML::Load(app::gains_yaml(gains, ""))["gains"]);
+  return yaml_to_python(YAML::Load("gains:\n" + app::gains_mapping_yaml(gains, "  "))["gains"]);
 }
 
 std::atomic<long> g_dict_cases{0};
@@ -482,6 +482,8 @@ py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
     s = design::synthesize(o);
   });
   if (s.status() == Termination::invalid_options) throw app::InputError(pc->path() + ": synthesis: " + s.termination);
+  if (const std::string why = app::synthesis_no_result(s); !why.empty())  // the CLI's exit status 3
+    throw app::NoResultError(pc->path() + ": synthesis: no usable result: " + why);
   json values = json::object();
   for (std::size_t i = 0; i < s.names.size(); ++i)
     values[s.names[i]] = {{"initial", s.initial_values[i]}, {"final", s.final_values[i]}};
@@ -490,8 +492,14 @@ py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
                     {"final_cost", s.usable ? json(s.final_cost) : json(nullptr)},
                     {"iterations", s.iterations.size()},
                     {"parameters", values},
-                    {"gains_yaml", app::gains_yaml(s.final.gains, "qcd.synthesize " + pc->c().name +
-                                                                      (s.partial ? " PARTIAL (interrupted)" : ""))},
+                    {"gains_yaml", [&] {
+                       app::ControllerFile file;  // the whole law, as `qcd synthesize` writes it (SPEC §14)
+                       file.config = s.final;
+                       file.config.smooth_limits = false;
+                       file.dt_ctrl = pc->c().sim.dt_ctrl;
+                       return app::controller_file_yaml(file, "qcd.synthesize " + pc->c().name +
+                                                                  (s.partial ? " PARTIAL (interrupted)" : ""));
+                     }()},
                     {"usable", s.usable},
                     {"termination", s.termination},
                     {"partial", s.partial},
@@ -595,15 +603,15 @@ py::tuple identify(const std::shared_ptr<PyCase>& pc, const py::object& data, co
   return outcome(app::identification_json(c, s, logs.files, results), text, interrupted);
 }
 
-/// `source`: a case's path (a registered dictionary case's name too) or a gains file's.
+/// `source`: a case's path (a registered dictionary case's name too) or a controller file's (SPEC §14).
 py::list export_c(const std::string& source, const std::string& out, const std::string& target,
-                  const std::string& precision, double horizon) {
+                  const std::string& precision, double horizon, bool allow_diverging) {
   if (precision != "double" && precision != "float")
     throw app::InputError("qcd.export: precision: expected 'double' or 'float', found '" + precision + "'");
   {
     // Not interruptible (two runs, seconds): the GIL is released all the same.
     py::gil_scoped_release release;
-    app::run_export(source, target, precision == "float", horizon, out);
+    app::run_export(source, target, precision == "float", horizon, out, allow_diverging);
   }
   py::list files;
   for (const char* f : {"qcd_controller.h", "qcd_controller.c", "qcd_vectors.txt", "qcd_replay.c", "qcd_crazyflie.c"})
@@ -654,6 +662,8 @@ py::tuple fit(const std::shared_ptr<PyCase>& pc, const std::string& data, bool p
     s = design::fit(o);
   });
   if (s.status() == Termination::invalid_options) throw app::InputError(pc->path() + ": fit: " + s.termination);
+  if (const std::string why = app::fit_no_result(s); !why.empty())  // the CLI's exit status 3
+    throw app::NoResultError(pc->path() + ": fit: no usable result: " + why);
   char text[300];
   std::snprintf(text, sizeof text, "%zu gains and orders fitted, rms whitened residual %.4g sigma, cost %.6g -> %.6g (%s)",
                 s.names.size(), s.rms_residual, s.initial_cost, s.final_cost, s.termination.c_str());
@@ -683,6 +693,10 @@ PYBIND11_MODULE(_qcd, m) {
       "Bad input (a case, a data file, an argument): the message names the file, line and key, what was expected and "
       "what was found (the CLI's exit status 2).";
   output_error.attr("__doc__") = "An output that cannot be written: the message names the path (the CLI's exit status 2).";
+  static py::exception<app::NoResultError> no_result_error(m, "NoResultError", PyExc_RuntimeError);
+  no_result_error.attr("__doc__") =
+      "The call ran but has no usable result, e.g. a synthesis or fit whose starting gains cannot be evaluated: the "
+      "message says why (the CLI's exit status 3).";
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -690,6 +704,8 @@ PYBIND11_MODULE(_qcd, m) {
       PyErr_SetString(input_error.ptr(), e.what());
     } catch (const app::OutputError& e) {
       PyErr_SetString(output_error.ptr(), e.what());
+    } catch (const app::NoResultError& e) {
+      PyErr_SetString(no_result_error.ptr(), e.what());
     }
   });
 
@@ -759,7 +775,7 @@ PYBIND11_MODULE(_qcd, m) {
   m.def("identify", &identify, py::arg("case"), py::arg("data"), py::arg("validate"), py::arg("progress"),
         "`qcd identify`: (identification.json's document, text, interrupted).");
   m.def("export", &export_c, py::arg("source"), py::arg("out"), py::arg("target"), py::arg("precision"),
-        py::arg("horizon"), "`qcd export`: writes the C flight code into out; the files written.");
+        py::arg("horizon"), py::arg("allow_diverging") = false, "`qcd export`: writes the C flight code into out; the files written.");
   m.def("fracop", &fracop, py::arg("f"), py::arg("order"), py::arg("kind"), py::arg("method"), py::arg("dt"),
         py::arg("tol"), "`qcd fracop`: the fractional operator's value at each sample of f (a float64 array).");
 }

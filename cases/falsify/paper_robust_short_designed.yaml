@@ -2,8 +2,8 @@
 # flown over the design's own box (mass ±10 %, s_en ∈ [0, 0.02],
 # A_sn ∈ [0, 0.25]) and motor lags up to 20 ms — the Monte Carlo campaign of
 # scripts/demo, beside the one of the seed's gains (paper_pfoid.yaml).
-# The gains are read from the design's output (`gains:` a gains file,
-# relative to this file), so run the design first:
+# The controller is the design's output, flown whole (`controller:` a
+# controller file, SPEC §14, relative to this file), so run the design first:
 #   qcd design cases/design/paper_robust_short.yaml --out reports/out/design_short
 #   qcd montecarlo cases/falsify/paper_robust_short_designed.yaml --runs 200 --out DIR
 name: paper_robust_short_designed
@@ -12,13 +12,7 @@ vehicle: paper
 duration: 15.0
 dt_ctrl: 0.001
 substeps: 1
-controller:
-  type: pfoid_smc_bs
-  nominal_vehicle: paper
-  switching: tanh
-  boundary_layer: 1.0
-  reaching: first_order
-  gains: ../../reports/out/design_short/gains.yaml
+controller: ../../reports/out/design_short/gains.yaml
 trajectory: {type: step, from: [0, 0, 0], to: [1, 1, 1], smoothing_time: 2, psi: 0}
 disturbances:
   aero_amplitude: 1.0

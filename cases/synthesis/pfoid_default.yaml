@@ -5,7 +5,8 @@
 # Starts from the seed's Table 2 gains; every gain of every channel and the
 # orders a, b are free (50 parameters).
 #   qcd synthesize cases/synthesis/pfoid_default.yaml --out out/synth
-# DIR/gains.yaml drops into the `controller: gains:` of any of these cases.
+# DIR/gains.yaml is the whole controller (SPEC §14): fly it in any of these
+# cases with `controller: DIR/gains.yaml` (the file keeps their settings).
 name: pfoid_default
 description: "PFOID-SMC-BS synthesis on T1 nominal, T1 wind, T1 wind +20 % mass, helix wind (s_en = 0.1)"
 vehicle: paper

@@ -83,6 +83,8 @@ struct ControllerConfig {
   Reaching reaching = Reaching::second_order;
   FractionalOptions fractional;   ///< the operators of PFOID-SMC-BS (default SOE); horizon set per run
   double max_tilt = 35.0 * 3.14159265358979323846 / 180.0;  ///< rad, limit on φd and θd
+  /// The position loop's thrust floor as a fraction of g: a_g = max(az + g, thrust_floor·g) (SPEC §5).
+  double thrust_floor = 0.1;
   bool anti_windup = true;        ///< conditional anti-windup of x and y (SPEC §5)
   /// Design runs (SPEC §5: "design runs use a smooth one"): the tilt limit is
   /// a smooth saturation and the anti-windup a smooth gate instead of a clip
@@ -102,6 +104,7 @@ struct ControllerConfig {
     c.reaching = reaching;
     c.fractional = fractional;
     c.max_tilt = max_tilt;
+    c.thrust_floor = thrust_floor;
     c.anti_windup = anti_windup;
     c.smooth_limits = smooth_limits;
     c.filter_omega = filter_omega;

@@ -68,7 +68,8 @@ class FlightController {
     const T ax = run(kChX, ref.pos(0), ref.vel(0), ref.acc(0), x(kX), x(kXDot), T(0.0), hold_xy, smooth);
     const T ay = run(kChY, ref.pos(1), ref.vel(1), ref.acc(1), x(kY), x(kYDot), T(0.0), hold_xy, smooth);
     const AttitudeCommand<T> att =
-        position_loop(ax, ay, az, x(kPsi), x(kPhi), x(kTheta), p.m, p.g, cfg_.max_tilt, cfg_.smooth_limits);
+        position_loop(ax, ay, az, x(kPsi), x(kPhi), x(kTheta), p.m, p.g, cfg_.max_tilt, cfg_.smooth_limits,
+                      cfg_.thrust_floor);
     tilt_limited_ = att.tilt_limited;
     gate_ = att.gate;
     const auto phi_ref = phi_filter_.step(att.phi_d);

@@ -16,15 +16,16 @@ struct AttitudeCommand {
   /// (1 well inside the limit, ½ at it, → 0 beyond); 1 otherwise.
   T gate = T(1);
   /// Guards of the singular configurations (SPEC §5), named so that callers
-  /// can report them: az + g fell below 0.1 g, so a_g (and uz) sit at the
-  /// floor instead of going to zero or negative;
+  /// can report them: az + g fell below the thrust floor (a fraction of g,
+  /// ControllerConfig::thrust_floor, 0.1 by default), so a_g (and uz) sit at
+  /// the floor instead of going to zero or negative;
   bool thrust_floor = false;
   /// cφ cθ fell below 0.3 (|θ| or |φ| near π/2), so uz uses 0.3 instead of
   /// dividing by a cosine going to zero.
   bool tilt_compensation_capped = false;
 };
 
-/// With a_g = max(az + g, 0.1 g): φd = asin(m(ax sψ − ay cψ)/T),
+/// With a_g = max(az + g, floor·g) (floor = ControllerConfig::thrust_floor, 0.1): φd = asin(m(ax sψ − ay cψ)/T),
 /// T = m·sqrt(ax² + ay² + a_g²), θd = atan2(ax cψ + ay sψ, a_g), each clipped
 /// to ±max_tilt; the thrust uses the actual attitude, uz = m a_g / max(cφ cθ, 0.3).
 /// `mass`, `g` are the controller's nominal values; ψ, φ, θ the measured attitude.
@@ -36,13 +37,14 @@ struct AttitudeCommand {
 /// anti-windup's switch.
 template <class T>
 AttitudeCommand<T> position_loop(const T& ax, const T& ay, const T& az, const T& psi, const T& phi, const T& theta,
-                                 const T& mass, const T& g, double max_tilt, bool smooth = false) {
+                                 const T& mass, const T& g, double max_tilt, bool smooth = false,
+                                 double thrust_floor = 0.1) {
   using std::asin;
   using std::atan2;
   using std::cos;
   using std::sin;
   using std::sqrt;
-  const T a_g = smax(T(az + g), T(0.1 * g));
+  const T a_g = smax(T(az + g), T(thrust_floor * g));
   const T tilt_cos = cos(phi) * cos(theta);
   const T cpsi = cos(psi), spsi = sin(psi);
   const T norm = sqrt(ax * ax + ay * ay + a_g * a_g);  // T / m
@@ -64,7 +66,7 @@ AttitudeCommand<T> position_loop(const T& ax, const T& ay, const T& az, const T&
     out.phi_d = clamp(phi_d, T(-lim), lim);
     out.theta_d = clamp(theta_d, T(-lim), lim);
   }
-  out.thrust_floor = value_of(az + g) < 0.1 * value_of(g);
+  out.thrust_floor = value_of(az + g) < thrust_floor * value_of(g);
   out.tilt_compensation_capped = value_of(tilt_cos) < 0.3;
   out.uz = mass * a_g / smax(tilt_cos, T(0.3));
   return out;

@@ -17,7 +17,8 @@ iterates, `len()`s and `.items()`s like that dict.
 Errors: bad input raises qcd.InputError (a ValueError) with the CLI's
 message, naming the file (a dictionary case is "<dict N>" under its
 base_dir), line and key; an output that cannot be written qcd.OutputError;
-a case file that does not exist FileNotFoundError.
+a case file that does not exist FileNotFoundError; a synthesis or fit that
+ran but has no usable result (the CLI's exit status 3) qcd.NoResultError.
 
 Long calls release the GIL and, like the CLI, print their progress on
 stderr (progress=False silences them). Ctrl-C (KeyboardInterrupt) stops
@@ -36,9 +37,9 @@ import math as _math
 import os as _os
 
 from . import _qcd
-from ._qcd import InputError, OutputError
+from ._qcd import InputError, NoResultError, OutputError
 
-__all__ = ["Case", "Run", "Result", "Interrupted", "InputError", "OutputError", "load_case", "simulate",
+__all__ = ["Case", "Run", "Result", "Interrupted", "InputError", "NoResultError", "OutputError", "load_case", "simulate",
            "metrics", "reproduce", "bound", "certify", "falsify", "montecarlo", "synthesize", "fit", "design",
            "identify", "export", "fracop", "__version__"]
 
@@ -327,13 +328,14 @@ def identify(case, data=None, validate=(), progress=True):
     return _finish("identify", _qcd.identify(_case(case), data, [_os.fspath(v) for v in validate], bool(progress)))
 
 
-def export(case, out, *, target="c", precision="double", horizon=600.0):
+def export(case, out, *, target="c", precision="double", horizon=600.0, allow_diverging=False):
     """The case's controller as C flight code with test vectors in `out`
-    (as `qcd export`; `case` may also be a gains file's path, exported as
-    PFOID-SMC-BS on the paper vehicle); returns the files written."""
+    (as `qcd export`; `case` may also be a controller file's path, SPEC §14,
+    exported exactly as the file has it); returns the files written. A check
+    flight that diverges raises InputError unless `allow_diverging`."""
     if isinstance(case, Case):
-        return _qcd.export(case.path, _os.fspath(out), target, precision, float(horizon))
+        return _qcd.export(case.path, _os.fspath(out), target, precision, float(horizon), bool(allow_diverging))
     if isinstance(case, dict):
         case = load_case(case)  # registered while this call holds it
-        return _qcd.export(case.path, _os.fspath(out), target, precision, float(horizon))
-    return _qcd.export(_os.fspath(case), _os.fspath(out), target, precision, float(horizon))
+        return _qcd.export(case.path, _os.fspath(out), target, precision, float(horizon), bool(allow_diverging))
+    return _qcd.export(_os.fspath(case), _os.fspath(out), target, precision, float(horizon), bool(allow_diverging))

@@ -17,7 +17,10 @@
 #include <sstream>
 #include <string>
 
-#include "app/gains_file.hpp"
+#include <nlohmann/json.hpp>
+
+#include "app/case_file.hpp"
+#include "app/controller_file.hpp"
 #include "reports/closed_loop_plots.hpp"
 #include "reports/gnuplot.hpp"
 #include "app/yaml_reader.hpp"
@@ -33,51 +36,101 @@ using qcd::testing::run_qcd;
 
 const std::string kCase = std::string(QCD_SOURCE_DIR) + "/cases/paper/t1_smc_bs_nominal_sen0p1.yaml";
 
-// Issue 17: "gains.yaml loadable by every command". The gains a synthesis
-// wrote, named by a case as `gains: out/gains.yaml` (relative to the case),
-// fly exactly as the same mapping pasted inline: byte-identical
-// trajectory.csv. A missing file and a broken one exit 2 naming the key, the
-// file and what was expected.
-TEST(Cli, AGainsFileIsLoadableByACase) {
-  const std::string dir = fresh_dir("cli_gains_file");
+// SPEC §14: the controller file a synthesis writes (DIR/gains.yaml) is the
+// whole controller. A case flying it (`controller: synth/gains.yaml`, relative
+// to the case) gives the synthesis's own "after" run of the scenario bit for
+// bit (its metrics in synthesis.json, written by another code path: the
+// synthesis's evaluation, not simulate); it reads back to the law the
+// synthesis flew (every field); a file without one of its keys, a missing
+// file and a gains file where gains are expected exit 2 naming the key.
+TEST(Cli, AControllerFileIsTheWholeController) {
+  const std::string dir = fresh_dir("cli_controller_file");
   const std::string small = std::string(QCD_SOURCE_DIR) + "/tests/app/cases/synthesis_small.yaml";
   const auto synth = run_qcd("synthesize " + small + " --out " + dir + "/synth");
   ASSERT_EQ(synth.status, 0) << synth.output;
   const std::string gains = qcd::testing::slurp(dir + "/synth/gains.yaml");
   const std::string text = qcd::testing::slurp(small);
-  const std::size_t from = text.find("  gains:\n"), to = text.find("trajectory:");
+  const std::size_t from = text.find("controller:\n"), to = text.find("trajectory:");
   ASSERT_NE(from, std::string::npos);
-  // The file's `gains:` mapping, indented under `controller:`.
-  std::string inline_gains;
-  std::istringstream lines(gains.substr(gains.find("\ngains:") + 1));
-  for (std::string line; std::getline(lines, line);) inline_gains += "  " + line + "\n";
-  std::ofstream(dir + "/by_file.yaml") << text.substr(0, from) + "  gains: synth/gains.yaml\n" + text.substr(to);
-  std::ofstream(dir + "/inline.yaml") << text.substr(0, from) + inline_gains + text.substr(to);
-  for (const char* c : {"by_file", "inline"}) {
-    const auto r = run_qcd("simulate " + dir + "/" + c + ".yaml --no-plots --out " + dir + "/" + c);
-    ASSERT_EQ(r.status, 0) << c << r.output;
+  // The case without its dt_ctrl and controller section, flying the file instead.
+  std::string flown = text.substr(0, from) + "controller: synth/gains.yaml\n" + text.substr(to);
+  flown.erase(flown.find("dt_ctrl: 0.002\n"), 15);
+  std::ofstream(dir + "/flown.yaml") << flown;
+  const auto r = run_qcd("simulate " + dir + "/flown.yaml --no-plots --out " + dir + "/flown");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto summary = nlohmann::json::parse(qcd::testing::slurp(dir + "/flown/summary.json"));
+  const auto synthesis = nlohmann::json::parse(qcd::testing::slurp(dir + "/synth/synthesis.json"));
+  ASSERT_EQ(synthesis["scenarios"].size(), 1u);
+  const auto& after = synthesis["scenarios"][0]["after"];
+  EXPECT_EQ(summary["status"], after["status"]);
+  for (const auto& [channel, m] : after["metrics"].items())
+    for (const auto& [metric, v] : m.items())
+      EXPECT_EQ(summary["metrics"][channel][metric], v) << channel << "." << metric;  // bit for bit (JSON round trip)
+  // The law in the file is the synthesis's: the case's settings with the synthesised gains.
+  const qcd::app::ControllerFile file = qcd::app::read_controller_file(dir + "/synth/gains.yaml");
+  const qcd::app::Case original = qcd::app::load_case(small);
+  EXPECT_EQ(file.dt_ctrl, original.sim.dt_ctrl);
+  EXPECT_EQ(file.config.switching, qcd::Switching::tanh);
+  EXPECT_EQ(file.config.boundary_layer, 1.0);
+  EXPECT_EQ(file.config.gains[qcd::kChPhi].kp, 9.0);
+  EXPECT_EQ(file.config.gains[qcd::kChX].kf, 0.5);  // kf = kd of the `all` entry
+  EXPECT_NE(file.config.gains[qcd::kChZ].kp, original.closed_loop->controller.gains[qcd::kChZ].kp);  // moved
+  std::string why;
+  EXPECT_TRUE(qcd::app::same_controller(file, qcd::app::parse_controller_file(
+                                                  qcd::app::controller_file_yaml(file, "again"), "again.yaml"), &why))
+      << why;
+  // A key removed: refused, naming it, the file and its line.
+  for (const std::string key : {"thrust_floor", "dt_ctrl", "filter_omega"}) {
+    std::string cut = gains;
+    const std::size_t at = cut.find("  " + key + ":");
+    ASSERT_NE(at, std::string::npos) << key;
+    cut.erase(at, cut.find('\n', at) - at + 1);
+    std::ofstream(dir + "/synth/cut.yaml") << cut;
+    std::string c = flown;
+    c.replace(c.find("synth/gains.yaml"), 16, "synth/cut.yaml");
+    std::ofstream(dir + "/cut.yaml") << c;
+    const auto bad = run_qcd("simulate " + dir + "/cut.yaml --no-plots --out " + dir + "/b");
+    EXPECT_EQ(bad.status, 2) << bad.output;
+    EXPECT_NE(bad.output.find("cut.yaml:"), std::string::npos) << bad.output;
+    EXPECT_NE(bad.output.find("missing required key '" + key + "' (a controller file carries the whole law that flies"),
+              std::string::npos)
+        << bad.output;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/b/trajectory.csv"));
   }
-  EXPECT_EQ(qcd::testing::slurp(dir + "/by_file/trajectory.csv"), qcd::testing::slurp(dir + "/inline/trajectory.csv"));
-  // ... and they are not the case's own gains (the synthesis moved them).
-  const auto original = run_qcd("simulate " + small + " --no-plots --out " + dir + "/original");
-  ASSERT_EQ(original.status, 0) << original.output;
-  EXPECT_NE(qcd::testing::slurp(dir + "/by_file/trajectory.csv"), qcd::testing::slurp(dir + "/original/trajectory.csv"));
-  // Missing: the key, the path looked for, what was expected.
-  std::ofstream(dir + "/missing.yaml") << text.substr(0, from) + "  gains: nowhere/gains.yaml\n" + text.substr(to);
-  const auto missing = run_qcd("simulate " + dir + "/missing.yaml --no-plots --out " + dir + "/m");
-  EXPECT_EQ(missing.status, 2) << missing.output;
-  for (const char* says : {"gains", "nowhere/gains.yaml", "no such file", "a gains file"})
-    EXPECT_NE(missing.output.find(says), std::string::npos) << says << "\n" << missing.output;
-  // Broken: a channel lost its lambda — the gains file's own line and key.
-  std::string broken = gains;
-  broken.replace(broken.find("lambda:", broken.find("  z:")), 7, "lambada:");
-  std::ofstream(dir + "/synth/broken.yaml") << broken;
-  std::ofstream(dir + "/broken.yaml") << text.substr(0, from) + "  gains: synth/broken.yaml\n" + text.substr(to);
-  const auto bad = run_qcd("simulate " + dir + "/broken.yaml --no-plots --out " + dir + "/b");
+  // A channel's key removed: named with its channel.
+  std::string no_eta = gains;
+  no_eta.replace(no_eta.find(", eta: 1", no_eta.find("    z:")), 8, "");  // ", eta: 1" of z
+  std::ofstream(dir + "/synth/no_eta.yaml") << no_eta;
+  std::string c = flown;
+  c.replace(c.find("synth/gains.yaml"), 16, "synth/no_eta.yaml");
+  std::ofstream(dir + "/no_eta.yaml") << c;
+  auto bad = run_qcd("simulate " + dir + "/no_eta.yaml --no-plots --out " + dir + "/b");
   EXPECT_EQ(bad.status, 2) << bad.output;
-  EXPECT_NE(bad.output.find("broken.yaml"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("key 'controller.gains.z': missing required key 'eta'"), std::string::npos) << bad.output;
+  // Missing: the key, the path looked for, what was expected.
+  c = flown;
+  c.replace(c.find("synth/gains.yaml"), 16, "nowhere/gains.yaml");
+  std::ofstream(dir + "/missing.yaml") << c;
+  bad = run_qcd("simulate " + dir + "/missing.yaml --no-plots --out " + dir + "/m");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  for (const char* says : {"missing.yaml:", "key 'controller'", "nowhere/gains.yaml", "no such file", "a controller file"})
+    EXPECT_NE(bad.output.find(says), std::string::npos) << says << "\n" << bad.output;
+  // The old `gains: FILE` under a controller mapping: the file is the whole law, flown with `controller: PATH`.
+  std::ofstream(dir + "/old.yaml") << text.substr(0, text.find("  gains:\n")) + "  gains: synth/gains.yaml\n" +
+                                          text.substr(to);
+  bad = run_qcd("simulate " + dir + "/old.yaml --no-plots --out " + dir + "/o");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("flown with `controller: PATH`"), std::string::npos) << bad.output;
+  // A case whose dt_ctrl differs from the file's.
+  std::ofstream(dir + "/dt.yaml") << "dt_ctrl: 0.001\n" + flown;
+  bad = run_qcd("simulate " + dir + "/dt.yaml --no-plots --out " + dir + "/d");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("expected the control period of the controller file the case flies, 0.002 s"),
+            std::string::npos)
+      << bad.output;
   EXPECT_FALSE(std::filesystem::exists(dir + "/m/trajectory.csv"));
-  EXPECT_FALSE(std::filesystem::exists(dir + "/b/trajectory.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o/trajectory.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/d/trajectory.csv"));
 }
 
 TEST(Cli, VersionFlagPrintsWhatTheVersionCommandPrints) {
@@ -140,7 +193,7 @@ TEST(Cli, WrittenNumbersAreShortestAndReadBackBitIdentical) {
     g.a = 0.8;
     g.b = 0.65;
   }
-  const std::string yaml = qcd::app::gains_yaml(gains, "test");
+  const std::string yaml = qcd::app::gains_mapping_yaml(gains, "  ");
   EXPECT_NE(yaml.find("kd: 0.33,"), std::string::npos) << yaml;
   EXPECT_EQ(yaml.find("0.33000000000000002"), std::string::npos) << yaml;
 }

@@ -32,7 +32,7 @@
 #include "app/case_file.hpp"
 #include "app/csv.hpp"
 #include "app/errors.hpp"
-#include "app/gains_file.hpp"
+#include "app/controller_file.hpp"
 #include "app/yaml_reader.hpp"
 #include "core/params.hpp"
 #include "tests/design/test_identify_synthetic.hpp"
@@ -94,7 +94,7 @@ bool has_nonfinite_token(const std::string& text) {
 void load_with(const std::string& target, const fs::path& path) {
   try {
     if (target == "fuzz_gains") {
-      (void)read_gains_file(path.string());
+      (void)read_controller_file(path.string());
     } else if (target == "fuzz_case_file") {
       (void)load_case(path.string());
     } else {
@@ -118,7 +118,8 @@ TEST(Hardening, FuzzRegressionInputsLoadOrGiveInputError) {
 }
 
 TEST(Hardening, GainSeedsLoadWithTheirWrittenValues) {
-  const auto g = read_gains_file(kSource + "/tests/fuzz/seeds/fuzz_gains/block_style.yaml");
+  const auto f = read_controller_file(kSource + "/tests/fuzz/seeds/fuzz_gains/block_style.yaml");
+  const auto& g = f.config.gains;
   // theta is an alias of phi's anchored block; x and y carry the range ends a = 1, b close to 1.
   EXPECT_EQ(g[kChTheta].kp, 9.0);
   EXPECT_EQ(g[kChTheta].ki, 1.24);
@@ -126,12 +127,10 @@ TEST(Hardening, GainSeedsLoadWithTheirWrittenValues) {
   EXPECT_EQ(g[kChX].a, 1.0);
   EXPECT_EQ(g[kChY].a, 1e-3);
   EXPECT_EQ(g[kChY].b, 0.999);
-  // Round trip through the writer (%.17g) is exact.
-  const auto back = parse_gains_text(gains_yaml(g, "round trip"), "round-trip");
-  for (int c = 0; c < kChannelCount; ++c) {
-    EXPECT_EQ(back[c].kp, g[c].kp);
-    EXPECT_EQ(back[c].b, g[c].b);
-  }
+  EXPECT_EQ(f.config.nominal.m, 1.12);  // the paper vehicle, by value
+  // Round trip through the writer (shortest round-trip text) is exact, field for field.
+  std::string why;
+  EXPECT_TRUE(same_controller(f, parse_controller_file(controller_file_yaml(f, "round trip"), "round-trip"), &why)) << why;
 }
 
 // ---------------------------------------------------------------- SIGINT
@@ -264,7 +263,7 @@ TEST(Hardening, SigintDuringSynthesisKeepsTheBestIterateMarkedPartial) {
   ASSERT_TRUE(j.contains("partial")) << j.dump(2);
   EXPECT_TRUE(j["partial"].get<bool>());
   EXPECT_LT(j["iterations"].size(), 1000u);
-  EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
+  EXPECT_NO_THROW((void)read_controller_file((out / "gains.yaml").string()));
   EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
   EXPECT_NE(slurp(out / "report.md").find("PARTIAL"), std::string::npos);
   // The kept gains are the best iterate: their cost is no higher than the start.
@@ -328,7 +327,7 @@ TEST(Hardening, SigintInTheFirstSecondOfSynthesisEndsWithinTwoSeconds) {
   EXPECT_NE(child.err().find("stopping"), std::string::npos) << child.err();
   const nlohmann::json j = nlohmann::json::parse(slurp(out / "synthesis.json"));
   EXPECT_TRUE(j["partial"].get<bool>()) << j.dump(1);
-  EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
+  EXPECT_NO_THROW((void)read_controller_file((out / "gains.yaml").string()));
   EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
 }
 
@@ -430,7 +429,7 @@ TEST(Hardening, SigintDuringDesignKeepsTheBestCertifiedGainsMarkedPartial) {
   EXPECT_EQ(j["gains_round"], 1);
   EXPECT_LT(j["rounds"].size(), 50u);
   EXPECT_EQ(j["gains"], "gains.yaml");
-  EXPECT_NO_THROW((void)read_gains_file((out / "gains.yaml").string()));
+  EXPECT_NO_THROW((void)read_controller_file((out / "gains.yaml").string()));
   EXPECT_NE(slurp(out / "gains.yaml").find("PARTIAL (interrupted)"), std::string::npos);
   EXPECT_NE(slurp(out / "gains.yaml").find("certified over P"), std::string::npos);
   EXPECT_NE(slurp(out / "report.md").find("PARTIAL"), std::string::npos);

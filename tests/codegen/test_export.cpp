@@ -17,6 +17,7 @@
 
 #include "app/case_file.hpp"
 #include "app/closed_loop_case.hpp"
+#include "app/controller_file.hpp"
 #include "app/requirements_case.hpp"
 #include "codegen/c_controller.hpp"
 #include "codegen/host_controller.hpp"
@@ -386,26 +387,74 @@ TEST(Export, CrazyflieAdapterMapsUnitsFramesAndThrustCurveAsTheLibraryDoes) {
   EXPECT_GT(expected.maxCoeff() - expected.minCoeff(), 1e-3) << "a state that asks the rotors for different thrusts";
 }
 
-// A gains file (the output of `qcd synthesize` / `qcd design`) exports as
-// PFOID-SMC-BS for the paper vehicle; its gains are the ones in the code.
-TEST(Export, AGainsFileExportsItsGains) {
-  const std::string dir = testing::fresh_dir("export/gains_file");
-  std::ofstream(dir + "/gains.yaml")
-      << "# written by hand for the test\ngains:\n"
-         "  phi: {kp: 9, ki: 1.24, kd: 0.33, kf: 0.33, lambda: 1, k: 19, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
-         "  theta: {kp: 9, ki: 1.36, kd: 0.33, kf: 0.33, lambda: 1, k: 19, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
-         "  psi: {kp: 8, ki: 0.88, kd: 0.13, kf: 0.13, lambda: 3, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
-         "  z: {kp: 10, ki: 1.05, kd: 0.11, kf: 0.11, lambda: 2, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
-         "  x: {kp: 5.5, ki: 0.86, kd: 0.66, kf: 0.66, lambda: 2, k: 17.5, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n"
-         "  y: {kp: 6, ki: 0.86, kd: 0.66, kf: 0.66, lambda: 2, k: 20, gamma: 1, eta: 1, a: 0.8, b: 0.65}\n";
+/// A controller file (SPEC §14) of PFOID-SMC-BS with the seed's Table 2 gains
+/// in the design's settings (first-order reaching, tanh, Φ = 1) on the paper
+/// vehicle at `dt`, k_x = 17.5 so that the exported constants show it.
+app::ControllerFile design_like_file(double dt) {
+  app::ControllerFile f;
+  f.config = seed_controller_config(ControllerType::pfoid_smc_bs);
+  f.config.nominal = paper_params();
+  f.config.reaching = Reaching::first_order;
+  f.config.switching = Switching::tanh;
+  f.config.boundary_layer = 1.0;
+  f.config.gains[kChX].k = 17.5;
+  f.dt_ctrl = dt;
+  return f;
+}
+
+// A controller file (the output of `qcd synthesize` / `qcd design`) exports
+// the whole law it holds: its gains, its switching function and Φ, its
+// reaching form, thrust floor and period are the ones in the code.
+TEST(Export, AControllerFileExportsItsWholeLaw) {
+  const std::string dir = testing::fresh_dir("export/controller_file");
+  app::ControllerFile f = design_like_file(0.002);
+  f.config.thrust_floor = 0.125;
+  std::ofstream(dir + "/gains.yaml") << app::controller_file_yaml(f, "written for the test");
   const CommandRun e = run_qcd("export " + dir + "/gains.yaml --target c --out " + dir + "/out");
   ASSERT_EQ(e.status, 0) << e.output;
-  EXPECT_NE(e.output.find("is a gains file"), std::string::npos) << e.output;
   const std::string code = testing::slurp(dir + "/out/qcd_controller.c");
   EXPECT_NE(code.find("static const qcd_real K[6] = {QCD_R(19.0), QCD_R(19.0), QCD_R(20.0), QCD_R(20.0),\n    QCD_R(17.5), "
                       "QCD_R(20.0)}"),
             std::string::npos)
       << code.substr(0, 1200);
+  EXPECT_NE(code.find("static const qcd_real PHI = QCD_R(1.0);"), std::string::npos);
+  EXPECT_NE(code.find("THRUST_FLOOR = QCD_R(0.125)"), std::string::npos);
+  EXPECT_NE(code.find("static const qcd_real H = QCD_R(0.002)"), std::string::npos);
+  EXPECT_NE(code.find("tanh"), std::string::npos);
+  EXPECT_NE(code.find("u = known / bkd + LAMBDA[ch] * sigma + K[ch] * switching(c, sigma);"), std::string::npos)
+      << "first-order reaching";
+  EXPECT_EQ(code.find("GAMMA[ch] * s_dot + known"), std::string::npos) << "not the seed's second-order form";
+  EXPECT_EQ(testing::slurp(dir + "/out/qcd_controller.h").rfind("/* qcd_controller.h:", 0), 0u) << "no warning line";
+}
+
+// A controller whose check flight diverges is not exported (exit 2, naming
+// the flight, nothing written) unless --allow-diverging, and then the
+// header's first line says so. The law: the seed's gains sampled at 50 ms,
+// which the run's own status (SPEC §10 divergence) shows diverging.
+TEST(Export, ADivergingCheckFlightIsRefusedUnlessAllowedAndThenMarked) {
+  const std::string dir = testing::fresh_dir("export/diverging");
+  app::ControllerFile f = design_like_file(0.05);
+  f.config.switching = Switching::sign;
+  f.config.reaching = Reaching::second_order;
+  std::ofstream(dir + "/gains.yaml") << app::controller_file_yaml(f, "diverges");
+  // The independent check: the same law flown by simulate diverges.
+  std::ofstream(dir + "/fly.yaml") << "vehicle: paper\nduration: 15\ncontroller: gains.yaml\n"
+                                      "trajectory: {type: step, from: [0, 0, 0], to: [1, 1, 1], smoothing_time: 2}\n";
+  const CommandRun sim = run_qcd("simulate " + dir + "/fly.yaml --no-plots --out " + dir + "/sim");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  ASSERT_NE(testing::slurp(dir + "/sim/summary.json").find("\"status\": \"diverged\""), std::string::npos);
+  CommandRun e = run_qcd("export " + dir + "/gains.yaml --target c --out " + dir + "/out");
+  EXPECT_EQ(e.status, 2) << e.output;
+  EXPECT_NE(e.output.find("refusing to export a controller whose check flight diverges (gains (15 s) diverged at t = "),
+            std::string::npos)
+      << e.output;
+  EXPECT_NE(e.output.find("--allow-diverging"), std::string::npos) << e.output;
+  EXPECT_FALSE(fs::exists(dir + "/out/qcd_controller.h"));
+  e = run_qcd("export " + dir + "/gains.yaml --target c --allow-diverging --out " + dir + "/out");
+  ASSERT_EQ(e.status, 0) << e.output;
+  EXPECT_EQ(testing::slurp(dir + "/out/qcd_controller.h").rfind("/* WARNING: this controller DIVERGED in its check flight (", 0),
+            0u)
+      << testing::slurp(dir + "/out/qcd_controller.h").substr(0, 300);
 }
 
 TEST(Export, BadInputExitsTwoWithNothingWritten) {

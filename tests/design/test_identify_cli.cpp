@@ -16,7 +16,9 @@
 
 #include "app/case_file.hpp"
 #include "app/csv.hpp"
+#include "app/vehicle_file.hpp"
 #include "app/yaml_reader.hpp"
+#include "verify/certify.hpp"
 #include "tests/design/test_identify_synthetic.hpp"
 #include "tests/support/run_qcd.hpp"
 #include "tests/support/files.hpp"
@@ -150,10 +152,25 @@ TEST_F(RealLog, WritesALoadableVehicleAndAReport) {
     EXPECT_TRUE(fs::exists(*out_ + "/gyro_x_w1.svg"));
     EXPECT_TRUE(fs::exists(*out_ + "/specific_force_z_w1.svg"));
   }
-  // Another command loads it: `qcd simulate` of an open-loop hover of the identified vehicle.
+  // SPEC §14: its uncertainty box is the identification's 95 % intervals of the parameters certify boxes over.
+  const VehicleFile file = read_vehicle_file(*out_ + "/vehicle.yaml");
+  int boxed = 0;
+  for (const auto& [name, q] : (*json_)["parameters"].items()) {
+    const bool interval = q["ci95"].is_array() && verify::param_index(name) >= 0;
+    const auto it = std::find_if(file.uncertainty.begin(), file.uncertainty.end(),
+                                 [&](const UncertaintyRange& u) { return u.name == name; });
+    EXPECT_EQ(it != file.uncertainty.end(), interval) << name;
+    if (it == file.uncertainty.end() || !interval) continue;
+    EXPECT_EQ(it->lower, q["ci95"][0].get<double>()) << name;
+    EXPECT_EQ(it->upper, q["ci95"][1].get<double>()) << name;
+    ++boxed;
+  }
+  EXPECT_GE(boxed, 1);
+  // Another command loads it by path (`vehicle: vehicle.yaml`, relative to the case): `qcd simulate` of an
+  // open-loop hover of the identified vehicle.
   const std::string sim_case = *out_ + "/hover_identified.yaml";
-  write(sim_case, "name: hover_identified\nduration: 0.5\ndt_ctrl: 0.001\nsubsteps: 1\ncontroller: open_loop\n"
-                  "inputs:\n  constant: {u_z: " + std::to_string(p.m * p.g) + "}\n" + slurp(*out_ + "/vehicle.yaml"));
+  write(sim_case, "name: hover_identified\nvehicle: vehicle.yaml\nduration: 0.5\ndt_ctrl: 0.001\nsubsteps: 1\n"
+                  "controller: open_loop\ninputs:\n  constant: {u_z: " + std::to_string(p.m * p.g) + "}\n");
   const CommandRun sim = run_qcd("simulate " + sim_case + " --out " + *out_ + "/sim");
   EXPECT_EQ(sim.status, 0) << sim.output;
   EXPECT_TRUE(fs::exists(*out_ + "/sim/trajectory.csv"));

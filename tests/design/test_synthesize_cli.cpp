@@ -13,7 +13,8 @@
 #include <string>
 
 #include "app/case_file.hpp"
-#include "app/gains_file.hpp"
+#include "app/controller_file.hpp"
+#include "app/yaml_reader.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
@@ -184,16 +185,15 @@ TEST(SynthesizeCli, FitRecoversOrdersFromSimulatedTrajectoryAndGainsDropIn) {
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "report.md"));
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "index.html"));
 
-  // gains.yaml is a drop-in: its mapping, under `controller:`, gives the same gains.
-  const auto gains = qcd::app::read_gains_file((dir / "out" / "gains.yaml").string());
-  std::string text = read(dir / "out" / "gains.yaml"), indented;
-  std::istringstream lines(text);
-  for (std::string line; std::getline(lines, line);)
-    if (!line.empty() && line[0] != '#') indented += "  " + line + "\n";
-  const std::string drop_in = "vehicle: paper\nduration: 1.0\ncontroller:\n  type: pfoid_smc_bs\n" + indented +
-                              "trajectory: {type: step}\n";
-  const qcd::app::Case c = qcd::app::parse_case(drop_in, "drop_in.yaml");
+  // gains.yaml is the controller file (SPEC §14): a case flying it has the fitted orders and the case's law.
+  const qcd::app::ControllerFile file = qcd::app::read_controller_file((dir / "out" / "gains.yaml").string());
+  const std::string flown = "vehicle: paper\nduration: 1.0\ncontroller: out/gains.yaml\ntrajectory: {type: step}\n";
+  std::ofstream(dir / "flown.yaml") << flown;
+  const qcd::app::Case c = qcd::app::load_case((dir / "flown.yaml").string());
   ASSERT_TRUE(c.closed_loop.has_value());
+  std::string why;
+  EXPECT_TRUE(qcd::app::same_controller(file, *c.closed_loop->file, &why)) << why;
+  const auto& gains = file.config.gains;
   for (int ch = 0; ch < qcd::kChannelCount; ++ch) {
     const auto& x = c.closed_loop->controller.gains[std::size_t(ch)];
     const auto& y = gains[std::size_t(ch)];
@@ -242,3 +242,36 @@ TEST(SynthesizeCli, OneOrTwoThreadsGiveTheSameGainsAndIterates) {
 
 }  // namespace
 
+
+namespace {
+
+// A synthesis whose starting gains cannot be evaluated ran but has no usable
+// result: exit 3, the reason on stderr and in synthesis.json, no gains file.
+// The start diverges by SPEC §10's own rule (the 0.5 m climb step is beyond a
+// 0.2 m position-error limit at the first control step), which simulate of
+// the same case reports independently.
+TEST(SynthesizeCli, AStartThatCannotBeEvaluatedExitsThreeWithNoGains) {
+  const std::string dir = qcd::testing::fresh_dir("synthesize_no_result");
+  std::string text = qcd::testing::slurp(std::string(QCD_SOURCE_DIR) + "/tests/app/cases/synthesis_small.yaml");
+  text.replace(text.find("duration: 2.0\n"), 14, "duration: 2.0\nlimits: {position_error: 0.2}\n");
+  std::ofstream(dir + "/case.yaml") << text;
+  const CommandRun sim = run_qcd("simulate " + dir + "/case.yaml --no-plots --out " + dir + "/sim");
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  const auto summary = nlohmann::json::parse(qcd::testing::slurp(dir + "/sim/summary.json"));
+  ASSERT_EQ(summary["status"], "diverged");
+  const CommandRun r = run_qcd("synthesize " + dir + "/case.yaml --out " + dir + "/out");
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_NE(r.output.find("qcd synthesize: " + dir + "/case.yaml: no usable result: the starting gains cannot be "
+                          "evaluated (FAILURE: Residual and Jacobian evaluation failed.; scenario climb_and_turn "
+                          "diverges at t = " +
+                          qcd::app::exact_text(summary["diverged_at"].get<double>()) + " s with them)"),
+            std::string::npos)
+      << r.output;
+  const auto j = nlohmann::json::parse(qcd::testing::slurp(dir + "/out/synthesis.json"));
+  EXPECT_EQ(j["usable"], false);
+  EXPECT_TRUE(j["initial_cost"].is_null());
+  EXPECT_NE(j["no_result"].get<std::string>().find("cannot be evaluated"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out/gains.yaml"));
+}
+
+}  // namespace

@@ -2,3 +2,6 @@ qcd_add_test(test_design_loop LABEL loop COST 60 SOURCES test_design_loop.cpp LI
 target_compile_definitions(test_design_loop PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
 add_dependencies(test_design_loop qcd)
 qcd_add_test(test_requirement_penalties LABEL loop SOURCES test_requirement_penalties.cpp LIBS qcd::loop)
+qcd_add_test(test_controller_file_flight LABEL loop SOURCES test_controller_file_flight.cpp LIBS qcd::app)
+target_compile_definitions(test_controller_file_flight PRIVATE QCD_EXE="$<TARGET_FILE:qcd>")
+add_dependencies(test_controller_file_flight qcd)

@@ -464,3 +464,17 @@ def test_fracop_integral_of_one_is_the_closed_form_and_the_clis(order):
     assert np.array_equal(value, theirs)
     with pytest.raises(qcd.InputError, match="method"):
         qcd.fracop(f, order=order, dt=dt, method="euler")
+
+
+def test_a_synthesis_without_a_usable_result_raises_no_result_error_as_the_cli_exits_3(tmp_path):
+    # The CLI's exit status 3 (tests/design/test_synthesize_cli.cpp) is qcd.NoResultError here,
+    # with the same reason: the start diverges (0.5 m climb step beyond a 0.2 m position-error limit).
+    text = open(os.path.join(SOURCE, "tests", "app", "cases", "synthesis_small.yaml")).read()
+    text = text.replace("duration: 2.0\n", "duration: 2.0\nlimits: {position_error: 0.2}\n")
+    path = tmp_path / "case.yaml"
+    path.write_text(text)
+    with pytest.raises(qcd.NoResultError) as e:
+        qcd.synthesize(str(path), progress=False)
+    assert "no usable result: the starting gains cannot be evaluated" in str(e.value)
+    assert "scenario climb_and_turn diverges at t = 0.002 s with them" in str(e.value)
+    assert issubclass(qcd.NoResultError, RuntimeError)
