@@ -76,8 +76,10 @@ void check_duplicate_keys(const YAML::Node& root, const std::string& origin) {
     stack.pop_back();
     if (!p.node.IsMap() && !p.node.IsSequence()) continue;
     if (!visited.insert(p.node.Mark().pos).second) continue;
+    std::vector<Pending> children;  // visited in the text's order (an alias takes its first path)
     if (p.node.IsSequence()) {
-      for (std::size_t i = 0; i < p.node.size(); ++i) stack.push_back({p.node[i], p.path + "[" + std::to_string(i) + "]"});
+      for (std::size_t i = 0; i < p.node.size(); ++i) children.push_back({p.node[i], p.path + "[" + std::to_string(i) + "]"});
+      stack.insert(stack.end(), children.rbegin(), children.rend());
       continue;
     }
     std::map<std::string, YAML::Mark> first;
@@ -92,8 +94,9 @@ void check_duplicate_keys(const YAML::Node& root, const std::string& origin) {
         message = mark_of(origin, it->first) + ": duplicate key '" + path + "' (first at line " + line_of(seen->second) +
                   (seen->second.line == m.line ? ", column " + std::to_string(seen->second.column + 1) : "") + ")";
       }
-      stack.push_back({it->second, path});
+      children.push_back({it->second, path});
     }
+    stack.insert(stack.end(), children.rbegin(), children.rend());
   }
   if (at) throw InputError(message);
 }
