@@ -241,10 +241,11 @@ def test_design_equals_the_cli(tmp_path):
     theirs = json.loads((tmp_path / "design.json").read_text())
     assert mine["status"] == theirs["status"] == "achieved"
     assert mine["rounds"] == theirs["rounds"]
-    # The gains are gains.yaml's: a case naming the file and one with the
-    # module's mapping inline fly the same run, bit for bit.
+    # The gains are gains.yaml's: a case flying the controller file (SPEC §14,
+    # the whole law) and one with the module's gains inline in the design
+    # case's settings fly the same run, bit for bit.
     controller = {"type": "smc_bs", "nominal_vehicle": "paper", "switching": "tanh", "boundary_layer": 0.5}
-    by_file = dict(TWIN, controller=dict(controller, gains=str(tmp_path / "gains.yaml")))
+    by_file = dict(TWIN, controller=str(tmp_path / "gains.yaml"))
     inline = dict(TWIN, controller=dict(controller, gains=mine["gains"]))
     assert np.array_equal(qcd.simulate(by_file).array, qcd.simulate(inline).array)
     assert mine["certificate"]["verdict"] == json.loads((tmp_path / "certificate.json").read_text())["verdict"]
@@ -297,13 +298,21 @@ def test_export_writes_what_the_cli_writes(tmp_path):
     assert "float" in (tmp_path / "py" / "qcd_controller.h").read_text()
     with pytest.raises(qcd.InputError, match="precision"):
         qcd.export(case, tmp_path / "x", precision="half")
-    # A gains file exports as the CLI exports it (PFOID-SMC-BS, paper vehicle).
-    gains = tmp_path / "gains.yaml"
-    gains.write_text("gains:\n" + "".join(f"  {c}: {{kp: 9, ki: 1.2, kd: 0.33, kf: 0.33, lambda: 1, k: 19, gamma: 1, "
-                                           f"eta: 1, a: 0.8, b: 0.65}}\n" for c in ("phi", "theta", "psi", "z", "x", "y")))
-    cli("export", str(gains), "--target", "c", "--out", str(tmp_path / "gcli"))
-    qcd.export(str(gains), tmp_path / "gpy")
+    # A controller file (a synthesis's gains.yaml) exports as the CLI exports it.
+    cli("synthesize", src("tests/app/cases/synthesis_small.yaml"), "--out", str(tmp_path / "synth"))
+    gains = tmp_path / "synth" / "gains.yaml"
+    for flags in ((), ("--allow-diverging",)):
+        done = subprocess.run([QCD_BIN, "export", str(gains), "--target", "c", "--out", str(tmp_path / "gcli"), *flags],
+                              capture_output=True, text=True)
+        if done.returncode == 0:
+            break
+        assert done.returncode == 2 and "refusing to export a controller whose check flight diverges" in done.stderr
+    qcd.export(str(gains), tmp_path / "gpy", allow_diverging=bool(flags))
     assert (tmp_path / "gpy" / "qcd_vectors.txt").read_text() == (tmp_path / "gcli" / "qcd_vectors.txt").read_text()
+    assert (tmp_path / "gpy" / "qcd_controller.h").read_text() == (tmp_path / "gcli" / "qcd_controller.h").read_text()
+    if flags:  # the Python call refuses it as the CLI does
+        with pytest.raises(qcd.InputError, match="check flight diverges"):
+            qcd.export(str(gains), tmp_path / "gpy2")
 
 
 # --- KeyboardInterrupt ------------------------------------------------------
