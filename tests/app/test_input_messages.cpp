@@ -98,6 +98,15 @@ TEST_F(InputMessages, DuplicateKeyNamesBothLines) {
                      "    name: tilt2\n"
                      "duration: 2\n"),
                  "8:5: duplicate key 'requirements[0].name' (first at line 6)");
+  // In a file the case refers to (a vehicle file): that file and its lines.
+  std::ofstream(dir_ + "/vehicle.yaml") << "vehicle:\n  preset: paper\n  m: 1.2\n  m: 1.3\n";
+  const CommandRun r = run("simulate",
+                           "vehicle: vehicle.yaml\n"
+                           "duration: 1\n"
+                           "inputs: {constant: [10.976, 0, 0, 0]}\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(r.output, "qcd: error: " + dir_ + "/vehicle.yaml:4:3: duplicate key 'vehicle.m' (first at line 3)\n");
+  EXPECT_FALSE(fs::exists(out()));
 }
 
 TEST_F(InputMessages, MisspeltRequiredKeyIsNamedWithTheKeyItMisspells) {
