@@ -327,8 +327,19 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
         }
       }
     if (!amax.x.empty()) dp.series.push_back(amax);
-    if (!limit.x.empty()) se.series.push_back(limit);
-    std::string extra = "set xtics 1\nset offsets 0.2, 0.2, 0, 0\n";
+    if (!limit.x.empty()) {
+      se.series.push_back(limit);
+      {  // the s_en P asks for (its largest), to compare with
+        reports::Series own;
+        own.title = "the case's s_en (largest in P)";
+        own.style = "lines dashtype 2";
+        own.color = "#000000";
+        own.x = {0.0, double(sum.rounds.size() + 1)};
+        own.y.assign(2, dc.certify.options.box.upper[std::size_t(verify::kPSEn)]);
+        se.series.push_back(own);
+      }
+    }
+    const std::string extra = "set xtics 1\nset xrange [0:" + std::to_string(sum.rounds.size() + 1) + "]\n";
     dp.extra = extra;
     se.extra = extra + "set yrange [0:*]\n";
     std::string err;
@@ -345,7 +356,8 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
       if (reports::render_svg(se, out_dir + "/figures/rounds_sen_limit.svg", &err))
         rep.image("figures/rounds_sen_limit.svg",
                   "The largest external-disturbance scale s_en for which d⁺ < a_max is proved on x and y, per round "
-                  "(green): the case's disturbances fit under the tilt limit when its s_en is below it");
+                  "(green), against the case's s_en (black, dashed): the case's disturbances fit under the tilt "
+                  "limit when its s_en is below the green points");
       else
         rep.paragraph("Plot not drawn: " + err);
     }

@@ -11,6 +11,9 @@ namespace {
 constexpr const char* kNames[6] = {"phi", "theta", "psi", "z", "x", "y"};
 constexpr const char* kUnits[6] = {"rad", "rad", "rad", "m", "m", "m"};
 constexpr const char* kColors[4] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
+/// A reference at the edge of the autoscaled range (a step's target) would
+/// lie on the frame, hidden: 5 % of the range above and below.
+constexpr const char* kRoomAboveAndBelow = "set offsets 0, 0, graph 0.05, graph 0.05\n";
 
 Series series(const std::string& title, const std::vector<double>& x, const std::vector<double>& y,
               const std::string& color = "") {
@@ -46,6 +49,7 @@ std::vector<std::string> plot_run(const RunSignals& run, const std::string& dir,
     p.title = std::string(kNames[c]) + (c < 3 ? " and its command" : " and its reference");
     p.xlabel = "t (s)";
     p.ylabel = std::string(kNames[c]) + " (" + kUnits[c] + ")";
+    p.extra = kRoomAboveAndBelow;
     p.series.push_back(series(kNames[c], run.t, run.output[c], kColors[0]));
     // Drawn as figure_caption says (issue 35): a position's reference black,
     // an attitude's command dashed.
@@ -125,6 +129,7 @@ std::vector<std::string> plot_comparison(const std::vector<RunSignals>& runs, co
     p.title = title + ": " + kNames[c];
     p.xlabel = "t (s)";
     p.ylabel = std::string(kNames[c]) + " (" + kUnits[c] + ")";
+    p.extra = kRoomAboveAndBelow;
     // Position channels share the trajectory (one black reference); each
     // controller's attitude reference is its own command (issue 19: the
     // first controller's command was drawn for all), dashed in its colour.

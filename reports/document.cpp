@@ -1,5 +1,7 @@
 #include "reports/document.hpp"
 
+#include "reports/gnuplot.hpp"
+
 #include <filesystem>
 
 #include <cmath>
@@ -107,6 +109,10 @@ std::string Document::html() const {
       "th,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\nth{background:#eee}\n"
       "td:first-child,th:first-child{text-align:left}\npre{background:#f4f4f4;padding:0.8em;overflow-x:auto}\n"
       "figure{display:inline-block;vertical-align:top;width:48%;margin:0.5em 1% 1em 0}\n"
+      // Two figures a row down to a page 1100 px wide, then one: a figure
+      // drawn narrower than about 490 px would shrink its text below 11 px.
+      "@media (max-width:1060px){figure{display:block;width:auto;max-width:" +
+      std::to_string(kFigureWidth) + "px}}\n"
       "figcaption{font-size:0.85em;color:#555}\nimg{max-width:100%}\n"
       "div.wide{overflow-x:auto}\nnav{font-size:0.85em}\nsummary{cursor:pointer;color:#555;margin:0.5em 0}\n"
       "</style>\n</head>\n<body>\n";

@@ -257,7 +257,7 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
   struct Report {
     std::string args, folder, verdict_word;
   };
-  const std::vector<Report> reports = {
+  std::vector<Report> reports = {
       {"reproduce", "reproduction", "Verdict"},
       {"certify " + kSource + "/cases/certify/paper_mass20.yaml", "certificate", "Verdict"},
       {"design " + kSource + "/tests/loop/cases/design_small.yaml", "design", "Verdict"},
@@ -268,6 +268,17 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
       {"identify " + kSource + "/cases/identify/crazyflie_log10_test.yaml --data " + kSource +
            "/data/crazyflie/log10_30_66.csv", "identification", "Verdict"},
   };
+  // A design that is not achieved (x beyond the tilt limit, as in
+  // test_design_loop) still shows its rounds in figures and lists only the
+  // files it wrote (issue 35).
+  const std::string beyond_tilt = qcd::testing::edited_copy(
+      kSource + "/tests/loop/cases/design_small.yaml",
+      {{"disturbances: {s_en: 0.05, A_ae: 0.5}", "disturbances: {s_en: 0.5, A_ae: 0.5}"},
+       {"  channels: [phi, theta, psi, z]\n  disturbances", "  channels: [phi, theta, psi, z, x]\n  disturbances"},
+       {"u_z: [0.0, 20.0]", "u_z: [9.0, 20.0]"},
+       {"certify:\n  channels: [phi, theta, psi, z]", "certify:\n  channels: [phi, theta, psi, z, x]"}},
+      (dir / "design_beyond_tilt.yaml").string());
+  reports.push_back({"design " + beyond_tilt, "design_not_achieved", "Verdict"});
   std::string folders;
   for (const Report& r : reports) {
     const fs::path out = dir / r.folder;
@@ -285,6 +296,12 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
   check_paving_shares(dir / "certificate", &pavings);
   EXPECT_GT(pavings, 0) << "no paving projection drawn";
   if (fs::exists(dir / "design" / "certificate.json")) check_paving_shares(dir / "design", &pavings);
+  {
+    const std::string page = slurp((dir / "design_not_achieved" / "index.html").string());
+    EXPECT_NE(page.find("Verdict: not achieved"), std::string::npos);
+    EXPECT_NE(page.find("figures/rounds_dplus.svg"), std::string::npos) << "a design not achieved shows its rounds";
+    EXPECT_TRUE(fs::exists(dir / "design_not_achieved" / "figures" / "rounds_dplus.svg"));
+  }
   // The index names each report's command and case (issue 35).
   const std::string top = slurp((dir / "index.html").string());
   for (const Report& r : reports) {
