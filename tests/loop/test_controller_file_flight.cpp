@@ -4,15 +4,20 @@
 // 50 s helix with the file gives, bit for bit, the designed flights that
 // design.json records (computed inside `qcd design`, from the loop's own
 // configuration read back). The design case itself is the simulate case,
-// its controller section replaced by the file.
+// its controller section replaced by the file. `qcd export` of that case
+// replays the same flight in its test vectors.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <array>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "app/csv.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
@@ -63,6 +68,32 @@ TEST(ControllerFile, DesignGainsFlyInSimulateAsTheDesignFlewThem) {
   ASSERT_EQ(r.status, 0) << r.output;
   expect_same_flight(json::parse(slurp(dir + "/t1/summary.json")), design["flights"]["trajectory 1"]["designed"],
                      "trajectory 1");
+
+  // `qcd export` of the same case: its test vectors' first run is that flight, step for step — the
+  // controller's inputs (the 12 states) and the library's commands are trajectory.csv's, bit for bit.
+  r = run_qcd("export " + dir + "/t1.yaml --target c --out " + dir + "/export");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const qcd::app::CsvTable traj = qcd::app::read_csv(dir + "/t1/trajectory.csv", {"t"});
+  std::ifstream vectors(dir + "/export/qcd_vectors.txt");
+  std::string line;
+  std::getline(vectors, line);  // the comment
+  std::getline(vectors, line);
+  ASSERT_EQ(line, "reset");
+  std::size_t row = 0;
+  const std::array<std::string, 4> commands = {"u_z_cmd", "u_phi_cmd", "u_theta_cmd", "u_psi_cmd"};
+  for (; std::getline(vectors, line) && line != "reset"; ++row) {
+    std::istringstream in(line.substr(5));
+    std::vector<double> v;
+    for (double x; in >> x;) v.push_back(x);
+    ASSERT_EQ(v.size(), 30u) << line;
+    ASSERT_LT(row, traj.rows.size());
+    for (int i = 0; i < 12; ++i)
+      ASSERT_EQ(v[std::size_t(i)], traj.rows[row][std::size_t(1 + i)]) << "step " << row << ", state " << i;
+    for (int i = 0; i < 4; ++i)
+      ASSERT_EQ(v[std::size_t(25 + i)], traj.rows[row][traj.column_index(commands[std::size_t(i)])])
+          << "step " << row << ", " << commands[std::size_t(i)];
+  }
+  EXPECT_EQ(row, traj.rows.size());
 
   std::string helix = t1;
   helix.replace(helix.find("duration: 4.0"), 13, "duration: 50.0");
