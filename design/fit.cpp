@@ -97,9 +97,16 @@ FitSummary fit(const FitOptions& options) {
   out.residuals = cost->num_residuals();
   out.rms_residual = std::sqrt(2.0 * summary.final_cost / std::max(1, out.residuals));
 
-  // Covariance of the raw vector, then of the values by the delta method.
+  // Covariance of the raw vector, then of the values by the delta method —
+  // only at a usable solution: where Ceres could not evaluate the residuals
+  // (a run that diverges) there is no Jacobian, and Ceres' dense SVD of it
+  // crashes (seen: SIGSEGV in JacobiSVD::compute from a start that diverges).
   const int n = param.size();
   out.std.assign(std::size_t(n), std::numeric_limits<double>::quiet_NaN());
+  if (!out.usable || !(summary.final_cost >= 0.0) || !std::isfinite(summary.final_cost)) {
+    out.seconds = seconds_since(t0);
+    return out;
+  }
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.null_space_rank = -1;

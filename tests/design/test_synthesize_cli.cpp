@@ -275,3 +275,30 @@ TEST(SynthesizeCli, AStartThatCannotBeEvaluatedExitsThreeWithNoGains) {
 }
 
 }  // namespace
+
+namespace {
+
+// The same for a fit: a start that diverges (the 0.5 m climb beyond a 0.2 m
+// position-error limit, SPEC §10) cannot be evaluated: exit 3, the reason in
+// fit.json and on stderr, no gains file.
+TEST(SynthesizeCli, AFitWhoseStartCannotBeEvaluatedExitsThreeWithNoGains) {
+  const auto dir = scratch("fit_no_result");
+  write(dir / "truth.yaml", base_case(""));
+  const CommandRun sim = run_qcd("simulate " + (dir / "truth.yaml").string() + " --no-plots --out " + (dir / "sim").string());
+  ASSERT_EQ(sim.status, 0) << sim.output;
+  std::string text = base_case("fit:\n  free: []\n  orders: {free: true}\n  states: [z, z_dot, psi, psi_dot]\n", 0.5, 0.5);
+  text.replace(text.find("duration: 2.0\n"), 14, "duration: 2.0\nlimits: {position_error: 0.2}\n");
+  write(dir / "fit.yaml", text);
+  const CommandRun fit = run_qcd("synthesize " + (dir / "fit.yaml").string() + " --out " + (dir / "out").string() +
+                                 " --fit " + (dir / "sim" / "trajectory.csv").string());
+  EXPECT_EQ(fit.status, 3) << fit.output;
+  EXPECT_NE(fit.output.find("qcd synthesize --fit: " + (dir / "fit.yaml").string() +
+                            ": no usable result: the starting gains cannot be evaluated ("),
+            std::string::npos)
+      << fit.output;
+  const auto j = nlohmann::json::parse(read(dir / "out" / "fit.json"));
+  EXPECT_EQ(j["usable"], false);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "gains.yaml"));
+}
+
+}  // namespace
