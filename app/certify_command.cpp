@@ -56,8 +56,8 @@ json run_point_json(const FalsifyOptions& fo, const std::vector<double>& x, cons
 }
 
 /// One violated inequality at its point p (SPEC §8), with both sides; a k
-/// witness also with the (t, x, u) where |d_i| reaches its right side, and
-/// every coordinate of d_i there (bounds.json's names), so that it can be
+/// witness also with the (t, x, u) where |d_i| reaches its right side and
+/// d_i's other coordinates there (bounds.json's names), so that it can be
 /// evaluated again.
 json witness_json(const Witness& w, const ParamBox& root) {
   json j = {{"point", point_json(w.point, root)}, {"channel", kChannelNames[w.channel]},
@@ -67,7 +67,9 @@ json witness_json(const Witness& w, const ParamBox& root) {
   json x = json::object(), u = json::object(), all = json::object();
   for (int st = 0; st < kStateSize; ++st) x[std::string(kStateNames[std::size_t(st)])] = w.coordinates[std::size_t(state_var(st))];
   for (int in = 0; in < kInputSize; ++in) u[std::string(kInputNames[std::size_t(in)])] = w.coordinates[std::size_t(input_var(in))];
-  for (int v = 0; v < kVarCount; ++v) all[std::string(kVarNames[std::size_t(v)])] = w.coordinates[std::size_t(v)];
+  for (int v = 0; v < kVarCount; ++v)
+    if (v != kVarT && !(v >= kVarState0 && v < kVarInput0 + kInputSize))
+      all[std::string(kVarNames[std::size_t(v)])] = w.coordinates[std::size_t(v)];
   j["t"] = w.coordinates[kVarT];
   j["x"] = x;
   j["u"] = u;

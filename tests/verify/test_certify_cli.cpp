@@ -4,6 +4,7 @@
 // and whose images exist (a headless Chromium screenshot when installed).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -268,25 +269,31 @@ TEST(CertifyCli, EveryFailingFormHasItsWitnessAndItViolates) {
         continue;
       }
       ASSERT_EQ(inequality, "k");
-      // (t, x, u) and every coordinate of d_ψ, inside the case's envelope and at p.
+      // d_ψ's coordinates: (t, x, u) inside the case's envelope, the others as written, all of them.
       qcd::verify::Coordinates<double> z{};
-      for (int v = 0; v < qcd::verify::kVarCount; ++v)
-        z[std::size_t(v)] = w["coordinates"][std::string(qcd::verify::kVarNames[std::size_t(v)])];
-      EXPECT_EQ(w["t"].get<double>(), z[qcd::verify::kVarT]);
+      z.fill(std::nan(""));
+      z[qcd::verify::kVarT] = w["t"];
       EXPECT_GE(z[qcd::verify::kVarT], 0.0);
       EXPECT_LE(z[qcd::verify::kVarT], 15.0);
       for (int st = 0; st < qcd::kStateSize; ++st) {
-        const double xs = w["x"][std::string(qcd::kStateNames[std::size_t(st)])];
-        EXPECT_EQ(xs, z[std::size_t(qcd::verify::state_var(st))]);
-        EXPECT_GE(xs, o.envelope.lower[std::size_t(qcd::verify::state_var(st))]);
-        EXPECT_LE(xs, o.envelope.upper[std::size_t(qcd::verify::state_var(st))]);
+        const std::size_t v = std::size_t(qcd::verify::state_var(st));
+        z[v] = w["x"][std::string(qcd::kStateNames[std::size_t(st)])];
+        EXPECT_GE(z[v], o.envelope.lower[v]);
+        EXPECT_LE(z[v], o.envelope.upper[v]);
       }
       for (int in = 0; in < qcd::kInputSize; ++in) {
-        const double us = w["u"][std::string(qcd::kInputNames[std::size_t(in)])];
-        EXPECT_EQ(us, z[std::size_t(qcd::verify::input_var(in))]);
-        EXPECT_GE(us, o.envelope.lower[std::size_t(qcd::verify::input_var(in))]);
-        EXPECT_LE(us, o.envelope.upper[std::size_t(qcd::verify::input_var(in))]);
+        const std::size_t v = std::size_t(qcd::verify::input_var(in));
+        z[v] = w["u"][std::string(qcd::kInputNames[std::size_t(in)])];
+        EXPECT_GE(z[v], o.envelope.lower[v]);
+        EXPECT_LE(z[v], o.envelope.upper[v]);
       }
+      for (const auto& [name, value] : w["coordinates"].items()) {
+        const auto at = std::find(qcd::verify::kVarNames.begin(), qcd::verify::kVarNames.end(), name);
+        ASSERT_NE(at, qcd::verify::kVarNames.end()) << name;
+        z[std::size_t(at - qcd::verify::kVarNames.begin())] = value;
+      }
+      for (int v = 0; v < qcd::verify::kVarCount; ++v)
+        ASSERT_FALSE(std::isnan(z[std::size_t(v)])) << qcd::verify::kVarNames[std::size_t(v)] << " missing";
       EXPECT_EQ(z[qcd::verify::kVarJzz], jzz);
       const double d = std::abs(qcd::verify::lumped_value(o.envelope.model, qcd::kChPsi, z));
       EXPECT_GE(d, k * beta) << form << ": |d_ψ| ≥ k β(p) at the witness";
