@@ -290,7 +290,6 @@ std::vector<PlotFile> thrust_curve_plot(const IdentifyCase& c, const design::Ide
   plot.title = "thrust per motor against the PWM command";
   plot.xlabel = "motor command cmd (16-bit PWM)";
   plot.ylabel = "thrust per motor f (N)";
-  plot.extra = "set key inside left top\n";
   reports::Series fit, forster;
   fit.title = "this fit: c0 + c1 u + c2 u^2, u = cmd/" + fmt(full, "%.0f");
   fit.color = "#d62728";

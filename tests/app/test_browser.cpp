@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "reports/closed_loop_plots.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/run_qcd.hpp"
 
@@ -313,6 +314,48 @@ TEST(Browser, EveryReportPageLoadsWithCaptionsLabelledAxesAndItsVerdictFirst) {
       EXPECT_NE(top.find(", case " + case_name + "<"), std::string::npos) << "the index does not name the case " << case_name;
     }
   }
+}
+
+}  // namespace
+
+namespace {
+
+/// The largest number among an SVG's tick labels (gnuplot writes them as <tspan>s).
+double largest_tick(const std::string& svg) {
+  double top = -1e300;
+  const std::regex tick(R"re(<tspan[^>]*>\s*(-?[0-9.]+)\s*</tspan>)re");
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), tick); it != std::sregex_iterator(); ++it)
+    top = std::max(top, std::stod((*it)[1].str()));
+  return top;
+}
+
+TEST(Reports, TheReferenceLineIsTheTrajectorysOverTheWholeHorizon) {
+  // Issue 35: the reproduction's z reference stopped at 6 s where the first
+  // run diverged. Two runs that end at 0.4 s (diverged) and 1 s, the
+  // trajectory's reference over 3 s: the z figure's time axis reaches 3 s
+  // (the reference), the φ figure's (no reference line) only the runs' 1 s.
+  std::vector<qcd::reports::RunSignals> runs(2);
+  for (int r = 0; r < 2; ++r) {
+    runs[std::size_t(r)].label = r == 0 ? "diverged" : "flown";
+    for (int k = 0; k <= (r == 0 ? 40 : 100); ++k) {
+      runs[std::size_t(r)].t.push_back(0.01 * k);
+      for (int c = 0; c < 6; ++c) {
+        runs[std::size_t(r)].output[std::size_t(c)].push_back(0.3 * 0.01 * k);
+        runs[std::size_t(r)].reference[std::size_t(c)].push_back(0.3);
+      }
+    }
+  }
+  const qcd::reports::RunSignals reference =
+      qcd::reports::sampled_reference(3.0, 301, [](double t) { return std::array<double, 3>{0.1 * t, 0.0, 0.0}; });
+  ASSERT_EQ(reference.t.size(), 301u);
+  EXPECT_DOUBLE_EQ(reference.t.back(), 3.0);
+  EXPECT_DOUBLE_EQ(reference.reference[3].back(), 0.3);  // z = 0.1 t at 3 s
+  const fs::path dir = fresh_dir("reports_reference");
+  std::vector<std::string> notes;
+  const auto files = qcd::reports::plot_comparison(runs, dir.string(), "cmp", "test", &notes, &reference);
+  ASSERT_FALSE(files.empty()) << (notes.empty() ? "" : notes.front());
+  EXPECT_GE(largest_tick(slurp((dir / "cmp_z.svg").string())), 3.0);
+  EXPECT_LT(largest_tick(slurp((dir / "cmp_phi.svg").string())), 1.5);
 }
 
 }  // namespace
