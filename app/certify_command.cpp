@@ -252,6 +252,8 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
               {"seed", label_name(b.form_label[0])},
               {"energy", label_name(b.form_label[1])},
               {"wholly_violated", b.wholly_violated}};
+    // Every failing inequality's witness, per form and channel (SPEC §10's
+    // `witness` is the first of them).
     if (!b.witnesses.empty()) {
       json all = json::array();
       for (const Witness& w : b.witnesses) all.push_back(witness_json(w, o.box));
@@ -310,8 +312,6 @@ nlohmann::json certificate_json(const verify::CertificationSummary& sum, const v
                               ? json(nullptr)
                               : json({{"state", sum.first_exit_state}, {"t", sum.first_exit_time}});
   // SPEC §8's tilt feasibility over P (null when x and y are not certified).
-    // Every failing inequality's witness, per form and channel (SPEC §10's
-    // `witness` is the first of them).
   json tilt = nullptr;
   if (sum.tilt && sum.tilt->is_valid()) {
     const TiltFeasibility& t = *sum.tilt;
