@@ -13,6 +13,8 @@ add_library(qcd_verify STATIC
   certification.cpp
   falsify.cpp
   montecarlo.cpp
+  proof/error_system.cpp
+  proof/sigma_bound.cpp
   tilt_feasibility.cpp
   worst_case_nlp.cpp
 )

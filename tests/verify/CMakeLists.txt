@@ -13,3 +13,4 @@ target_compile_definitions(test_falsify_cli PRIVATE QCD_EXE="$<TARGET_FILE:qcd>"
 add_dependencies(test_falsify_cli qcd)
 qcd_add_test(test_tilt_feasibility LABEL verify SOURCES test_tilt_feasibility.cpp LIBS qcd::verify)
 qcd_add_test(test_montecarlo LABEL verify SOURCES test_montecarlo.cpp LIBS qcd::verify)
+qcd_add_test(test_proof_foundations LABEL verify SOURCES test_proof_foundations.cpp LIBS qcd::verify)
