@@ -62,9 +62,9 @@ std::string case_of(const json& j, const fs::path& dir) {
   else if (j.is_object() && j.contains("case"))
     c = &j["case"];
   if (c && c->is_string() && !c->get<std::string>().empty()) return fs::path(c->get<std::string>()).stem().string();
-  // reproduction.json: one row per seed scenario, each naming its case file.
-  if (j.is_array() && !j.empty() && j[0].is_object() && j[0].contains("case") && j[0]["case"].is_string())
-    return fs::path(j[0]["case"].get<std::string>()).parent_path().filename().string() + "/*.yaml";
+  // reproduction.json: one row per published table cell, of the seed's Tables 3 and 4.
+  if (j.is_array() && !j.empty() && j[0].is_object() && j[0].contains("table") && j[0].contains("seed"))
+    return "seed Tables 3 and 4";
   std::ifstream in(dir / "index.html");
   std::string page;
   std::getline(in, page, '\0');
