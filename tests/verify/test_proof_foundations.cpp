@@ -129,6 +129,8 @@ TEST(ProofSigmaBound, TanhBoundsRk4AndSigmaInfContainsTheBisectionRoot) {
     auto f = [&](double s) { return -k.c * s - k.K * std::tanh(s / k.phi) + k.D; };
     double s = k.sigma0;
     const double h = 1e-4;
+    const double level = root + 0.01 * (k.sigma0 - root);
+    double t_level = -1.0;  // the first RK4 time with σ̄ ≤ level
     for (int n = 0; n <= 80000; ++n) {
       const double t = n * h;
       if (n % 100 == 0) {
@@ -144,12 +146,20 @@ TEST(ProofSigmaBound, TanhBoundsRk4AndSigmaInfContainsTheBisectionRoot) {
         if (s - root > 1e-6 * (root + k.phi) && k.sigma0 > root)
           worst_factor = std::max(worst_factor, (up - root) / (s - root));
       }
+      if (t_level < 0.0 && s <= level) t_level = t;
       const double k1 = f(s), k2 = f(s + 0.5 * h * k1), k3 = f(s + 0.5 * h * k2), k4 = f(s + h * k3);
       s += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
     }
+    if (k.sigma0 > root) {
+      // time_to_reach: at or after the RK4 crossing (within one step), and close to it.
+      const TimeBound tb = b.time_to_reach(level);
+      ASSERT_TRUE(tb.covered) << tb.reason;
+      EXPECT_GE(tb.time, t_level - h);
+      EXPECT_LE(tb.time, t_level + 1e-3 * t_level);
+    }
   }
-  EXPECT_LE(worst_factor, 1.01);
-  std::printf("tanh: worst (bound − σ∞)/(σ̄_rk4 − σ∞) on the transient: %.6f\n", worst_factor);
+  EXPECT_LE(worst_factor, 1.0 + 1e-5);
+  std::printf("tanh: worst (bound − σ∞)/(σ̄_rk4 − σ∞) on the transient: 1 + %.3g\n", worst_factor - 1.0);
 }
 
 TEST(ProofSigmaBound, NotCoveredSaysWhy) {
@@ -367,8 +377,8 @@ TEST(ProofErrorBound, WorstCaseSigmaAttainsTheBound) {
   const SigmaBound b = sigma_bound(options_for(Switching::sat, ex.c, ex.K, ex.phi, ex.D, ex.sigma0));
   ASSERT_TRUE(b.covered);
   struct Case { ControllerType type; double kp, ki, kd, eta, T; const char* name; };
-  const double e0 = 0.3, h = 2e-6;
-  double worst_pc = 0.0, worst_exact = 0.0;
+  const double e0 = 0.3, h = 4e-6;
+  double worst_pc = 0.0, worst_exact = 0.0, worst_rate = 0.0;
   for (const Case& k : {Case{ControllerType::smc_bs, 0, 0, 1, 2.0, 1.5, "SMC-BS"},
                         Case{ControllerType::pid_smc, 5.0, 4.0, 1.0, 1.0, 2.0, "PID-SMC overdamped"},
                         Case{ControllerType::pid_smc, 1.0, 4.0, 0.5, 1.0, 2.5, "PID-SMC underdamped"}}) {
@@ -391,7 +401,9 @@ TEST(ProofErrorBound, WorstCaseSigmaAttainsTheBound) {
       EXPECT_LE(std::abs(sim.e), bound.error * (1 + 1e-9)) << k.name;
       const double gap = (bound.error - std::abs(sim.e)) / bound.error;
       (exact ? worst_exact : worst_pc) = std::max(exact ? worst_exact : worst_pc, gap);
-      EXPECT_LE(gap, exact ? 2e-3 : 2e-5) << k.name << (exact ? " exact σ̄" : " step σ̄");
+      // Against its own (step) input the convolution is exact up to RK4's error at the
+      // input's jumps; against the exact σ̄ it is above by at most the level ratio.
+      EXPECT_LE(gap, exact ? SigmaBoundOptions{}.level_ratio : 1e-6) << k.name << (exact ? " exact σ̄" : " step σ̄");
     }
     // ė(T): ė = feedthrough·σ(T) + (g' ∗ σ)(T) + free_scale·e(0)·g'(T); the sign of
     // e(0) is a choice as well: align everything with +.
@@ -400,10 +412,12 @@ TEST(ProofErrorBound, WorstCaseSigmaAttainsTheBound) {
         k.type, k.kp, k.ki, k.kd, k.eta, e0r, [&](double t) { return b.step_upper(t) * sign_of(gd(T - t)); },
         b.upper(T), T, h);
     EXPECT_LE(std::abs(sim.e_dot), bound.error_rate * (1 + 1e-9)) << k.name;
-    EXPECT_LE((bound.error_rate - std::abs(sim.e_dot)) / bound.error_rate, 1e-4) << k.name << " ė";
+    const double rate_gap = (bound.error_rate - std::abs(sim.e_dot)) / bound.error_rate;
+    worst_rate = std::max(worst_rate, rate_gap);
+    EXPECT_LE(rate_gap, 1e-6) << k.name << " ė";
   }
-  std::printf("error_bound: worst gap to the simulated worst case: %.3g (step σ̄), %.3g (exact σ̄)\n", worst_pc,
-              worst_exact);
+  std::printf("error_bound: worst gap to the simulated worst case: %.3g (step σ̄), %.3g (exact σ̄), %.3g (ė)\n",
+              worst_pc, worst_exact, worst_rate);
 }
 
 }  // namespace
