@@ -317,7 +317,10 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
     doc.table({"scenario", "gains", "status", "RMSE phi", "theta", "psi", "z", "x", "y", "sum"}, rows);
   }
   doc.heading(1, "Time responses before and after");
-  response_plots(o, s, out_dir, &doc);
+  if (s.partial)  // interrupted: no more flights (Ctrl-C ends the command at once)
+    doc.paragraph("Not flown: the synthesis was interrupted.");
+  else
+    response_plots(o, s, out_dir, &doc);
   doc.heading(1, "Cost per iteration");
   cost_plot(s.iterations, out_dir, &doc);
   iteration_table(s.iterations, &doc);
