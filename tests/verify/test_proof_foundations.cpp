@@ -194,6 +194,30 @@ TEST(ProofSigmaBound, AnIntervalOfConstantsBoundsEveryPointInIt) {
         }
 }
 
+TEST(ProofSigmaBound, ChannelConstantsFollowTheClosedLoops) {
+  // SPEC §5: SMC-BS ṡ = −βλs − βk ψ − d; PID-SMC and PFOID (first order)
+  // σ̇ = −kd βλσ − kd βk ψ − kd d (core/controllers/pid_smc.hpp divides u's
+  // bracket by β kd, so the kd stays in front).
+  ChannelGains<double> g;
+  g.kd = 2.5;
+  g.lambda = 3.0;
+  g.k = 0.4;
+  const Interval beta(40.0, 44.0), dplus(0.5, 0.7);
+  const SigmaEquation smc = sigma_equation(ControllerType::smc_bs, g, Switching::sat, 0.1, beta, dplus);
+  EXPECT_LE(smc.c.lower(), 120.0);
+  EXPECT_GE(smc.c.upper(), 132.0);
+  EXPECT_LE(smc.drive.lower(), 0.5);
+  EXPECT_GE(smc.drive.upper(), 0.7);
+  const SigmaEquation pid = sigma_equation(ControllerType::pid_smc, g, Switching::tanh, 0.1, beta, dplus);
+  EXPECT_LE(pid.c.lower(), 300.0);
+  EXPECT_GE(pid.c.upper(), 330.0);
+  EXPECT_LE(pid.K.lower(), 40.0);
+  EXPECT_GE(pid.K.upper(), 44.0);
+  EXPECT_LE(pid.drive.lower(), 1.25);
+  EXPECT_GE(pid.drive.upper(), 1.75);
+  EXPECT_LT(pid.c.upper() - pid.c.lower(), 30.0 + 1e-12);
+}
+
 // ---- σ → e ----
 
 // The PID-SMC kernels from the residues of G(s) = s/(kd(s − s1)(s − s2))
@@ -377,7 +401,7 @@ TEST(ProofErrorBound, WorstCaseSigmaAttainsTheBound) {
   const SigmaBound b = sigma_bound(options_for(Switching::sat, ex.c, ex.K, ex.phi, ex.D, ex.sigma0));
   ASSERT_TRUE(b.covered);
   struct Case { ControllerType type; double kp, ki, kd, eta, T; const char* name; };
-  const double e0 = 0.3, h = 4e-6;
+  const double e0 = 0.3, h = 1e-5;
   double worst_pc = 0.0, worst_exact = 0.0, worst_rate = 0.0;
   for (const Case& k : {Case{ControllerType::smc_bs, 0, 0, 1, 2.0, 1.5, "SMC-BS"},
                         Case{ControllerType::pid_smc, 5.0, 4.0, 1.0, 1.0, 2.0, "PID-SMC overdamped"},
