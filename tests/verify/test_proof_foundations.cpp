@@ -173,6 +173,23 @@ TEST(ProofSigmaBound, NotCoveredSaysWhy) {
   EXPECT_FALSE(sigma_inf(options_for(Switching::sat, 1.0, 1.0, -0.1, 1.0, 1.0).equation).covered);
 }
 
+TEST(ProofSigmaBound, ReportsSayNotCoveredInsteadOfANumber) {
+  const SigmaBound bad = sigma_bound(options_for(Switching::tanh, -1.0, 1.0, 0.1, 1.0, 1.0));
+  EXPECT_NE(bad.brief_report().find("not covered"), std::string::npos);
+  EXPECT_EQ(bad.brief_report().find("nan"), std::string::npos);
+  const SigmaBound good = sigma_bound(options_for(Switching::tanh, 1.0, 1.0, 0.1, 1.0, 2.0));
+  EXPECT_EQ(good.brief_report().find("nan"), std::string::npos) << good.brief_report();
+  EXPECT_EQ(good.brief_report().find("not covered"), std::string::npos) << good.brief_report();
+  ErrorSystemOptions o;
+  o.type = ControllerType::pid_smc;
+  o.gains.kd = 0.0;
+  const ErrorSystem sys = error_system(o);
+  EXPECT_NE(sys.brief_report().find("not covered"), std::string::npos);
+  const ErrorBound eb = error_bound(sys, good, 0.1, 1.0);
+  EXPECT_FALSE(eb.covered);
+  EXPECT_EQ(eb.error, 0.0);
+}
+
 TEST(ProofSigmaBound, AnIntervalOfConstantsBoundsEveryPointInIt) {
   // Over c ∈ [1.8, 2.2], K ∈ [2.5, 3.0], Φ ∈ [0.09, 0.11], D ∈ [1.2, 1.5] the
   // bound lies above the exact sat solution at every corner.

@@ -273,8 +273,9 @@ ErrorSystem error_system(const ErrorSystemOptions& options) {
     case ControllerType::pfoid_smc_bs:
       sys.reason = options.reaching == Reaching::second_order
                        ? "PFOID-SMC-BS second-order reaching: outside SPEC §13 (σ is not the sliding variable)"
-                       : "PFOID-SMC-BS: the flown SOE surface is a discrete-time system (exact GL window plus "
-                         "exponentials); its σ → e kernel is not bounded yet";
+                       : "PFOID-SMC-BS: the flown SOE surface relates the samples e_k, ė_k through a discrete "
+                         "filter bank (exact GL taps plus exponentials); σ → e then needs the inter-sample "
+                         "model, not bounded here yet";
       return sys;
   }
   if (!kernels.reason.empty()) {

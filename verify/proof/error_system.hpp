@@ -100,9 +100,11 @@ struct ErrorSystem {
 };
 
 /// SMC-BS (η > 0) and PID-SMC (kd > 0, kp > 0, ki ≥ 0) as above.
-/// PFOID-SMC-BS is not covered: its surface flies the SOE realisation, a
-/// discrete-time system (exact GL weights for the last n0 samples plus the
-/// exponentials), and its ‖g‖₁ is not bounded here yet.
+/// PFOID-SMC-BS is not covered: its surface flies the SOE realisation, which
+/// relates the samples e_k, ė_k through a discrete filter bank (exact GL
+/// weights for the last n0 samples plus the exponentials); σ → e then needs
+/// the inter-sample model of e, and its ‖g‖₁ is not bounded here yet. The
+/// seed's second-order reaching form is outside SPEC §13 altogether.
 ErrorSystem error_system(const ErrorSystemOptions& options);
 
 /// |e(t)| and |ė(t)| bounded, or why not.
