@@ -69,10 +69,18 @@ void check_sat_against_exact(const SatExact& ex, double* worst_rel) {
     const double t = 0.001 * i;
     const double exact = ex(t), up = b.upper(t);
     ASSERT_GE(up, exact) << "t = " << t;
-    const double rel = (up - exact) / exact;
+    // 1e-10 relative, plus a rounding floor of 1e-15·σ∞ where σ̄ is near 0 (σ0 = 0 at t = 0).
+    const double rel = (up - exact) / std::max(exact, 1e-3 * ex.limit());
     *worst_rel = std::max(*worst_rel, rel);
-    ASSERT_LE(rel, 1e-10) << "t = " << t << " exact " << exact << " bound " << up;
+    ASSERT_LE(up - exact, 1e-10 * exact + 1e-15 * ex.limit()) << "t = " << t << " exact " << exact << " bound " << up;
     ASSERT_GE(b.step_upper(t), up);
+  }
+  if (ex.sigma0 < ex.limit()) {  // rising: σ̄ is below every level ≥ σ0 from the start
+    EXPECT_EQ(b.time_to_reach(ex.sigma0).time, 0.0);
+    if (ex.sigma0 > 0.0) {
+      EXPECT_FALSE(b.time_to_reach(0.5 * ex.sigma0).covered);  // σ̄ rises: never below σ0
+    }
+    return;
   }
   // time_to_reach: an upper bound of the exact first time, tight.
   for (double frac : {0.9, 0.5, 0.1, 1e-3, 1e-6}) {
@@ -96,6 +104,9 @@ TEST(ProofSigmaBound, SatContainsTheExactPiecewiseSolutionTightly) {
   check_sat_against_exact({0.7, 0.0, 0.3, 0.2, 2.0}, &worst);
   // Starting inside the layer.
   check_sat_against_exact({3.0, 2.0, 0.5, 0.4, 0.45}, &worst);
+  // Rising towards σ∞ from below (inside the layer: σ̄ = σi + (σ0 − σi)e^{−rt}).
+  check_sat_against_exact({3.0, 2.0, 0.5, 0.4, 0.01}, &worst);
+  check_sat_against_exact({3.0, 2.0, 0.5, 0.4, 0.0}, &worst);
   std::printf("sat: worst relative excess of the bound over the exact σ̄: %.3g\n", worst);
 }
 
@@ -139,10 +150,7 @@ TEST(ProofSigmaBound, TanhBoundsRk4AndSigmaInfContainsTheBisectionRoot) {
         // Within a small factor of σ̄ − σ∞ on the transient, of σ̄ itself overall; the
         // tail is σ∞'s upper end or (D = 0: σ∞ = 0 is approached, never reached) the
         // last level, relative_tolerance·(σ∞ + Φ) above it.
-        if (k.sigma0 > root)
-          ASSERT_LE(up, s * (1.0 + 1e-4) + 1e-10 * (root + k.phi)) << "t = " << t << " rk4 " << s;
-        else  // rising towards σ∞: the bound is σ∞'s upper end throughout
-          ASSERT_EQ(up, b.sigma_inf.value.upper());
+        ASSERT_LE(up, s * (1.0 + 1e-4) + 1e-10 * (root + k.phi)) << "t = " << t << " rk4 " << s;
         if (s - root > 1e-6 * (root + k.phi) && k.sigma0 > root)
           worst_factor = std::max(worst_factor, (up - root) / (s - root));
       }
@@ -414,15 +422,24 @@ double sign_of(double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); }
 
 TEST(ProofErrorBound, WorstCaseSigmaAttainsTheBound) {
   // σ̄ of the sat law (c = 2, K = 3, Φ = 0.1, D = 1.5 from 5): exact solution known (SatExact).
-  const SatExact ex{2.0, 3.0, 0.1, 1.5, 5.0};
-  const SigmaBound b = sigma_bound(options_for(Switching::sat, ex.c, ex.K, ex.phi, ex.D, ex.sigma0));
-  ASSERT_TRUE(b.covered);
-  struct Case { ControllerType type; double kp, ki, kd, eta, T; const char* name; };
+  // A second, rising from 0 (c = 3, K = 2, Φ = 0.5, D = 0.4).
+  const SatExact falling{2.0, 3.0, 0.1, 1.5, 5.0}, rising{3.0, 2.0, 0.5, 0.4, 0.0};
+  const SigmaBound b_falling =
+      sigma_bound(options_for(Switching::sat, falling.c, falling.K, falling.phi, falling.D, falling.sigma0));
+  const SigmaBound b_rising =
+      sigma_bound(options_for(Switching::sat, rising.c, rising.K, rising.phi, rising.D, rising.sigma0));
+  ASSERT_TRUE(b_falling.covered);
+  ASSERT_TRUE(b_rising.covered);
+  ASSERT_TRUE(b_rising.segments.front().rising);
+  struct Case { ControllerType type; double kp, ki, kd, eta, T; const char* name; bool from_rest = false; };
   const double e0 = 0.3, h = 1e-5;
   double worst_pc = 0.0, worst_exact = 0.0, worst_rate = 0.0;
   for (const Case& k : {Case{ControllerType::smc_bs, 0, 0, 1, 2.0, 1.5, "SMC-BS"},
                         Case{ControllerType::pid_smc, 5.0, 4.0, 1.0, 1.0, 2.0, "PID-SMC overdamped"},
-                        Case{ControllerType::pid_smc, 1.0, 4.0, 0.5, 1.0, 2.5, "PID-SMC underdamped"}}) {
+                        Case{ControllerType::pid_smc, 1.0, 4.0, 0.5, 1.0, 2.5, "PID-SMC underdamped"},
+                        Case{ControllerType::pid_smc, 1.0, 4.0, 0.5, 1.0, 2.0, "PID-SMC underdamped, σ̄ rising", true}}) {
+    const SatExact& ex = k.from_rest ? rising : falling;
+    const SigmaBound& b = k.from_rest ? b_rising : b_falling;
     const ErrorSystem sys = system_for(k.type, k.kp, k.ki, k.kd, k.eta);
     ASSERT_TRUE(sys.covered) << sys.reason;
     const double T = k.T;

@@ -167,6 +167,46 @@ bool SigmaBoundOptions::is_valid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// σ̄ rising from σ0 < σ∞: step k goes up from u_k to a_{k+1} < σ∞'s lower
+// end. The line L below ψ on [u, a] (as in the falling case) gives G ≥ F
+// there, and y' = G(y), y(t_k) = u_k, rises towards its rest (> a) as
+// y(τ) = rest − (rest − u)·e^{−rate·τ}, reaching a at
+// τ = ln((rest − u)/(rest − a))/rate: σ̄ ≤ min(a, y) until then. The step ends
+// at the lower end of that time (τ falls with rest and rate: both at their
+// upper ends), so σ̄ ≤ a on the whole step. σ̄ < σ∞ ≤ σ∞'s upper end always,
+// which is the tail from the last step on.
+void rising_steps(const SigmaBoundOptions& options, const Corner& k, const Interval& root, SigmaBound* b) {
+  const Switching sw = options.equation.switching;
+  const double phi = k.phi.upper();
+  // σ̄ < σ∞ stays below the tail's σ∞ upper end; stop where the steps are
+  // within relative_tolerance/10 of σ∞ itself, so that the jump to the tail
+  // is small against σ∞ (σ∞ > 0 here: σ0 ≥ 0 lies below it).
+  const double r_lo = root.lower();
+  double u = options.sigma0, t = 0.0;
+  while (r_lo - u > 0.1 * options.relative_tolerance * r_lo && long(b->segments.size()) < options.max_segments) {
+    double a = r_lo - (r_lo - u) * (1.0 - options.level_ratio);
+    if (!(a > u)) break;
+    if (sw == Switching::sat && u < phi && a > phi) a = phi;  // never straddle the layer's edge
+    const Chord chord = lower_chord(sw, k.phi, u, a);
+    const Interval rate = k.c + k.K * chord.slope;
+    const Interval rest = (k.D - k.K * chord.intercept) / rate;
+    if (!(rest.lower() > a) || !(rate.lower() > 0.0)) break;
+    const Interval r(rest.upper()), rt(rate.upper());
+    const double tau = (log((r - Interval(u)) / (r - Interval(a))) / rt).lower();
+    const double t1 = (Interval(t) + Interval(tau)).lower();
+    if (!(tau > 0.0) || !(t1 > t) || !std::isfinite(t1)) break;
+    b->segments.push_back({t, t1, a, a, u, rest, rate, true});
+    t = t1;
+    u = a;
+  }
+  b->tail_start = t;
+  b->tail_upper = root.upper();
+}
+
+}  // namespace
+
 SigmaBound sigma_bound(const SigmaBoundOptions& options) {
   SigmaBound b;
   if (!options.is_valid(&b.reason)) return b;
@@ -174,12 +214,11 @@ SigmaBound sigma_bound(const SigmaBoundOptions& options) {
   const Corner k = upper_corner(options.equation);
   const Switching sw = options.equation.switching;
   // The bound follows the upper corner; its σ∞ is what σ̄ approaches.
-  const double s_hi = corner_sigma_inf(sw, k).upper();
+  const Interval root = corner_sigma_inf(sw, k);
+  const double s_hi = root.upper();
   b.covered = true;
   if (options.sigma0 <= s_hi) {
-    // σ̄ rises (or stays) towards σ∞ ≤ s_hi and never crosses it.
-    b.tail_start = 0.0;
-    b.tail_upper = s_hi;
+    rising_steps(options, k, root, &b);
     return b;
   }
   const double phi = k.phi.upper();
@@ -221,7 +260,7 @@ SigmaBound sigma_bound(const SigmaBoundOptions& options) {
       b.reason = "step time not finite: tail is the last level reached";
       break;
     }
-    b.segments.push_back({t, t1, u, a, rest, rate});
+    b.segments.push_back({t, t1, u, a, u, rest, rate, false});
     t = t1;
     u = a;
     if (last) break;
@@ -242,9 +281,16 @@ double SigmaBound::upper(double t) const {
                              [](double v, const SigmaSegment& s) { return v < s.t1; });
   if (it == segments.end()) return tail_upper;
   const SigmaSegment& s = *it;
+  if (s.rising) {
+    // y rises in τ, with rest and with rate: all at their upper ends.
+    const Interval r(s.rest.upper());
+    const double tau = (Interval(t) - Interval(s.t0)).upper();
+    const Interval y = r - (r - Interval(s.start)) * exp(-Interval(s.rate.upper()) * Interval(tau));
+    return std::min(s.level_end, y.upper());
+  }
   // y decreases in τ: the lower end of τ = t − t0 gives an upper bound.
   const double tau = std::max(0.0, (Interval(t) - Interval(s.t0)).lower());
-  return std::min(s.upper, std::max(s.level_end, comparison_upper(s.upper, s.rest, s.rate, tau)));
+  return std::min(s.upper, std::max(s.level_end, comparison_upper(s.start, s.rest, s.rate, tau)));
 }
 
 double SigmaBound::step_upper(double t) const {
@@ -265,7 +311,12 @@ TimeBound SigmaBound::time_to_reach(double level) const {
     out.reason = "level not finite";
     return out;
   }
-  const double start = segments.empty() ? tail_upper : segments.front().upper;
+  const double start = segments.empty() || segments.front().rising ? tail_upper : segments.front().start;
+  if (!segments.empty() && segments.front().rising && level >= segments.front().start) {
+    out.covered = true;  // σ̄ starts at or below level
+    out.time = 0.0;
+    return out;
+  }
   if (level >= start) {
     out.covered = true;
     out.time = 0.0;
@@ -278,11 +329,11 @@ TimeBound SigmaBound::time_to_reach(double level) const {
   // The first step whose end level is ≤ level; on it y reaches level at
   // t0 + ln((u − rest)/(level − rest))/rate, and σ̄ ≤ y until then.
   for (const SigmaSegment& s : segments) {
-    if (s.level_end > level) continue;
+    if (s.rising || s.level_end > level) continue;
     if (level == s.level_end) {
       out.time = s.t1;
     } else {
-      const Interval tau = step_time(s.upper, level, s.rest, s.rate);
+      const Interval tau = step_time(s.start, level, s.rest, s.rate);
       out.time = std::min(s.t1, (Interval(s.t0) + tau).upper());
     }
     out.covered = true;

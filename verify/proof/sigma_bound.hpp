@@ -70,16 +70,20 @@ struct SigmaBoundOptions {
   bool is_valid(std::string* error) const;
 };
 
-/// One step of the bound: on [t0, t1] σ̄ ≤ upper (its start value), and more
-/// tightly σ̄(t) ≤ max(level_end, y(t − t0)), y the comparison solution
-/// y(τ) = rest + (upper − rest)·e^{−rate·τ} (the linear ODE whose ψ is a
-/// chord lying below ψ on [level_end, upper]); σ̄ ≤ level_end from t1 on.
+/// One step of the bound: on [t0, t1] σ̄ ≤ upper, and more tightly by the
+/// comparison solution y(τ) = rest + (start − rest)·e^{−rate·τ} (the linear
+/// ODE whose ψ is a line below ψ between start and level_end):
+///  * falling (σ0 above σ∞): upper = start, σ̄(t) ≤ max(level_end, y(t − t0)),
+///    and σ̄ ≤ level_end from t1 on;
+///  * rising (σ0 below σ∞): upper = level_end, σ̄(t) ≤ min(level_end, y(t − t0)).
 struct SigmaSegment {
   double t0 = 0.0, t1 = 0.0;
-  double upper = 0.0;      ///< σ̄ ≤ upper on [t0, t1] (and after)
-  double level_end = 0.0;  ///< σ̄ ≤ level_end from t1 on
-  Interval rest{0.0};      ///< equilibrium of the comparison ODE (< level_end)
-  Interval rate{0.0};      ///< its rate c + K·(chord slope) (> 0)
+  double upper = 0.0;      ///< σ̄ ≤ upper on [t0, t1]
+  double level_end = 0.0;  ///< the level the step goes to
+  double start = 0.0;      ///< the comparison's start value at t0 (≥ σ̄(t0))
+  Interval rest{0.0};      ///< equilibrium of the comparison ODE (beyond level_end)
+  Interval rate{0.0};      ///< its rate c + K·(line slope) (> 0)
+  bool rising = false;
 };
 
 /// An upper bound of a time, or why there is none.
@@ -93,7 +97,7 @@ struct SigmaBound {
   bool covered = false;
   std::string reason;  ///< when not covered; a note when the tail is not σ∞'s upper end
   SigmaInf sigma_inf;
-  /// Consecutive steps from t = 0; empty when σ0 ≤ σ∞'s upper end.
+  /// Consecutive steps from t = 0, all falling or all rising.
   std::vector<SigmaSegment> segments;
   double tail_start = 0.0;  ///< σ̄(t) ≤ tail_upper for every t ≥ tail_start
   double tail_upper = 0.0;  ///< σ∞'s upper end (or the next double above the comparison's rest), or the last level reached (see reason)
@@ -115,7 +119,8 @@ struct SigmaBound {
 /// interval evaluation certifies L ≤ tanh at both ends), so G(σ) = −cσ − K·L(σ)
 /// + D ≥ F on [a, u] and the solution y of y' = G(y), y(t_k) = u_k bounds σ̄
 /// while y ∈ [a, u]; y reaches a at t_k + τ, τ = ln((u − rest)/(a − rest))/rate,
-/// rounded up. When σ0 ≤ σ∞'s upper end, σ̄ ≤ max(σ0, σ∞) for all t.
+/// rounded up. When σ0 ≤ σ∞'s upper end, σ̄ rises: the same comparison in
+/// steps upwards (see rising_steps in the .cpp), then σ∞'s upper end.
 SigmaBound sigma_bound(const SigmaBoundOptions& options);
 
 }  // namespace qcd::verify::proof
