@@ -478,5 +478,47 @@ TEST(ProofErrorBound, WorstCaseSigmaAttainsTheBound) {
               worst_pc, worst_exact, worst_rate);
 }
 
+TEST(ProofErrorBound, FromATimeOnBoundsEveryLaterTimeAndTendsToTheUltimateBound) {
+  const SatExact ex{2.0, 3.0, 0.1, 1.5, 5.0};
+  const SigmaBound b = sigma_bound(options_for(Switching::sat, ex.c, ex.K, ex.phi, ex.D, ex.sigma0));
+  struct Case { ControllerType type; double kp, ki, kd, eta, ultimate_norm; const char* name; };
+  // ‖g‖₁ from the closed forms checked above: 1/η, and for kp = 5, ki = 4, kd = 1 (p = 1, 4,
+  // t* = ln 4/3) 2(e^{−t*} − e^{−4t*})/3.
+  const double ts = std::log(4.0) / 3.0;
+  const double pid_norm = 2.0 * (std::exp(-ts) - std::exp(-4.0 * ts)) / 3.0;
+  double worst = 1.0;
+  for (const Case& k : {Case{ControllerType::smc_bs, 0, 0, 1, 2.0, 0.5, "SMC-BS"},
+                        Case{ControllerType::pid_smc, 5.0, 4.0, 1.0, 1.0, pid_norm, "PID-SMC overdamped"}}) {
+    const ErrorSystem sys = system_for(k.type, k.kp, k.ki, k.kd, k.eta);
+    for (double t_from : {1.0, 3.0}) {
+      const ErrorBound from = error_bound_from(sys, b, 0.3, t_from);
+      ASSERT_TRUE(from.covered) << from.reason;
+      // Every later pointwise bound lies below it, and it is not far above their maximum.
+      double sup_e = 0.0, sup_rate = 0.0;
+      for (int i = 0; i <= 8; ++i) {
+        const ErrorBound at = error_bound(sys, b, 0.3, t_from + 0.375 * i);
+        ASSERT_LE(at.error, from.error) << k.name << " t = " << t_from + 0.375 * i;
+        ASSERT_LE(at.error_rate, from.error_rate) << k.name << " t = " << t_from + 0.375 * i;
+        sup_e = std::max(sup_e, at.error);
+        sup_rate = std::max(sup_rate, at.error_rate);
+      }
+      std::printf("%s from %.1f s: |e| %.4g (pointwise max %.4g), |ė| %.4g (%.4g)\n", k.name, t_from, from.error, sup_e,
+                  from.error_rate, sup_rate);
+      // Past σ̄'s transient (settled to rounding by 3 s) it is tight.
+      if (t_from >= 3.0) {
+        EXPECT_LE(from.error, 1.03 * sup_e) << k.name;
+        EXPECT_LE(from.error_rate, 1.03 * sup_rate) << k.name;
+        worst = std::max({worst, from.error / sup_e, from.error_rate / sup_rate});
+      }
+    }
+    // Long after the transient: σ∞·‖g‖₁ (σ∞ = D/(c + K/Φ), the exact limit).
+    const ErrorBound late = error_bound_from(sys, b, 0.3, 60.0);
+    ASSERT_TRUE(late.covered);
+    EXPECT_GE(late.error, ex.limit() * k.ultimate_norm);
+    EXPECT_LE(late.error, ex.limit() * k.ultimate_norm * (1.0 + 1e-9)) << k.name;
+  }
+  std::printf("error_bound_from: worst ratio to the largest later pointwise bound past the transient: %.4f\n", worst);
+}
+
 }  // namespace
 }  // namespace qcd::verify::proof

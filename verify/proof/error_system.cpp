@@ -184,6 +184,26 @@ double KernelL1::integral_upper(double s0, double s1) const {
   return std::max(0.0, (cumulative(s1) - cumulative(s0)).upper());
 }
 
+double KernelL1::envelope_upper(double s) const {
+  if (!covered_) return std::numeric_limits<double>::infinity();
+  const ModalKernel& k = kernel_;
+  const Interval si(std::max(0.0, s));
+  switch (k.shape) {
+    case KernelShape::exponentials: return (abs(k.a) * exp(-k.p * si) + abs(k.b) * exp(-k.q * si)).upper();
+    case KernelShape::critical: {
+      // f(s) = (|a| + |b| s)e^{−ps} rises until s* = 1/p − |a|/|b|, then falls.
+      const Interval A = abs(k.a), B = abs(k.b);
+      auto f = [&](const Interval& x) { return ((A + B * x) * exp(-k.p * x)).upper(); };
+      if (exactly_zero(k.b)) return f(si);
+      const Interval peak = Interval(1.0) / k.p - A / B;
+      if (si.lower() >= peak.upper()) return f(si);
+      return f(Interval(std::max(si.lower(), peak.lower()), peak.upper()));
+    }
+    case KernelShape::oscillatory: return (sqrt(square(k.a) + square(k.b)) * exp(-k.p * si)).upper();
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
 bool ErrorSystemOptions::is_valid(std::string* error) const {
   auto fail = [&](const char* why) {
     if (error) *error = why;
@@ -341,6 +361,64 @@ ErrorBound error_bound(const ErrorSystem& system, const SigmaBound& sigma, doubl
   if (t > sigma.tail_start) add_piece(sigma.tail_upper, sigma.tail_start, t);
   out.error = err.upper();
   out.error_rate = rate.upper();
+  if (!std::isfinite(out.error) || !std::isfinite(out.error_rate)) {
+    out.reason = "bound not finite";
+    return out;
+  }
+  out.covered = true;
+  return out;
+}
+
+ErrorBound error_bound_from(const ErrorSystem& system, const SigmaBound& sigma, double e0_abs, double t_from) {
+  ErrorBound out;
+  if (!system.covered) {
+    out.reason = "error system not covered: " + system.reason;
+    return out;
+  }
+  if (!sigma.covered) {
+    out.reason = "σ bound not covered: " + sigma.reason;
+    return out;
+  }
+  if (!std::isfinite(e0_abs) || e0_abs < 0.0 || !std::isfinite(t_from) || t_from < 0.0) {
+    out.reason = "|e(0)| and t_from must be finite and ≥ 0";
+    return out;
+  }
+  const Interval e0 = Interval(system.free_scale) * Interval(e0_abs);
+  const Interval tail(sigma.tail_upper);
+  const double sigma_sup = std::max(sigma.upper(t_from), sigma.tail_upper);
+  Interval err = e0 * Interval(system.error.envelope_upper(t_from)) + tail * Interval(system.error.norm().upper());
+  Interval rate = e0 * Interval(system.rate.envelope_upper(t_from)) + tail * Interval(system.rate.norm().upper()) +
+                  system.feedthrough * Interval(sigma_sup);
+  // W_k for a kernel: the window of lags [t − t1, t − t0] lies at lags ≥ t_from − t1.
+  auto window = [&](const KernelL1& kernel, const SigmaSegment& s) {
+    const double lag = std::max(0.0, (Interval(t_from) - Interval(s.t1)).lower());
+    const double width = (Interval(s.t1) - Interval(s.t0)).upper();
+    const double by_width = (Interval(width) * Interval(kernel.envelope_upper(lag))).upper();
+    const double by_tail = (Interval(kernel.norm().upper()) - kernel.cumulative(lag)).upper();
+    return std::max(0.0, std::min(by_width, by_tail));
+  };
+  // Two decompositions of the step bound, both sound; the smaller total is kept.
+  // (a) around the tail value σ_T: every step's excess over σ_T, each at its worst t;
+  // (b) around v = the step bound at t_from, which σ̄ does not exceed later (it moves
+  //     monotonically towards σ∞ ≤ σ_T): only the steps before t_from carry an excess.
+  const double v = std::max(sigma.step_upper(t_from), sigma.tail_upper);
+  Interval err_b = e0 * Interval(system.error.envelope_upper(t_from)) + Interval(v) * Interval(system.error.norm().upper());
+  Interval rate_b = e0 * Interval(system.rate.envelope_upper(t_from)) +
+                    Interval(v) * Interval(system.rate.norm().upper()) + system.feedthrough * Interval(sigma_sup);
+  for (const SigmaSegment& s : sigma.segments) {
+    const double excess = (Interval(s.upper) - tail).upper();
+    if (!(excess > 0.0)) continue;
+    const double we = window(system.error, s), wr = window(system.rate, s);
+    err = err + Interval(excess) * Interval(we);
+    rate = rate + Interval(excess) * Interval(wr);
+    const double excess_b = (Interval(s.upper) - Interval(v)).upper();
+    if (s.t0 < t_from && excess_b > 0.0) {
+      err_b = err_b + Interval(excess_b) * Interval(we);
+      rate_b = rate_b + Interval(excess_b) * Interval(wr);
+    }
+  }
+  out.error = std::min(err.upper(), err_b.upper());
+  out.error_rate = std::min(rate.upper(), rate_b.upper());
   if (!std::isfinite(out.error) || !std::isfinite(out.error_rate)) {
     out.reason = "bound not finite";
     return out;

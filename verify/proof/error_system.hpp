@@ -66,6 +66,9 @@ class KernelL1 {
   Interval cumulative(double s) const;
   /// An upper bound of ∫_{s0}^{s1} |h|, 0 ≤ s0 ≤ s1.
   double integral_upper(double s0, double s1) const;
+  /// An upper bound of sup_{s' ≥ s} |h(s')|: |a|e^{−ps} + |b|e^{−qs};
+  /// (|a| + |b|s')e^{−ps'} at s' = max(s, 1/p − |a|/|b|); √(a² + b²)e^{−αs}.
+  double envelope_upper(double s) const;
   /// The zone enclosures of the zeros of h on (0, ∞) (tabulated ones).
   const std::vector<Interval>& zeros() const { return zones_; }
 
@@ -120,5 +123,20 @@ struct ErrorBound {
 /// makes the convolution a sum over the steps of step value × ∫|g| over the
 /// lags of that step, each an upper bound from KernelL1 (outward rounding).
 ErrorBound error_bound(const ErrorSystem& system, const SigmaBound& sigma, double e0_abs, double t);
+
+/// The same bound for every t ≥ t_from at once (what a settle requirement
+/// and the time-invariant tail of SPEC §13 item 4 need): with the step
+/// bound σ̄ = σ_T + Σ_k (u_k − σ_T)·1[t0_k, t1_k], σ_T the tail value,
+///   ∫₀ᵗ |g(t−τ)|σ̄(τ)dτ ≤ σ_T‖g‖₁ + Σ_k max(0, u_k − σ_T)·W_k,
+///   W_k = sup_{t ≥ t_from} ∫_{t−t1_k}^{t−t0_k} |g| ≤ (t1_k − t0_k)·sup_{s ≥ t_from − t1_k}|g(s)|
+///         (and ≤ ‖g‖₁ − A(t_from − t1_k)),
+/// the free part by sup_{s ≥ t_from}|g(s)|, and ė's feedthrough by
+/// max(σ̄(t_from), σ_T) (σ̄ moves monotonically towards σ∞). The same with
+/// v = max(step bound at t_from, σ_T) in place of σ_T and only the steps
+/// before t_from (σ̄ ≤ v after t_from) is a second bound; the smaller is
+/// returned. Tight once t_from is past the transient (→ σ∞'s upper end·‖g‖₁);
+/// early in the transient each step's worst time is taken separately, so it
+/// can lie well above the largest pointwise bound.
+ErrorBound error_bound_from(const ErrorSystem& system, const SigmaBound& sigma, double e0_abs, double t_from);
 
 }  // namespace qcd::verify::proof
