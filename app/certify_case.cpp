@@ -89,11 +89,17 @@ CertifyCase load_certify_case(const std::string& path) {
     for (const UncertaintyRange& u : c.vehicle_file->uncertainty) {
       const int j = verify::param_index(u.name);
       if (j < 0)
-        throw InputError(c.vehicle_file->path + ": uncertainty: expected parameters among " + param_list() +
+        throw InputError(c.vehicle_file->uncertainty_where + ": expected parameters among " + param_list() +
                          ", found '" + u.name + "'");
       o.box.lower[std::size_t(j)] = u.lower;
       o.box.upper[std::size_t(j)] = u.upper;
     }
+    if (verify::inertia_feasibility(o.box) == Feasibility::none)
+      throw InputError(c.vehicle_file->uncertainty_where +
+                       ": expected a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= "
+                       "Jxx and Jzz + Jxx >= Jyy), found " +
+                       range_text(o.box, verify::kPJxx) + ", " + range_text(o.box, verify::kPJyy) + ", " +
+                       range_text(o.box, verify::kPJzz) + ", where every point breaks one");
   }
   if (s.has("inequalities")) {
     const YAML::Node n = s.node("inequalities");

@@ -57,6 +57,7 @@ VehicleFile read_vehicle_file(const std::string& path) {
   f.path = path;
   f.vehicle = read_vehicle(root, "vehicle");
   if (root.has("uncertainty")) {
+    f.uncertainty_where = root.where("uncertainty");
     const YamlReader u = root.map("uncertainty");
     for (const auto& kv : u.yaml()) {
       const std::string key = kv.first.as<std::string>();

@@ -32,6 +32,7 @@ struct VehicleFile {
   QuadParams vehicle;
   std::vector<UncertaintyRange> uncertainty;  ///< empty without an `uncertainty:` box
   std::string path;
+  std::string uncertainty_where;  ///< "file:line:col: key 'uncertainty'", for messages about the box
 };
 
 /// Reads a vehicle file; InputError naming file, line and key.

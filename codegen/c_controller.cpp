@@ -4,6 +4,7 @@
 // core/controllers/*.hpp step for step.
 #include "codegen/c_controller.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -16,6 +17,13 @@
 namespace qcd::codegen {
 
 namespace {
+
+/// The shortest text that reads back to v (for comments).
+std::string shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
 
 /// A double as C source that reads back to the same double ("1.0", "-2.5e-07").
 std::string lit(double v) {
@@ -252,6 +260,13 @@ ExportSummary export_c(const ExportOptions& o) {
     << " * " << o.provenance << "\n"
     << " * Controller: " << type_name(c.type) << " (SPEC 5), control period " << o.dt << " s, "
     << (single ? "single" : "double") << " precision.\n"
+    << " * Law: switching " << to_string(c.switching)
+    << (c.switching == Switching::sign ? std::string() : " with boundary layer " + shortest(c.boundary_layer))
+    << (c.type == ControllerType::pfoid_smc_bs ? std::string(", ") + std::string(to_string(c.reaching)) + " reaching"
+                                               : std::string())
+    << ", tilt limit " << shortest(c.max_tilt) << " rad, thrust floor " << shortest(c.thrust_floor)
+    << " g, command filter " << shortest(c.filter_omega) << " rad/s, anti-windup " << (c.anti_windup ? "on" : "off")
+    << ".\n"
     << " * Fixed memory: one qcd_controller is " << sum.state_bytes << " bytes of state (4-byte int);\n"
     << " * the constant tables are " << sum.constant_bytes << " bytes. No heap; only <math.h>.\n";
   if (pfoid)

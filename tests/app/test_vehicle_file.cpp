@@ -5,6 +5,7 @@
 // certify.parameters.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -70,6 +71,23 @@ TEST(VehicleFile, ACaseNamesItByPathAndCertifyReadsItsBoxAsP) {
   EXPECT_EQ(box.upper[std::size_t(verify::kPJxx)], 0.0125);
   EXPECT_EQ(box.lower[std::size_t(verify::kPJyy)], p.Jyy);  // the rest nominal
   EXPECT_EQ(box.upper[std::size_t(verify::kPJyy)], p.Jyy);
+  // A vehicle file's box wholly outside the inertia triangle: named by the file's key and line.
+  std::ofstream(dir + "/flat.yaml") << "vehicle:\n" + vehicle_mapping_yaml(p, "  ") + "uncertainty:\n  Jzz: [0.03, 0.05]\n";
+  std::string flat = text;
+  flat.replace(flat.find("vehicle: vehicle.yaml"), 21, "vehicle: flat.yaml\n");
+  std::ofstream(dir + "/flat_case.yaml") << flat;
+  try {
+    (void)load_certify_case(dir + "/flat_case.yaml");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    // yaml-cpp marks a block mapping at its first key: the line after `uncertainty:`, column 3.
+    const std::string mapping = vehicle_mapping_yaml(p, "  ");
+    const int line = 3 + int(std::count(mapping.begin(), mapping.end(), '\n'));
+    EXPECT_EQ(m, dir + "/flat.yaml:" + std::to_string(line) + ":3: key 'uncertainty': expected a box holding a physical "
+                 "vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy), found Jxx = 0.0119, "
+                 "Jyy = 0.0119, Jzz in [0.03, 0.05], where every point breaks one");
+  }
   // A missing vehicle file: the case, its line, the key and the path looked for.
   std::string missing = text;
   missing.replace(missing.find("vehicle: vehicle.yaml"), 21, "vehicle: nowhere.yaml");
