@@ -178,6 +178,27 @@ void write_report(const std::string& dir, reports::Document doc) {
   write_file_atomic((std::filesystem::path(dir) / "index.html").string(), doc.html());
 }
 
+/// Ran, no usable result (exit 3): the reason on stderr and in DIR/`json_name`
+/// (with the costs Ceres evaluated; −1, never evaluated, is null), and no
+/// gains.yaml — not even one left from an earlier run.
+template <class Summary>
+int no_usable_result(const Summary& s, const std::string& reason, const std::string& out_dir,
+                     const std::string& json_name, const std::string& command, const std::string& case_path) {
+  const auto cost = [](double v) { return v >= 0.0 ? jnum(v) : nlohmann::json(nullptr); };
+  const nlohmann::json j = {{"usable", false},
+                            {"no_result", reason},
+                            {"termination", s.termination},
+                            {"initial_cost", cost(s.initial_cost)},
+                            {"final_cost", cost(s.final_cost)},
+                            {"partial", s.partial},
+                            {"seconds", s.seconds}};
+  write_file_atomic((std::filesystem::path(out_dir) / json_name).string(), j.dump(2) + "\n");
+  std::error_code ec;
+  std::filesystem::remove(std::filesystem::path(out_dir) / "gains.yaml", ec);
+  std::fprintf(stderr, "%s: %s: no usable result: %s\n", command.c_str(), case_path.c_str(), reason.c_str());
+  return kExitNoResult;
+}
+
 int run_synthesis(const Case& c, const std::string& out_dir) {
   design::SynthesisOptions o = read_synthesis(c);  // all validation before any output
   ensure_output_dir(out_dir);
@@ -189,20 +210,8 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
   const design::SynthesisSummary s = design::synthesize(o);
   if (s.termination.rfind("invalid options: ", 0) == 0) throw InputError(c.path + ": synthesis: " + s.termination);
   std::filesystem::create_directories(out_dir);
-  // Ran, no usable result (exit 3): a start that cannot be evaluated or a
-  // non-finite end is said on stderr and in synthesis.json, and no gains file is written.
   const std::string no_result = synthesis_no_result(s);
-  if (!no_result.empty()) {  // ran, no usable result (exit 3); an interrupted run is a partial result
-    nlohmann::json j = {{"usable", false},          {"no_result", no_result},       {"termination", s.termination},
-                        {"initial_cost", s.initial_cost >= 0.0 ? jnum(s.initial_cost) : nlohmann::json(nullptr)},
-                        {"final_cost", s.final_cost >= 0.0 ? jnum(s.final_cost) : nlohmann::json(nullptr)},
-                        {"partial", s.partial},     {"seconds", s.seconds}};
-    write_file_atomic((std::filesystem::path(out_dir) / "synthesis.json").string(), j.dump(2) + "\n");
-    std::error_code ec;
-    std::filesystem::remove(std::filesystem::path(out_dir) / "gains.yaml", ec);  // none from an earlier run either
-    std::fprintf(stderr, "qcd synthesize: %s: no usable result: %s\n", c.path.c_str(), no_result.c_str());
-    return kExitNoResult;
-  }
+  if (!no_result.empty()) return no_usable_result(s, no_result, out_dir, "synthesis.json", "qcd synthesize", c.path);
 
   double before_sum = 0.0, after_sum = 0.0;
   for (std::size_t i = 0; i < s.before.size(); ++i) {
@@ -372,17 +381,7 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   if (s.termination.rfind("invalid options: ", 0) == 0) throw InputError(c.path + ": fit: " + s.termination);
   std::filesystem::create_directories(out_dir);
   const std::string no_result = fit_no_result(s);
-  if (!no_result.empty()) {  // ran, no usable result (exit 3); an interrupted run is a partial result
-    nlohmann::json j = {{"usable", false},          {"no_result", no_result},       {"termination", s.termination},
-                        {"initial_cost", s.initial_cost >= 0.0 ? jnum(s.initial_cost) : nlohmann::json(nullptr)},
-                        {"final_cost", s.final_cost >= 0.0 ? jnum(s.final_cost) : nlohmann::json(nullptr)},
-                        {"partial", s.partial},     {"seconds", s.seconds}};
-    write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), j.dump(2) + "\n");
-    std::error_code ec;
-    std::filesystem::remove(std::filesystem::path(out_dir) / "gains.yaml", ec);
-    std::fprintf(stderr, "qcd synthesize --fit: %s: no usable result: %s\n", c.path.c_str(), no_result.c_str());
-    return kExitNoResult;
-  }
+  if (!no_result.empty()) return no_usable_result(s, no_result, out_dir, "fit.json", "qcd synthesize --fit", c.path);
   char comment[256];
   std::snprintf(comment, sizeof comment, "qcd synthesize %s --fit (%zu free)%s\nrms residual %.4g sigma",
                 c.path.c_str(), s.names.size(), s.partial ? " PARTIAL (interrupted)" : "", s.rms_residual);

@@ -5,12 +5,16 @@
 // design.json records (computed inside `qcd design`, from the loop's own
 // configuration read back). The design case itself is the simulate case,
 // its controller section replaced by the file. `qcd export` of that case
-// replays the same flight in its test vectors.
+// replays the same flight in its test vectors, and `qcd falsify` at its
+// nominal point scores it.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -94,6 +98,24 @@ TEST(ControllerFile, DesignGainsFlyInSimulateAsTheDesignFlewThem) {
           << "step " << row << ", " << commands[std::size_t(i)];
   }
   EXPECT_EQ(row, traj.rows.size());
+
+  // `qcd falsify` of the same case at its one nominal point (a zero-width s_en range: one simulation)
+  // flies that flight too: settle_z's robustness equals the one computed here from simulate's
+  // trajectory.csv (SPEC §11: max over t ≤ 3 s of min over s ≥ t of 0.1·|step| − |z(s) − z_ref(end)|).
+  std::ofstream(dir + "/f1.yaml") << t1 + "falsification:\n  space:\n    s_en: [0.05, 0.05]\n  screen: 4\n"
+                                          "  starts: 1\n  iterations: 1\n  budget: {simulations: 8, seconds: 60}\n"
+                                          "  seed: 1\n  threads: 1\n";
+  r = run_qcd("falsify " + dir + "/f1.yaml --out " + dir + "/f1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const json falsification = json::parse(slurp(dir + "/f1/falsification.json"));
+  const std::size_t it = traj.column_index("t"), iz = traj.column_index("z"), izr = traj.column_index("z_ref");
+  const double final_ref = traj.rows.back()[izr];
+  double suffix_min = std::numeric_limits<double>::infinity(), settle = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = traj.rows.size(); k-- > 0;) {
+    suffix_min = std::min(suffix_min, 0.1 * 1.0 - std::abs(traj.rows[k][iz] - final_ref));
+    if (traj.rows[k][it] <= 3.0) settle = std::max(settle, suffix_min);
+  }
+  EXPECT_EQ(falsification["requirements"]["settle_z"]["worst_robustness"].get<double>(), settle);
 
   std::string helix = t1;
   helix.replace(helix.find("duration: 4.0"), 13, "duration: 50.0");
