@@ -68,7 +68,7 @@ json witness_json(const Witness& w, const ParamBox& root) {
   for (int st = 0; st < kStateSize; ++st) x[std::string(kStateNames[std::size_t(st)])] = w.coordinates[std::size_t(state_var(st))];
   for (int in = 0; in < kInputSize; ++in) u[std::string(kInputNames[std::size_t(in)])] = w.coordinates[std::size_t(input_var(in))];
   for (int v = 0; v < kVarCount; ++v)
-    if (v != kVarT && !(v >= kVarState0 && v < kVarInput0 + kInputSize))
+    if (v != kVarT && !(v >= kVarState0 && v < int(kVarInput0) + int(kInputSize)))
       all[std::string(kVarNames[std::size_t(v)])] = w.coordinates[std::size_t(v)];
   j["t"] = w.coordinates[kVarT];
   j["x"] = x;
