@@ -46,7 +46,10 @@ class ByteWriter {
 
 class ByteReader {
  public:
+  /// Reads `bytes`, which must outlive the reader: it keeps a reference.
   explicit ByteReader(const std::string& bytes) : bytes_(bytes) {}
+  /// A temporary would dangle (issue 40: ASan's stack-use-after-scope in need()): refused at compile time.
+  explicit ByteReader(std::string&&) = delete;
   template <class T>
   void get(T& v) {
     static_assert(std::is_trivially_copyable_v<T>);

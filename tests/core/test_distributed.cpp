@@ -45,7 +45,8 @@ TEST(Bytes, RoundTripBitForBit) {
   EXPECT_EQ(s, "descent settle_x");
   EXPECT_FALSE(none.has_value());
   EXPECT_EQ(some.value(), 2.5);
-  ByteReader short_read(bytes.substr(0, 5));
+  const std::string truncated = bytes.substr(0, 5);
+  ByteReader short_read(truncated);
   EXPECT_THROW(short_read.get(back), std::runtime_error);
 }
 
