@@ -73,17 +73,29 @@ void read_rotors(const YamlReader& v, QuadParams* p) {
 
 }  // namespace
 
-std::string vehicle_file_path(const YamlReader& root, const std::string& key) {
-  if (!root.is_scalar(key) || !names_a_file(root.text(key))) return "";
+namespace {
+
+/// The file a scalar at `key` names (a vehicle or controller file), resolved
+/// against `base` unless absolute; InputError at the key, with `expected`, when
+/// it is no file. (read_existing_file's message, "expected an existing …",
+/// would not list the key's other forms, which these keys have.)
+std::string referenced_file(const YamlReader& root, const std::string& key, const std::filesystem::path& base,
+                            const std::string& expected) {
   const std::string name = root.text(key);
   std::filesystem::path file(name);
-  if (file.is_relative()) file = std::filesystem::path(root.file()).parent_path() / file;
+  if (file.is_relative()) file = base / file;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec))
-    root.fail(key, "a named vehicle (" + join_names(named_param_sets()) +
-                       "), a mapping of values, or a vehicle file (relative to " + root.file() + ")",
-              "'" + name + "' (no such file: " + file.string() + ")");
+  if (!std::filesystem::is_regular_file(file, ec)) root.fail(key, expected, "'" + name + "' (no such file: " + file.string() + ")");
   return file.string();
+}
+
+}  // namespace
+
+std::string vehicle_file_path(const YamlReader& root, const std::string& key) {
+  if (!root.is_scalar(key) || !names_a_file(root.text(key))) return "";
+  return referenced_file(root, key, std::filesystem::path(root.file()).parent_path(),
+                         "a named vehicle (" + join_names(named_param_sets()) +
+                             "), a mapping of values, or a vehicle file (relative to " + root.file() + ")");
 }
 
 QuadParams read_vehicle(const YamlReader& root, const std::string& key) {
@@ -204,15 +216,9 @@ std::optional<ControllerFile> read_case_controller_file(const YamlReader& root, 
   const std::string text = root.text("controller");
   ControllerType type{};
   if (text == "open_loop" || parse_controller_type(text, &type) || !names_a_file(text)) return std::nullopt;
-  std::filesystem::path file(text);
-  if (file.is_relative()) file = base / file;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec))
-    root.fail("controller",
-              "one of open_loop, pfoid_smc_bs, pid_smc, smc_bs, or a controller file (DIR/gains.yaml of qcd synthesize "
-              "or qcd design, relative to the case)",
-              "'" + text + "' (no such file: " + file.string() + ")");
-  return read_controller_file(file.string());
+  return read_controller_file(referenced_file(root, "controller", base,
+                                              "one of open_loop, pfoid_smc_bs, pid_smc, smc_bs, or a controller file "
+                                              "(DIR/gains.yaml of qcd synthesize or qcd design, relative to the case)"));
 }
 
 Case read_case(const YamlReader& root, const std::string& origin, const std::filesystem::path& base, long max_steps) {

@@ -214,15 +214,8 @@ ControllerFile read_from(const YamlReader& root) {
     CertificateRecord r;
     r.verdict = c.text("verdict");
     r.covers = c.text("covers");
-    if (!c.has("T_max")) c.node("T_max");  // names the missing key
-    if (!c.node("T_max").IsNull()) r.t_max = c.positive_number("T_max", true);
-    const YamlReader b = c.map("box");
-    for (const auto& kv : b.yaml()) {
-      const std::string key = kv.first.as<std::string>();
-      const std::vector<double> v = b.numbers(key, 2);
-      r.box.push_back({key, v[0], v[1]});
-    }
-    b.finish();
+    if (!c.node("T_max").IsNull()) r.t_max = c.positive_number("T_max", true);  // node(): a missing key is named
+    r.box = read_ranges(c.map("box"));
     c.finish();
     f.certificate = r;
   }

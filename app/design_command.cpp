@@ -160,6 +160,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
 
   // gains.yaml: the loop's gains — never presented as certified when they are not.
   const bool write_gains = writes_gains(sum);
+  std::optional<ControllerFile> written;  // gains.yaml as read back
   if (write_gains) {
     std::string comment = "qcd design " + case_path + ": " + sum.status_text() +
                           (sum.partial() ? " PARTIAL (interrupted)" : "") + "; gains of round " +
@@ -169,9 +170,9 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
     const ControllerFile file = designed_controller_file(sum, dc);
     write_file_atomic(out_dir + "/gains.yaml", controller_file_yaml(file, comment));
     // The flights below fly the file as written, read back: what simulate, export and Python will fly.
-    const ControllerFile back = read_controller_file(out_dir + "/gains.yaml");
+    written = read_controller_file(out_dir + "/gains.yaml");
     std::string difference;
-    if (!same_controller(file, back, &difference))
+    if (!same_controller(file, *written, &difference))
       throw std::logic_error("qcd design: gains.yaml does not read back as written (" + difference + ")");
   }
   const bool certified_round = has_final_certificate(sum);
@@ -203,7 +204,7 @@ int run_design(const std::string& case_path, const std::string& out_dir) {
   const bool flown = sum.final_round > 0 && !sum.partial();
   Case before = dc.certify.simulation, after = dc.certify.simulation;
   before.closed_loop->controller = sum.initial;
-  after.closed_loop->controller = write_gains ? read_controller_file(out_dir + "/gains.yaml").config : sum.final;
+  after.closed_loop->controller = written ? written->config : sum.final;
   const auto helix = [](Case c) {
     c.closed_loop->trajectory = HelixTrajectory(1.0, 0.5, 0.1, 0.0);
     c.closed_loop->metrics = MetricOptions{};  // a helix's metrics (SPEC §7), not the step's regulation band

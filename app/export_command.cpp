@@ -29,8 +29,8 @@ struct ReplayInput {
   FlightReference<double> ref;
 };
 
-/// The controller's inputs at every control instant of a run of `c`.
-std::vector<ReplayInput> controller_inputs(const Case& c, SimStatus* status, double* diverged_at) {
+/// The controller's inputs at every control instant of a run of `c`; *result: how the run ended.
+std::vector<ReplayInput> controller_inputs(const Case& c, SimResult* result) {
   std::vector<ReplayInput> out;
   const ClosedLoopSpec& spec = *c.closed_loop;
   const auto run = stream_closed_loop_case(c, [&](const ClosedLoopView<double>& v) {
@@ -40,8 +40,7 @@ std::vector<ReplayInput> controller_inputs(const Case& c, SimStatus* status, dou
     in.ref = to_flight_reference<double>(evaluate(spec.trajectory, v.step.t));
     out.push_back(in);
   });
-  *status = run.result.status;
-  *diverged_at = run.result.diverged_at;
+  *result = run.result;
   return out;
 }
 
@@ -99,14 +98,13 @@ int run_export(const std::string& case_path, const std::string& target, bool sin
   long steps = 0;
   std::string diverged;  // the check flights that diverged, named
   for (const Case* run : {&c, &helix}) {
-    SimStatus status = SimStatus::ok;
-    double diverged_at = 0.0;
-    const std::vector<ReplayInput> inputs = controller_inputs(*run, &status, &diverged_at);
+    SimResult result;
+    const std::vector<ReplayInput> inputs = controller_inputs(*run, &result);
     const std::string name = run == &c ? c.name + " (" + exact_text(c.sim.duration) + " s)" : "helix 50 s";
-    std::fprintf(stderr, "export: %s: %zu controller steps (%s)\n", name.c_str(), inputs.size(),
-                 status == SimStatus::ok ? "ok" : ("diverged at t = " + exact_text(diverged_at) + " s").c_str());
-    if (status != SimStatus::ok)
-      diverged += (diverged.empty() ? "" : ", ") + name + " diverged at t = " + exact_text(diverged_at) + " s";
+    const std::string ended =
+        result.status == SimStatus::ok ? "ok" : "diverged at t = " + exact_text(result.diverged_at) + " s";
+    std::fprintf(stderr, "export: %s: %zu controller steps (%s)\n", name.c_str(), inputs.size(), ended.c_str());
+    if (result.status != SimStatus::ok) diverged += (diverged.empty() ? "" : ", ") + name + " " + ended;
     FlightController<double, FractionalOperatorWithRate<double>> library(
         o.config, o.dt, [&](const double& order) { return FractionalOperatorWithRate<double>(order, o.dt, f); });
     vectors << "reset\n";

@@ -51,6 +51,19 @@ bool names_a_file(const std::string& text) {
   return ends(".yaml") || ends(".yml") || text.find('/') != std::string::npos;
 }
 
+std::vector<UncertaintyRange> read_ranges(const YamlReader& mapping) {
+  std::vector<UncertaintyRange> out;
+  for (const auto& kv : mapping.yaml()) {
+    const std::string key = kv.first.as<std::string>();
+    const std::vector<double> v = mapping.numbers(key, 2);
+    if (!(v[0] <= v[1]))
+      mapping.fail(key, "an interval [lo, hi] with lo <= hi", exact_text(v[0]) + " > " + exact_text(v[1]));
+    out.push_back({key, v[0], v[1]});
+  }
+  mapping.finish();
+  return out;
+}
+
 VehicleFile read_vehicle_file(const std::string& path) {
   const YamlReader root = YamlReader::open(path);
   VehicleFile f;
@@ -58,14 +71,7 @@ VehicleFile read_vehicle_file(const std::string& path) {
   f.vehicle = read_vehicle(root, "vehicle");
   if (root.has("uncertainty")) {
     f.uncertainty_where = root.where("uncertainty");
-    const YamlReader u = root.map("uncertainty");
-    for (const auto& kv : u.yaml()) {
-      const std::string key = kv.first.as<std::string>();
-      const std::vector<double> v = u.numbers(key, 2);
-      if (!(v[0] <= v[1])) u.fail(key, "an interval [lo, hi] with lo <= hi", exact_text(v[0]) + " > " + exact_text(v[1]));
-      f.uncertainty.push_back({key, v[0], v[1]});
-    }
-    u.finish();
+    f.uncertainty = read_ranges(root.map("uncertainty"));
   }
   root.finish();
   return f;

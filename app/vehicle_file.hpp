@@ -26,6 +26,10 @@ struct UncertaintyRange {
   double lower = 0.0, upper = 0.0;
 };
 
+/// A mapping of parameter name → [lo, hi] (lo <= hi), in the file's order:
+/// a vehicle file's `uncertainty:`, a controller file's certificate box.
+std::vector<UncertaintyRange> read_ranges(const YamlReader& mapping);
+
 /// A vehicle file: a top-level `vehicle:` mapping and, optionally,
 /// `uncertainty:` (parameter → [lo, hi], the identification's intervals).
 struct VehicleFile {
