@@ -348,4 +348,12 @@ std::string fit_no_result(const design::FitSummary& s) {
   return "";
 }
 
+ControllerFile synthesized_controller_file(const ControllerConfig<double>& final, const Case& c) {
+  ControllerFile file;
+  file.config = final;
+  file.config.smooth_limits = false;
+  file.dt_ctrl = c.sim.dt_ctrl;
+  return file;
+}
+
 }  // namespace qcd::app

@@ -22,6 +22,7 @@
 #include <string>
 
 #include "app/case_file.hpp"
+#include "app/controller_file.hpp"
 #include "design/fit.hpp"
 #include "design/synthesize.hpp"
 
@@ -44,5 +45,11 @@ design::FitOptions read_fit(const Case& c, const std::string& data_path);
 std::string synthesis_no_result(const design::SynthesisSummary& s);
 /// The same for a fit.
 std::string fit_no_result(const design::FitSummary& s);
+
+/// The controller file (SPEC §14) of a synthesis or fit of case `c`: its
+/// final law (the case's settings with the new gains and orders, the clip and
+/// switch of evaluated runs, not a design run's smooth limits) at the case's
+/// control period — what the "after" runs flew.
+ControllerFile synthesized_controller_file(const ControllerConfig<double>& final, const Case& c);
 
 }  // namespace qcd::app

@@ -225,14 +225,9 @@ int run_synthesis(const Case& c, const std::string& out_dir) {
                 "qcd synthesize %s (%s)%s\ncost %.6g -> %.6g; summed RMSE over %zu scenarios %.6g -> %.6g (%.1f %% lower)",
                 c.path.c_str(), std::string(to_string(o.space.initial.type)).c_str(), s.partial ? " PARTIAL (interrupted)" : "",
                 s.initial_cost, s.final_cost, s.before.size(), before_sum, after_sum, reduction);
-  {
-    // The law the "after" runs flew: the case's settings with the synthesised gains, at the case's period.
-    ControllerFile file;
-    file.config = s.final;
-    file.config.smooth_limits = false;
-    file.dt_ctrl = c.sim.dt_ctrl;
-    write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), controller_file_yaml(file, comment));
-  }
+  // The law the "after" runs flew: the case's settings with the synthesised gains, at the case's period.
+  write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(),
+                    controller_file_yaml(synthesized_controller_file(s.final, c), comment));
 
   nlohmann::json j;
   j["partial"] = s.partial;
@@ -385,13 +380,8 @@ int run_fit(const Case& c, const std::string& out_dir, const std::string& data) 
   char comment[256];
   std::snprintf(comment, sizeof comment, "qcd synthesize %s --fit (%zu free)%s\nrms residual %.4g sigma",
                 c.path.c_str(), s.names.size(), s.partial ? " PARTIAL (interrupted)" : "", s.rms_residual);
-  {
-    ControllerFile file;
-    file.config = s.final;
-    file.config.smooth_limits = false;
-    file.dt_ctrl = c.sim.dt_ctrl;
-    write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(), controller_file_yaml(file, comment));
-  }
+  write_file_atomic((std::filesystem::path(out_dir) / "gains.yaml").string(),
+                    controller_file_yaml(synthesized_controller_file(s.final, c), comment));
   write_file_atomic((std::filesystem::path(out_dir) / "fit.json").string(), fit_json(s).dump(2) + "\n");
   reports::Document doc("Fit of gains and orders — " + c.name);
   doc.paragraph(std::string(s.partial ? "Verdict (PARTIAL: interrupted, the best iterate so far): " : "Verdict: ") +

@@ -492,14 +492,9 @@ py::tuple synthesize(const std::shared_ptr<PyCase>& pc, bool progress) {
                     {"final_cost", s.usable ? json(s.final_cost) : json(nullptr)},
                     {"iterations", s.iterations.size()},
                     {"parameters", values},
-                    {"gains_yaml", [&] {
-                       app::ControllerFile file;  // the whole law, as `qcd synthesize` writes it (SPEC §14)
-                       file.config = s.final;
-                       file.config.smooth_limits = false;
-                       file.dt_ctrl = pc->c().sim.dt_ctrl;
-                       return app::controller_file_yaml(file, "qcd.synthesize " + pc->c().name +
-                                                                  (s.partial ? " PARTIAL (interrupted)" : ""));
-                     }()},
+                    {"gains_yaml", app::controller_file_yaml(  // the whole law, as `qcd synthesize` writes it
+                                       app::synthesized_controller_file(s.final, pc->c()),
+                                       "qcd.synthesize " + pc->c().name + (s.partial ? " PARTIAL (interrupted)" : ""))},
                     {"usable", s.usable},
                     {"termination", s.termination},
                     {"partial", s.partial},
