@@ -106,14 +106,7 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin, con
     u.finish();
   }
   if (b.has("omega_bar")) read_range(b, "omega_bar", &p, verify::kVarOmegaBar);
-  if (b.is_scalar("parameters") && b.text("parameters") == "nominal") {
-    // The nominal vehicle alone, asked for by name.
-  } else if (b.has("parameters")) {
-    if (b.is_map("parameters") && b.node("parameters").size() == 0)
-      b.fail("parameters",
-             "at least one parameter range (e.g. {m: {relative: 0.2}}); to bound the nominal vehicle alone write "
-             "'parameters: nominal'",
-             "an empty mapping {}");
+  if (has_parameter_ranges(b, "to bound the nominal vehicle alone")) {
     const YamlReader q = b.map("parameters");
     for (Param par : verify::kBoundVehicleParams) {
       const std::string key(param_name(par));
@@ -161,6 +154,26 @@ BoundCase read_bound_case(const YamlReader& root, const std::string& origin, con
 }  // namespace
 
 BoundCase load_bound_case(const std::string& path) { return read_bound_case(YamlReader::open(path), path); }
+
+namespace {
+/// 'text', quoted as messages quote what was found (out of line: GCC 12 inlines `"'" + t + "'"` in
+/// has_parameter_ranges into a false -Wrestrict).
+[[gnu::noinline]] std::string quote(const std::string& text) { return "'" + text + "'"; }
+}  // namespace
+
+bool has_parameter_ranges(const YamlReader& section, const std::string& nominal_alone) {
+  if (!section.has("parameters")) return false;
+  if (section.is_scalar("parameters") && section.text("parameters") == "nominal") return false;
+  if (section.is_map("parameters") && section.node("parameters").size() == 0)
+    section.fail("parameters",
+                 "at least one parameter range (e.g. {m: {relative: 0.2}}); " + nominal_alone +
+                     " write 'parameters: nominal'",
+                 "an empty mapping {}");
+  if (section.is_map("parameters")) return true;
+  section.fail("parameters", "a mapping of parameter ranges (e.g. {m: {relative: 0.2}}) or 'nominal'",
+               section.is_scalar("parameters") ? quote(section.text("parameters"))
+                                               : (section.is_sequence("parameters") ? "a list" : "nothing (null)"));
+}
 
 BoundCase bound_case_of(const Case& c) { return read_bound_case(YamlReader(c.document, c.path, ""), c.path, &c.vehicle); }
 

@@ -49,4 +49,11 @@ BoundCase bound_case_of(const Case& c);
 /// The same from YAML text (`origin` names it in errors).
 BoundCase parse_bound_case(const std::string& text, const std::string& origin);
 
+/// The `parameters` key of a bound or certify section: false when it is
+/// absent or `nominal` (the nominal point alone, asked for by name), true when
+/// it is a mapping of ranges to read. An empty mapping or any other value is
+/// an InputError at the key; `nominal_alone` ends its hint ("to certify the
+/// nominal point alone").
+bool has_parameter_ranges(const YamlReader& section, const std::string& nominal_alone);
+
 }  // namespace qcd::app

@@ -25,6 +25,16 @@ std::string range_text(const verify::ParamBox& b, int j) {
   return name + " in [" + exact_text(b.lower[j]) + ", " + exact_text(b.upper[j]) + "]";
 }
 
+/// "expected a box holding a physical vehicle (…), found Jxx = …, …, where
+/// every point breaks one" when no point of `b` satisfies the inertia
+/// triangle inequalities; "" when one does.
+std::string unphysical_box(const verify::ParamBox& b) {
+  if (verify::inertia_feasibility(b) != Feasibility::none) return "";
+  return "expected a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx and Jzz + Jxx "
+         ">= Jyy), found " + range_text(b, verify::kPJxx) + ", " + range_text(b, verify::kPJyy) + ", " +
+         range_text(b, verify::kPJzz) + ", where every point breaks one";
+}
+
 }  // namespace
 
 CertifyCase load_certify_case(const std::string& path) {
@@ -59,18 +69,8 @@ CertifyCase load_certify_case(const std::string& path) {
   // The box: nominal everywhere, then the listed ranges.
   const verify::ParamPoint nominal = o.nominal();
   o.box.lower = o.box.upper = nominal;
-  if (s.is_scalar("parameters") && s.text("parameters") == "nominal") {
-    // The nominal point alone, asked for by name.
-  } else if (s.has("parameters")) {
-    if (s.is_map("parameters") && s.node("parameters").size() == 0)
-      s.fail("parameters",
-             "at least one parameter range (e.g. {m: {relative: 0.2}}); to certify the nominal point alone write "
-             "'parameters: nominal'",
-             "an empty mapping {}");
-    if (!s.is_map("parameters"))
-      s.fail("parameters", "a mapping of parameter ranges (e.g. {m: {relative: 0.2}}) or 'nominal'",
-             s.is_scalar("parameters") ? "'" + s.text("parameters") + "'"
-                                       : (s.is_sequence("parameters") ? "a list" : "nothing (null)"));
+  const bool nominal_by_name = s.is_scalar("parameters");  // has_parameter_ranges refuses any other scalar
+  if (has_parameter_ranges(s, "to certify the nominal point alone")) {
     const YamlReader q = s.map("parameters");
     for (const auto& kv : q.yaml()) {
       const std::string key = kv.first.as<std::string>();
@@ -79,12 +79,8 @@ CertifyCase load_certify_case(const std::string& path) {
       std::tie(o.box.lower[j], o.box.upper[j]) = read_interval(q, key, &nominal[j]);
     }
     q.finish();
-    if (verify::inertia_feasibility(o.box) == Feasibility::none)
-      s.fail("parameters",
-             "a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= Jxx and Jzz + Jxx >= Jyy)",
-             range_text(o.box, verify::kPJxx) + ", " + range_text(o.box, verify::kPJyy) + ", " +
-                 range_text(o.box, verify::kPJzz) + ", where every point breaks one");
-  } else if (c.vehicle_file && !c.vehicle_file->uncertainty.empty()) {
+    if (const std::string why = unphysical_box(o.box); !why.empty()) s.fail("parameters", why);
+  } else if (!nominal_by_name && c.vehicle_file && !c.vehicle_file->uncertainty.empty()) {
     // SPEC §14: the vehicle file's uncertainty box (identify's 95 % intervals) is P.
     for (const UncertaintyRange& u : c.vehicle_file->uncertainty) {
       const int j = verify::param_index(u.name);
@@ -94,12 +90,8 @@ CertifyCase load_certify_case(const std::string& path) {
       o.box.lower[std::size_t(j)] = u.lower;
       o.box.upper[std::size_t(j)] = u.upper;
     }
-    if (verify::inertia_feasibility(o.box) == Feasibility::none)
-      throw InputError(c.vehicle_file->uncertainty_where +
-                       ": expected a box holding a physical vehicle (one point with Jxx + Jyy >= Jzz, Jyy + Jzz >= "
-                       "Jxx and Jzz + Jxx >= Jyy), found " +
-                       range_text(o.box, verify::kPJxx) + ", " + range_text(o.box, verify::kPJyy) + ", " +
-                       range_text(o.box, verify::kPJzz) + ", where every point breaks one");
+    if (const std::string why = unphysical_box(o.box); !why.empty())
+      throw InputError(c.vehicle_file->uncertainty_where + ": " + why);
   }
   if (s.has("inequalities")) {
     const YAML::Node n = s.node("inequalities");
