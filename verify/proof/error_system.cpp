@@ -327,20 +327,25 @@ std::string ErrorSystem::brief_report() const {
   return os.str();
 }
 
+namespace {
+
+/// Why error_bound / error_bound_from cannot answer for these inputs ("" when they can);
+/// `time_name` is how the time argument is named in the message.
+std::string uncovered_inputs(const ErrorSystem& system, const SigmaBound& sigma, double e0_abs, double time,
+                             const char* time_name) {
+  if (!system.covered) return "error system not covered: " + system.reason;
+  if (!sigma.covered) return "σ bound not covered: " + sigma.reason;
+  if (!std::isfinite(e0_abs) || e0_abs < 0.0 || !std::isfinite(time) || time < 0.0)
+    return std::string("|e(0)| and ") + time_name + " must be finite and ≥ 0";
+  return "";
+}
+
+}  // namespace
+
 ErrorBound error_bound(const ErrorSystem& system, const SigmaBound& sigma, double e0_abs, double t) {
   ErrorBound out;
-  if (!system.covered) {
-    out.reason = "error system not covered: " + system.reason;
-    return out;
-  }
-  if (!sigma.covered) {
-    out.reason = "σ bound not covered: " + sigma.reason;
-    return out;
-  }
-  if (!std::isfinite(e0_abs) || e0_abs < 0.0 || !std::isfinite(t) || t < 0.0) {
-    out.reason = "|e(0)| and t must be finite and ≥ 0";
-    return out;
-  }
+  out.reason = uncovered_inputs(system, sigma, e0_abs, t, "t");
+  if (!out.reason.empty()) return out;
   const Interval ti(t);
   // Free responses from e(0) (z(0) = 0).
   const Interval e0 = Interval(system.free_scale) * Interval(e0_abs);
@@ -371,18 +376,8 @@ ErrorBound error_bound(const ErrorSystem& system, const SigmaBound& sigma, doubl
 
 ErrorBound error_bound_from(const ErrorSystem& system, const SigmaBound& sigma, double e0_abs, double t_from) {
   ErrorBound out;
-  if (!system.covered) {
-    out.reason = "error system not covered: " + system.reason;
-    return out;
-  }
-  if (!sigma.covered) {
-    out.reason = "σ bound not covered: " + sigma.reason;
-    return out;
-  }
-  if (!std::isfinite(e0_abs) || e0_abs < 0.0 || !std::isfinite(t_from) || t_from < 0.0) {
-    out.reason = "|e(0)| and t_from must be finite and ≥ 0";
-    return out;
-  }
+  out.reason = uncovered_inputs(system, sigma, e0_abs, t_from, "t_from");
+  if (!out.reason.empty()) return out;
   const Interval e0 = Interval(system.free_scale) * Interval(e0_abs);
   const Interval tail(sigma.tail_upper);
   const double sigma_sup = std::max(sigma.upper(t_from), sigma.tail_upper);
